@@ -1,0 +1,36 @@
+//! Criterion benches, one group per core module (`cargo bench`).
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::Vector3;
+use rafsmc::core::{Arm, Dynamics, Scenario};
+
+fn model(c: &mut Criterion) {
+    let arm = Arm::paper();
+    let q = Vector3::new(0.3, -0.7, 1.1);
+    let qd = Vector3::new(0.5, -1.0, 2.0);
+    let tau = Vector3::new(100.0, -20.0, 5.0);
+    let mut g = c.benchmark_group("model");
+    g.bench_function("mass_matrix", |b| b.iter(|| arm.mass_matrix(black_box(&q))));
+    g.bench_function("bias", |b| {
+        b.iter(|| arm.bias(black_box(&q), black_box(&qd)))
+    });
+    g.bench_function("forward_dynamics", |b| {
+        b.iter(|| arm.forward_dynamics(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.finish();
+}
+
+fn sim(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sim");
+    let mut sc = Scenario::paper("tracking", "ctc").expect("paper scenario");
+    sc.sim.duration = 1e9 * sc.sim.dt; // never runs out inside a bench
+    let mut sim = sc.build().expect("valid scenario");
+    g.bench_function("closed_loop_step/ctc", |b| {
+        b.iter(|| black_box(sim.step().expect("running")))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, model, sim);
+criterion_main!(benches);

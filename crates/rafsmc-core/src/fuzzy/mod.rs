@@ -1,0 +1,1 @@
+//! Fuzzy inference (SPEC A4).

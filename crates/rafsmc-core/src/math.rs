@@ -1,0 +1,44 @@
+//! Scalar math routed through `num_traits::Float`, so the same code uses std's or libm's functions.
+use num_traits::Float;
+
+#[inline(always)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    Float::sin_cos(x)
+}
+
+#[inline(always)]
+pub(crate) fn sin(x: f64) -> f64 {
+    Float::sin(x)
+}
+
+#[inline(always)]
+pub(crate) fn cos(x: f64) -> f64 {
+    Float::cos(x)
+}
+
+#[inline(always)]
+pub(crate) fn tanh(x: f64) -> f64 {
+    Float::tanh(x)
+}
+
+#[inline(always)]
+pub(crate) fn sqrt(x: f64) -> f64 {
+    Float::sqrt(x)
+}
+
+#[inline(always)]
+pub(crate) fn round(x: f64) -> f64 {
+    Float::round(x)
+}
+
+/// sign with sign(0) = 0 (SPEC A6), NaN stays NaN.
+#[inline(always)]
+pub(crate) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x * 0.0
+    }
+}

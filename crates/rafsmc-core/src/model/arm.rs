@@ -1,0 +1,299 @@
+//! The paper's planar 3R arm in a vertical plane (SPEC A1): parameters and closed-form dynamics.
+//!
+//! Derivation (Lagrangian, done here and verified in `tests/model_arm.rs` by an independent
+//! automatic-differentiation Lagrangian). Every moving mass point is `p = Σ_k r_k (cos φ_k, sin φ_k)`
+//! with cumulative angles `φ_k = q_1 + … + q_k` and lever lengths `r_k`:
+//!
+//! | mass | levers `(r1, r2, r3)` |
+//! |---|---|
+//! | link 1 COM, `ml1` | `(l1, 0, 0)` |
+//! | rotor 2, `mm2` (at joint 2) | `(a1, 0, 0)` |
+//! | link 2 COM, `ml2` | `(a1, l2, 0)` |
+//! | rotor 3, `mm3` (at joint 3) | `(a1, a2, 0)` |
+//! | link 3 COM, `ml3` | `(a1, a2, l3)` |
+//!
+//! With `P_kn = Σ m r_k r_n` and `Q_k = Σ m r_k`, the translational inertia is
+//! `Σ_{k≥i, n≥j} P_kn cos(φ_k − φ_n)`, the potential `V = g0 Σ_k Q_k sin φ_k`. Link rotation adds
+//! `Il_k` to every `b_ij` with `i, j ≤ k`; rotor `k` (speed `φ̇_{k−1} + kr_k q̇_k`) adds `kr_k² Im_k` to
+//! `b_kk`, `kr_k Im_k` to `b_jk` (`j < k`) and `Im_k` to `b_ij` (`i, j < k`).
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::check;
+use crate::math;
+use crate::model::Dynamics;
+use crate::Error;
+
+/// Physical parameters of the 3R arm (SPEC A1). Field names are those of Python's `paper_arm()`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct ArmParams {
+    /// Link lengths `a_i` `[m]`.
+    pub link_length: [f64; 3],
+    /// Joint-to-COM distances `l_i` `[m]`.
+    pub com_distance: [f64; 3],
+    /// Link masses `ml_i` `[kg]`.
+    pub link_mass: [f64; 3],
+    /// Link inertias about their COM, axis z, `Il_i` `[kg·m²]`.
+    pub link_inertia: [f64; 3],
+    /// Rotor masses `mm_i` `[kg]` (point masses at joint i; rotor 1 sits on the base).
+    pub rotor_mass: [f64; 3],
+    /// Rotor inertias `Im_i` `[kg·m²]`.
+    pub rotor_inertia: [f64; 3],
+    /// Gear ratios `kr_i` `[-]`.
+    pub gear_ratio: [f64; 3],
+    /// Gravity acceleration `g0` `[m/s²]`, acting along −y.
+    pub gravity: f64,
+}
+
+impl Default for ArmParams {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl ArmParams {
+    /// The paper's arm (Sec. 9), with SPEC A6's readings `a = (1, 1, 1) m`, `kr = (1, 1, 1)`.
+    pub const fn paper() -> Self {
+        ArmParams {
+            link_length: [1.0; 3],
+            com_distance: [0.5; 3],
+            link_mass: [10.0; 3],
+            link_inertia: [1.0; 3],
+            rotor_mass: [1.0; 3],
+            rotor_inertia: [0.01; 3],
+            gear_ratio: [1.0; 3],
+            gravity: 9.81,
+        }
+    }
+
+    /// The paper's arm after the abrupt change of link 3 (Fig. 19): `ml3 = 30 kg`,
+    /// `Il3 = 3 kg·m²`, `l3 = 0.75 m`.
+    pub const fn paper_link3_changed() -> Self {
+        Self::paper().with_link3(&Link3Values::PAPER)
+    }
+
+    /// These parameters with link 3 replaced by `v`.
+    pub const fn with_link3(mut self, v: &Link3Values) -> Self {
+        self.link_mass[2] = v.mass;
+        self.link_inertia[2] = v.inertia;
+        self.com_distance[2] = v.com_distance;
+        self
+    }
+
+    /// Checks every field: lengths, masses and inertias finite and > 0 (rotor masses and inertias
+    /// may be 0), gear ratios finite and non-zero, gravity finite and >= 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::all_positive("arm.link_length", &self.link_length)?;
+        check::all_positive("arm.com_distance", &self.com_distance)?;
+        check::all_positive("arm.link_mass", &self.link_mass)?;
+        check::all_positive("arm.link_inertia", &self.link_inertia)?;
+        check::all_non_negative("arm.rotor_mass", &self.rotor_mass)?;
+        check::all_non_negative("arm.rotor_inertia", &self.rotor_inertia)?;
+        check::all_finite("arm.gear_ratio", &self.gear_ratio)?;
+        for (i, &k) in self.gear_ratio.iter().enumerate() {
+            if k == 0.0 {
+                return Err(Error::invalid_at(
+                    "arm.gear_ratio",
+                    i,
+                    k,
+                    "must be non-zero",
+                ));
+            }
+        }
+        check::non_negative("arm.gravity", self.gravity)
+    }
+}
+
+/// Mass, inertia and COM distance of link 3 (the quantities that change at the onset, Fig. 19).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct Link3Values {
+    /// `ml3` `[kg]`.
+    pub mass: f64,
+    /// `Il3` `[kg·m²]`.
+    pub inertia: f64,
+    /// `l3` `[m]`.
+    pub com_distance: f64,
+}
+
+impl Link3Values {
+    /// The paper's changed link 3: 30 kg, 3 kg·m², 0.75 m.
+    pub const PAPER: Link3Values = Link3Values {
+        mass: 30.0,
+        inertia: 3.0,
+        com_distance: 0.75,
+    };
+}
+
+/// The 3R arm with its lumped coefficients precomputed from [`ArmParams`].
+///
+/// ```
+/// use rafsmc_core::{Arm, ArmParams, Dynamics};
+/// use nalgebra::Vector3;
+/// let arm = Arm::new(ArmParams::paper())?;
+/// let g = arm.gravity(&Vector3::zeros());
+/// assert!((g[0] - 9.81 * 48.0).abs() < 1e-9); // [N·m]
+/// # Ok::<(), rafsmc_core::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arm {
+    params: ArmParams,
+    // P_kn = Σ m r_k r_n over the moving mass points (see the module docs).
+    p11: f64,
+    p22: f64,
+    p33: f64,
+    p12: f64,
+    p13: f64,
+    p23: f64,
+    // g0 Q_k.
+    gq1: f64,
+    gq2: f64,
+    gq3: f64,
+    // Constant parts of B: link and rotor rotational inertia plus P_kk.
+    b11c: f64,
+    b12c: f64,
+    b13c: f64,
+    b22c: f64,
+    b23c: f64,
+    b33c: f64,
+}
+
+impl Arm {
+    /// Builds the model; fails with the offending field if [`ArmParams::validate`] does.
+    pub fn new(params: ArmParams) -> Result<Self, Error> {
+        params.validate()?;
+        Ok(Self::from_valid(params))
+    }
+
+    /// The paper's nominal arm.
+    pub fn paper() -> Self {
+        Self::from_valid(ArmParams::paper())
+    }
+
+    fn from_valid(params: ArmParams) -> Self {
+        let [a1, a2, _a3] = params.link_length;
+        let [l1, l2, l3] = params.com_distance;
+        let [ml1, ml2, ml3] = params.link_mass;
+        let [il1, il2, il3] = params.link_inertia;
+        let [_mm1, mm2, mm3] = params.rotor_mass;
+        let [im1, im2, im3] = params.rotor_inertia;
+        let [kr1, kr2, kr3] = params.gear_ratio;
+        let g0 = params.gravity;
+        // Σ m r_k r_n over: link1 (l1,0,0), rotor2 (a1,0,0), link2 (a1,l2,0), rotor3 (a1,a2,0),
+        // link3 (a1,a2,l3).
+        let m_beyond1 = mm2 + ml2 + mm3 + ml3;
+        let m_beyond2 = mm3 + ml3;
+        let p11 = ml1 * l1 * l1 + m_beyond1 * a1 * a1;
+        let p22 = ml2 * l2 * l2 + m_beyond2 * a2 * a2;
+        let p33 = ml3 * l3 * l3;
+        let p12 = ml2 * a1 * l2 + m_beyond2 * a1 * a2;
+        let p13 = ml3 * a1 * l3;
+        let p23 = ml3 * a2 * l3;
+        let q1 = ml1 * l1 + m_beyond1 * a1;
+        let q2 = ml2 * l2 + m_beyond2 * a2;
+        let q3 = ml3 * l3;
+        Arm {
+            params,
+            p11,
+            p22,
+            p33,
+            p12,
+            p13,
+            p23,
+            gq1: g0 * q1,
+            gq2: g0 * q2,
+            gq3: g0 * q3,
+            b11c: p11 + p22 + p33 + il1 + il2 + il3 + kr1 * kr1 * im1 + im2 + im3,
+            b12c: p22 + p33 + il2 + il3 + kr2 * im2 + im3,
+            b13c: p33 + il3 + kr3 * im3,
+            b22c: p22 + p33 + il2 + il3 + kr2 * kr2 * im2 + im3,
+            b23c: p33 + il3 + kr3 * im3,
+            b33c: p33 + il3 + kr3 * kr3 * im3,
+        }
+    }
+
+    /// The parameters this model was built from.
+    pub fn params(&self) -> &ArmParams {
+        &self.params
+    }
+
+    /// `∂B/∂q2` and `∂B/∂q3` (B does not depend on q1) from `sin q2, sin q3, sin(q2+q3)`.
+    #[inline]
+    fn mass_matrix_partials(&self, q: &Vector3<f64>) -> [Matrix3<f64>; 2] {
+        let s2 = math::sin(q[1]);
+        let s3 = math::sin(q[2]);
+        let s23 = math::sin(q[1] + q[2]);
+        let a = self.p12 * s2 + self.p13 * s23;
+        let d2 = Matrix3::new(
+            -2.0 * a,
+            -a,
+            -self.p13 * s23,
+            -a,
+            0.0,
+            0.0,
+            -self.p13 * s23,
+            0.0,
+            0.0,
+        );
+        let b11 = -2.0 * (self.p13 * s23 + self.p23 * s3);
+        let b12 = -(self.p13 * s23 + 2.0 * self.p23 * s3);
+        let b13 = -(self.p13 * s23 + self.p23 * s3);
+        let b22 = -2.0 * self.p23 * s3;
+        let b23 = -self.p23 * s3;
+        let d3 = Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, 0.0);
+        [d2, d3]
+    }
+
+    /// Kinetic energy `½ q̇ᵀ B q̇` `[J]`.
+    pub fn kinetic_energy(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> f64 {
+        0.5 * qd.dot(&(self.mass_matrix(q) * qd))
+    }
+
+    /// Potential energy `[J]`, zero with every link hanging straight down (so it is never negative).
+    pub fn potential_energy(&self, q: &Vector3<f64>) -> f64 {
+        let s1 = math::sin(q[0]);
+        let s12 = math::sin(q[0] + q[1]);
+        let s123 = math::sin(q[0] + q[1] + q[2]);
+        self.gq1 * (s1 + 1.0) + self.gq2 * (s12 + 1.0) + self.gq3 * (s123 + 1.0)
+    }
+}
+
+impl Dynamics<3> for Arm {
+    #[inline]
+    fn mass_matrix(&self, q: &Vector3<f64>) -> Matrix3<f64> {
+        let c2 = math::cos(q[1]);
+        let c3 = math::cos(q[2]);
+        let c23 = math::cos(q[1] + q[2]);
+        let b11 = self.b11c + 2.0 * (self.p12 * c2 + self.p13 * c23 + self.p23 * c3);
+        let b12 = self.b12c + self.p12 * c2 + self.p13 * c23 + 2.0 * self.p23 * c3;
+        let b13 = self.b13c + self.p13 * c23 + self.p23 * c3;
+        let b22 = self.b22c + 2.0 * self.p23 * c3;
+        let b23 = self.b23c + self.p23 * c3;
+        let b33 = self.b33c;
+        Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, b33)
+    }
+
+    /// `c_ij = Σ_k ½ (∂b_ij/∂q_k + ∂b_ik/∂q_j − ∂b_jk/∂q_i) q̇_k` (Christoffel symbols of the first kind).
+    fn coriolis_matrix(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> Matrix3<f64> {
+        let [d2, d3] = self.mass_matrix_partials(q);
+        let zero = Matrix3::zeros();
+        let d = [&zero, &d2, &d3];
+        Matrix3::from_fn(|i, j| {
+            (0..3)
+                .map(|k| 0.5 * (d[k][(i, j)] + d[j][(i, k)] - d[i][(j, k)]) * qd[k])
+                .sum()
+        })
+    }
+
+    #[inline]
+    fn gravity(&self, q: &Vector3<f64>) -> Vector3<f64> {
+        let c1 = math::cos(q[0]);
+        let c12 = math::cos(q[0] + q[1]);
+        let c123 = math::cos(q[0] + q[1] + q[2]);
+        let g3 = self.gq3 * c123;
+        let g2 = self.gq2 * c12 + g3;
+        Vector3::new(self.gq1 * c1 + g2, g2, g3)
+    }
+}

@@ -1,0 +1,346 @@
+//! The true plant of SPEC A2: the rigid arm plus friction, the disturbance torque τd(t) and the
+//! abrupt change of link 3, switched on at the onset time. The controller never sees this; it knows
+//! only the nominal [`Arm`].
+use nalgebra::Vector3;
+
+use crate::error::check;
+use crate::math;
+use crate::model::arm::{Arm, ArmParams, Link3Values};
+use crate::model::{Dynamics, State};
+use crate::Error;
+
+/// `1/√2`, the frequency read from the paper's lost glyphs "( t) / 2".
+pub const FRAC_1_SQRT_2: f64 = core::f64::consts::FRAC_1_SQRT_2;
+/// `√2`, the frequency read from "( 2 t)".
+pub const SQRT_2: f64 = core::f64::consts::SQRT_2;
+
+/// Viscous and static (Coulomb) friction `Fd q̇ + Fs sign(q̇)`, with `sign(0) = 0`.
+/// Part of the true plant at all times (not delayed by the onset).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct FrictionConfig {
+    /// Switch.
+    pub enabled: bool,
+    /// Viscous coefficients `fd_i` `[N·m·s/rad]` (paper: 5).
+    pub viscous: [f64; 3],
+    /// Static friction levels `fs_i` `[N·m]` (paper: 5).
+    pub coulomb: [f64; 3],
+}
+
+impl Default for FrictionConfig {
+    fn default() -> Self {
+        FrictionConfig {
+            enabled: true,
+            viscous: [5.0; 3],
+            coulomb: [5.0; 3],
+        }
+    }
+}
+
+/// A sine or cosine wave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum WaveKind {
+    /// `sin(ω t)`.
+    Sin,
+    /// `cos(ω t)`.
+    Cos,
+}
+
+/// One term `sin(ω t)` or `cos(ω t)` of the disturbance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct Wave {
+    /// sin or cos.
+    pub kind: WaveKind,
+    /// Angular frequency ω `[rad/s]`.
+    pub omega: f64,
+}
+
+impl Wave {
+    const fn sin(omega: f64) -> Self {
+        Wave {
+            kind: WaveKind::Sin,
+            omega,
+        }
+    }
+    const fn cos(omega: f64) -> Self {
+        Wave {
+            kind: WaveKind::Cos,
+            omega,
+        }
+    }
+    #[inline]
+    fn eval(&self, t: f64) -> f64 {
+        match self.kind {
+            WaveKind::Sin => math::sin(self.omega * t),
+            WaveKind::Cos => math::cos(self.omega * t),
+        }
+    }
+}
+
+/// External torque `τd,i(t) = offset_i + amplitude_i Σ_w wave_{i,w}(t)` `[N·m]` (SPEC A2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct DisturbanceConfig {
+    /// Switch.
+    pub enabled: bool,
+    /// The constant ("step disturbance of 500 Nm") `[N·m]`.
+    pub offset: [f64; 3],
+    /// Amplitude of each wave `[N·m]`.
+    pub amplitude: [f64; 3],
+    /// Four waves per joint.
+    pub waves: [[Wave; 4]; 3],
+}
+
+impl Default for DisturbanceConfig {
+    fn default() -> Self {
+        DisturbanceConfig {
+            enabled: true,
+            offset: [500.0; 3],
+            amplitude: [500.0; 3],
+            waves: [
+                [
+                    Wave::sin(2.0),
+                    Wave::sin(1.5),
+                    Wave::cos(SQRT_2),
+                    Wave::sin(FRAC_1_SQRT_2),
+                ],
+                [
+                    Wave::sin(2.0),
+                    Wave::sin(1.5),
+                    Wave::cos(SQRT_2),
+                    Wave::sin(SQRT_2),
+                ],
+                [
+                    Wave::sin(2.0),
+                    Wave::sin(1.5),
+                    Wave::cos(FRAC_1_SQRT_2),
+                    Wave::sin(SQRT_2),
+                ],
+            ],
+        }
+    }
+}
+
+impl DisturbanceConfig {
+    /// The oscillating part `amplitude_i Σ waves` `[N·m]`.
+    #[inline]
+    pub fn waves_at(&self, t: f64) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| {
+            self.amplitude[i] * self.waves[i].iter().map(|w| w.eval(t)).sum::<f64>()
+        })
+    }
+}
+
+/// The abrupt change of link 3 at the onset (Fig. 19).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct Link3Change {
+    /// Switch.
+    pub enabled: bool,
+    /// Link 3 after the change.
+    pub to: Link3Values,
+}
+
+impl Default for Link3Change {
+    fn default() -> Self {
+        Link3Change {
+            enabled: true,
+            to: Link3Values::PAPER,
+        }
+    }
+}
+
+/// When the uncertainty starts (SPEC A2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum OnsetMode {
+    /// τd (all of it) and the link-3 change start at the onset (Sec. 9.2). The default.
+    #[default]
+    Event,
+    /// The sinusoids act from t = 0; the constant and the link-3 change start at the onset.
+    Step,
+}
+
+/// Onset time and mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct OnsetConfig {
+    /// Onset `t_c` `[s]` (2 s tracking, 4 s pick-and-place).
+    pub time: f64,
+    /// [`OnsetMode`].
+    pub mode: OnsetMode,
+}
+
+impl Default for OnsetConfig {
+    fn default() -> Self {
+        OnsetConfig {
+            time: 2.0,
+            mode: OnsetMode::Event,
+        }
+    }
+}
+
+/// Everything by which the true plant differs from the nominal model (SPEC A2).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct UncertaintyConfig {
+    /// Friction (always on when enabled).
+    pub friction: FrictionConfig,
+    /// External torque τd(t).
+    pub disturbance: DisturbanceConfig,
+    /// Link-3 change.
+    pub link3_change: Link3Change,
+    /// Onset.
+    pub onset: OnsetConfig,
+}
+
+impl UncertaintyConfig {
+    /// The paper's uncertainty with onset at `t_c` `[s]`.
+    pub fn paper(onset_time: f64) -> Self {
+        UncertaintyConfig {
+            onset: OnsetConfig {
+                time: onset_time,
+                mode: OnsetMode::Event,
+            },
+            ..Default::default()
+        }
+    }
+
+    /// No uncertainty at all: the true plant equals the nominal model.
+    pub fn none() -> Self {
+        let mut u = Self::default();
+        u.friction.enabled = false;
+        u.disturbance.enabled = false;
+        u.link3_change.enabled = false;
+        u
+    }
+
+    /// Checks every numeric field.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::all_non_negative("uncertainty.friction.viscous", &self.friction.viscous)?;
+        check::all_non_negative("uncertainty.friction.coulomb", &self.friction.coulomb)?;
+        check::all_finite("uncertainty.disturbance.offset", &self.disturbance.offset)?;
+        check::all_finite(
+            "uncertainty.disturbance.amplitude",
+            &self.disturbance.amplitude,
+        )?;
+        for joint in &self.disturbance.waves {
+            for w in joint {
+                check::finite("uncertainty.disturbance.waves.omega", w.omega)?;
+            }
+        }
+        check::positive(
+            "uncertainty.link3_change.to.mass",
+            self.link3_change.to.mass,
+        )?;
+        check::positive(
+            "uncertainty.link3_change.to.inertia",
+            self.link3_change.to.inertia,
+        )?;
+        check::positive(
+            "uncertainty.link3_change.to.com_distance",
+            self.link3_change.to.com_distance,
+        )?;
+        check::finite("uncertainty.onset.time", self.uncertainty_onset())
+    }
+
+    fn uncertainty_onset(&self) -> f64 {
+        self.onset.time
+    }
+}
+
+/// The true arm: rigid dynamics of the current link-3 parameters, friction and τd.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plant {
+    before: Arm,
+    after: Arm,
+    cfg: UncertaintyConfig,
+}
+
+impl Plant {
+    /// Builds the plant from the nominal parameters and the uncertainty.
+    pub fn new(arm: ArmParams, cfg: UncertaintyConfig) -> Result<Self, Error> {
+        cfg.validate()?;
+        let before = Arm::new(arm)?;
+        let after = if cfg.link3_change.enabled {
+            Arm::new(arm.with_link3(&cfg.link3_change.to))?
+        } else {
+            before
+        };
+        Ok(Plant { before, after, cfg })
+    }
+
+    /// The uncertainty configuration.
+    pub fn config(&self) -> &UncertaintyConfig {
+        &self.cfg
+    }
+
+    /// Whether the step starting at `t_k` `[s]` with control period `h` `[s]` is past the onset:
+    /// `t_k ≥ t_c − h/2` (decided once per step, SPEC A6).
+    #[inline]
+    pub fn onset_active(&self, t_k: f64, h: f64) -> bool {
+        t_k >= self.cfg.onset.time - 0.5 * h
+    }
+
+    /// The rigid arm in force: link 3 changed once the onset is active.
+    #[inline]
+    pub fn arm(&self, active: bool) -> &Arm {
+        if active {
+            &self.after
+        } else {
+            &self.before
+        }
+    }
+
+    /// Friction torque `Fd q̇ + Fs sign(q̇)` `[N·m]`.
+    #[inline]
+    pub fn friction(&self, qd: &Vector3<f64>) -> Vector3<f64> {
+        let f = &self.cfg.friction;
+        if !f.enabled {
+            return Vector3::zeros();
+        }
+        Vector3::from_fn(|i, _| f.viscous[i] * qd[i] + f.coulomb[i] * math::sign(qd[i]))
+    }
+
+    /// External torque τd(t) `[N·m]` given whether the onset is active.
+    #[inline]
+    pub fn disturbance(&self, t: f64, active: bool) -> Vector3<f64> {
+        let d = &self.cfg.disturbance;
+        if !d.enabled {
+            return Vector3::zeros();
+        }
+        match (self.cfg.onset.mode, active) {
+            (_, true) => Vector3::from(d.offset) + d.waves_at(t),
+            (OnsetMode::Step, false) => d.waves_at(t),
+            (OnsetMode::Event, false) => Vector3::zeros(),
+        }
+    }
+
+    /// True-plant acceleration `q̈ = B⁻¹ (τ − C q̇ − g − Fd q̇ − Fs − τd)` `[rad/s²]`.
+    /// A singular or non-finite configuration yields NaN, which the simulation reports as divergence.
+    #[inline]
+    pub fn acceleration(
+        &self,
+        t: f64,
+        x: &State<3>,
+        tau: &Vector3<f64>,
+        active: bool,
+    ) -> Vector3<f64> {
+        let arm = self.arm(active);
+        let rhs = tau - arm.bias(&x.q, &x.qd) - self.friction(&x.qd) - self.disturbance(t, active);
+        match arm.mass_matrix(&x.q).cholesky() {
+            Some(ch) => ch.solve(&rhs),
+            None => Vector3::repeat(f64::NAN),
+        }
+    }
+}

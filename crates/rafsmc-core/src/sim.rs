@@ -1,0 +1,376 @@
+//! The closed loop of SPEC A6: fixed-step RK4 for the true plant, the controller sampled once per
+//! control period `h` and held (zero-order hold), `substeps` RK4 steps per period.
+//!
+//! At step `k` (`t_k = k h`): the controller sees the exact state at `t_k`; the onset is decided
+//! once (`t_k ≥ t_c − h/2`) and holds for every stage; τd is evaluated at the RK4 stage times and
+//! friction at the stage states. [`Simulation::step`] allocates nothing.
+use nalgebra::Vector3;
+
+use crate::control::{AnyController, ControlOutput, Controller};
+use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::model::plant::Plant;
+use crate::model::State;
+use crate::reference::{RefSample, Reference, ReferenceConfig};
+use crate::scenario::SimConfig;
+use crate::Error;
+
+/// How a run stands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "status", rename_all = "kebab-case"))]
+pub enum Outcome {
+    /// Steps remain.
+    Running,
+    /// All steps done.
+    Completed,
+    /// The state or torque became non-finite or left the configured bounds.
+    Diverged {
+        /// First sample time at which it was detected `[s]`.
+        t: f64,
+        /// The first offending joint (0-based).
+        joint: usize,
+    },
+}
+
+/// The record of one control step at `t_k`: the state the controller saw and what it computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Step index `k`.
+    pub k: usize,
+    /// `t_k` `[s]`.
+    pub t: f64,
+    /// Measured state at `t_k`.
+    pub state: State<3>,
+    /// Reference at `t_k`.
+    pub reference: RefSample<3>,
+    /// `e = q − qd` `[rad]`.
+    pub e: Vector3<f64>,
+    /// Everything the controller computed (or only `u` for an external torque).
+    pub control: ControlOutput<3>,
+}
+
+/// A closed-loop simulation of the true plant under a controller tracking a reference.
+#[derive(Debug, Clone)]
+pub struct Simulation<C = AnyController, R = ReferenceConfig> {
+    plant: Plant,
+    controller: C,
+    reference: R,
+    cfg: SimConfig,
+    n_steps: usize,
+    k: usize,
+    initial: State<3>,
+    state: State<3>,
+    metrics: MetricsAccumulator,
+    outcome: Outcome,
+}
+
+impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
+    /// Assembles a simulation; `cfg` is validated.
+    pub fn new(
+        plant: Plant,
+        controller: C,
+        reference: R,
+        cfg: SimConfig,
+        initial: State<3>,
+    ) -> Result<Self, Error> {
+        cfg.validate()?;
+        crate::error::check::all_finite("initial.q", initial.q.as_slice())?;
+        crate::error::check::all_finite("initial.qd", initial.qd.as_slice())?;
+        let mut sim = Simulation {
+            plant,
+            controller,
+            reference,
+            n_steps: cfg.n_steps(),
+            cfg,
+            k: 0,
+            initial,
+            state: initial,
+            metrics: MetricsAccumulator::new(cfg.dt),
+            outcome: Outcome::Running,
+        };
+        sim.reset();
+        Ok(sim)
+    }
+
+    /// Back to `t = 0` and the initial state; clears the controller's state and the metrics.
+    pub fn reset(&mut self) {
+        self.k = 0;
+        self.state = self.initial;
+        self.controller.reset();
+        self.metrics = MetricsAccumulator::new(self.cfg.dt);
+        self.outcome = if self.n_steps == 0 {
+            Outcome::Completed
+        } else {
+            Outcome::Running
+        };
+    }
+
+    /// Current time `t_k = k h` `[s]`.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.cfg.dt
+    }
+
+    /// Current step index `k`.
+    pub fn step_index(&self) -> usize {
+        self.k
+    }
+
+    /// Number of control steps of the whole run.
+    pub fn n_steps(&self) -> usize {
+        self.n_steps
+    }
+
+    /// Current state.
+    pub fn state(&self) -> &State<3> {
+        &self.state
+    }
+
+    /// The reference at the current time.
+    pub fn reference_now(&self) -> RefSample<3> {
+        self.reference.sample(self.time())
+    }
+
+    /// The simulation settings.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// The true plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &R {
+        &self.reference
+    }
+
+    /// How the run stands.
+    pub fn outcome(&self) -> Outcome {
+        self.outcome
+    }
+
+    /// True once the run has completed or diverged.
+    pub fn is_done(&self) -> bool {
+        !matches!(self.outcome, Outcome::Running)
+    }
+
+    /// The indices accumulated so far.
+    pub fn metrics(&self) -> Metrics {
+        self.metrics.metrics()
+    }
+
+    /// One control period with the scenario's controller.
+    #[inline]
+    pub fn step(&mut self) -> Result<Sample, Error> {
+        self.step_inner(None)
+    }
+
+    /// One control period with an external torque `tau` `[N·m]` instead of the controller (the
+    /// controller is not called, so its internal state does not advance).
+    pub fn step_with_torque(&mut self, tau: &Vector3<f64>) -> Result<Sample, Error> {
+        crate::error::check::all_finite("tau", tau.as_slice())?;
+        self.step_inner(Some(*tau))
+    }
+
+    #[inline]
+    fn step_inner(&mut self, tau: Option<Vector3<f64>>) -> Result<Sample, Error> {
+        if self.is_done() {
+            return Err(Error::Finished { t: self.time() });
+        }
+        let k = self.k;
+        let h = self.cfg.dt;
+        let t = self.time();
+        let r = self.reference.sample(t);
+        let control = match tau {
+            None => self.controller.control(t, &self.state, &r),
+            Some(u) => ControlOutput::from_torque(u),
+        };
+        let e = self.state.q - r.q;
+        let sample = Sample {
+            k,
+            t,
+            state: self.state,
+            reference: r,
+            e,
+            control,
+        };
+        self.metrics.push_error(k, t, &e);
+
+        if let Some(j) = control.u.iter().position(|u| !u.is_finite()) {
+            self.outcome = Outcome::Diverged { t, joint: j };
+            return Ok(sample);
+        }
+        self.metrics.push_torque(&control.u);
+
+        let active = self.plant.onset_active(t, h);
+        let m = self.cfg.substeps as usize;
+        let hs = h / m as f64;
+        let mut x = self.state;
+        for j in 0..m {
+            x = rk4(&self.plant, t + j as f64 * hs, hs, &x, &control.u, active);
+        }
+        self.k += 1;
+        self.state = x;
+        let t1 = self.time();
+        if let Some(j) = self.cfg.out_of_bounds(&x) {
+            self.outcome = Outcome::Diverged { t: t1, joint: j };
+        } else if self.k == self.n_steps {
+            let e1 = x.q - self.reference.sample(t1).q;
+            self.metrics.push_error(self.k, t1, &e1);
+            self.outcome = Outcome::Completed;
+        }
+        Ok(sample)
+    }
+
+    /// Runs to the end, calling `observe` on every `log_every`-th sample (k = 0, L, 2L, …).
+    pub fn run_observed(&mut self, mut observe: impl FnMut(&Sample)) -> Outcome {
+        let every = self.cfg.log_every as usize;
+        while let Ok(s) = self.step() {
+            if s.k.is_multiple_of(every) {
+                observe(&s);
+            }
+        }
+        self.outcome
+    }
+}
+
+/// One classical RK4 step of the true plant with the torque `u` held.
+#[inline]
+fn rk4(plant: &Plant, t: f64, h: f64, x: &State<3>, u: &Vector3<f64>, active: bool) -> State<3> {
+    let f = |t: f64, s: &State<3>| (s.qd, plant.acceleration(t, s, u, active));
+    let half = 0.5 * h;
+    let (k1q, k1v) = f(t, x);
+    let x2 = State {
+        q: x.q + k1q * half,
+        qd: x.qd + k1v * half,
+    };
+    let (k2q, k2v) = f(t + half, &x2);
+    let x3 = State {
+        q: x.q + k2q * half,
+        qd: x.qd + k2v * half,
+    };
+    let (k3q, k3v) = f(t + half, &x3);
+    let x4 = State {
+        q: x.q + k3q * h,
+        qd: x.qd + k3v * h,
+    };
+    let (k4q, k4v) = f(t + h, &x4);
+    let h6 = h / 6.0;
+    State {
+        q: x.q + (k1q + (k2q + k3q) * 2.0 + k4q) * h6,
+        qd: x.qd + (k1v + (k2v + k3v) * 2.0 + k4v) * h6,
+    }
+}
+
+#[cfg(feature = "std")]
+mod recorded {
+    use super::*;
+
+    /// A whole run at the logging rate: one row per logged sample, arrays of 3 per joint.
+    #[derive(Debug, Clone, PartialEq, Default)]
+    pub struct Trajectory {
+        /// `[s]`.
+        pub t: Vec<f64>,
+        /// `[rad]`.
+        pub q: Vec<[f64; 3]>,
+        /// `[rad/s]`.
+        pub qd: Vec<[f64; 3]>,
+        /// `[rad]`.
+        pub q_ref: Vec<[f64; 3]>,
+        /// `[rad/s]`.
+        pub qd_ref: Vec<[f64; 3]>,
+        /// `[rad]`.
+        pub e: Vec<[f64; 3]>,
+        /// `[rad/s]`.
+        pub s: Vec<[f64; 3]>,
+        /// `[N·m]`.
+        pub u: Vec<[f64; 3]>,
+        /// Gain in force.
+        pub k: Vec<[f64; 3]>,
+        /// Slope in force `[1/s]`.
+        pub lam: Vec<[f64; 3]>,
+        /// Perturbation estimate `[rad/s²]`.
+        pub d_est: Vec<[f64; 3]>,
+    }
+
+    impl Trajectory {
+        /// Reserves room for `n` samples.
+        pub fn with_capacity(n: usize) -> Self {
+            let v = || Vec::with_capacity(n);
+            Trajectory {
+                t: Vec::with_capacity(n),
+                q: v(),
+                qd: v(),
+                q_ref: v(),
+                qd_ref: v(),
+                e: v(),
+                s: v(),
+                u: v(),
+                k: v(),
+                lam: v(),
+                d_est: v(),
+            }
+        }
+
+        /// Appends one sample.
+        pub fn push(&mut self, s: &Sample) {
+            self.t.push(s.t);
+            self.q.push(s.state.q.into());
+            self.qd.push(s.state.qd.into());
+            self.q_ref.push(s.reference.q.into());
+            self.qd_ref.push(s.reference.qd.into());
+            self.e.push(s.e.into());
+            self.s.push(s.control.s.into());
+            self.u.push(s.control.u.into());
+            self.k.push(s.control.k.into());
+            self.lam.push(s.control.lam.into());
+            self.d_est.push(s.control.d_est.into());
+        }
+
+        /// Number of samples.
+        pub fn len(&self) -> usize {
+            self.t.len()
+        }
+
+        /// True when no sample was logged.
+        pub fn is_empty(&self) -> bool {
+            self.t.is_empty()
+        }
+    }
+
+    /// A finished run: its logged trajectory, indices and outcome.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct RunResult {
+        /// Logged samples.
+        pub trajectory: Trajectory,
+        /// Indices over the whole run.
+        pub metrics: Metrics,
+        /// Completed or diverged.
+        pub outcome: Outcome,
+    }
+
+    impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
+        /// Resets, runs to the end and returns the logged trajectory and the metrics.
+        pub fn run(&mut self) -> RunResult {
+            self.reset();
+            let n = self.n_steps / self.cfg.log_every as usize + 1;
+            let mut trajectory = Trajectory::with_capacity(n);
+            let outcome = self.run_observed(|s| trajectory.push(s));
+            RunResult {
+                trajectory,
+                metrics: self.metrics(),
+                outcome,
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+pub use recorded::{RunResult, Trajectory};

@@ -1,0 +1,128 @@
+//! The true plant (core `model::plant`): friction, disturbance, link-3 change and onset (SPEC A2).
+use nalgebra::Vector3;
+use rafsmc::core::model::plant::{FRAC_1_SQRT_2, SQRT_2};
+use rafsmc::core::{Arm, ArmParams, Dynamics, OnsetMode, Plant, State, UncertaintyConfig};
+
+fn paper_plant(mode: OnsetMode) -> Plant {
+    let mut u = UncertaintyConfig::paper(2.0);
+    u.onset.mode = mode;
+    Plant::new(ArmParams::paper(), u).unwrap()
+}
+
+#[test]
+fn disturbance_matches_spec_a2_after_onset() {
+    let p = paper_plant(OnsetMode::Event);
+    let t = 2.7;
+    let d = p.disturbance(t, true);
+    let common = (2.0 * t).sin() + (1.5 * t).sin();
+    let want = [
+        500.0 + 500.0 * (common + (SQRT_2 * t).cos() + (FRAC_1_SQRT_2 * t).sin()),
+        500.0 + 500.0 * (common + (SQRT_2 * t).cos() + (SQRT_2 * t).sin()),
+        500.0 + 500.0 * (common + (FRAC_1_SQRT_2 * t).cos() + (SQRT_2 * t).sin()),
+    ];
+    for i in 0..3 {
+        assert!(
+            (d[i] - want[i]).abs() < 1e-9,
+            "τd[{i}] = {} vs {}",
+            d[i],
+            want[i]
+        );
+    }
+    // Event mode: nothing before the onset.
+    assert_eq!(p.disturbance(1.0, false), Vector3::zeros());
+}
+
+#[test]
+fn step_mode_applies_the_sinusoids_from_zero() {
+    let p = paper_plant(OnsetMode::Step);
+    let before = p.disturbance(1.0, false);
+    let after = p.disturbance(1.0, true);
+    assert!(before.abs().max() > 1.0);
+    for i in 0..3 {
+        assert!((after[i] - before[i] - 500.0).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn onset_is_decided_at_half_a_period() {
+    let p = paper_plant(OnsetMode::Event);
+    let h = 2e-5;
+    assert!(!p.onset_active(2.0 - 0.51 * h, h));
+    assert!(p.onset_active(2.0 - 0.5 * h, h));
+    assert!(p.onset_active(2.0, h));
+}
+
+#[test]
+fn link3_changes_at_onset() {
+    let p = paper_plant(OnsetMode::Event);
+    assert_eq!(p.arm(false).params(), &ArmParams::paper());
+    let after = p.arm(true).params();
+    assert_eq!(
+        (
+            after.link_mass[2],
+            after.link_inertia[2],
+            after.com_distance[2]
+        ),
+        (30.0, 3.0, 0.75)
+    );
+    let mut u = UncertaintyConfig::paper(2.0);
+    u.link3_change.enabled = false;
+    let q = Plant::new(ArmParams::paper(), u).unwrap();
+    assert_eq!(q.arm(true).params(), &ArmParams::paper());
+}
+
+#[test]
+fn friction_is_viscous_plus_static_with_sign_zero() {
+    let p = paper_plant(OnsetMode::Event);
+    let f = p.friction(&Vector3::new(0.3, 0.0, -2.0));
+    assert_eq!(f, Vector3::new(5.0 * 0.3 + 5.0, 0.0, -10.0 - 5.0));
+    let none = Plant::new(ArmParams::paper(), UncertaintyConfig::none()).unwrap();
+    assert_eq!(
+        none.friction(&Vector3::new(1.0, 1.0, 1.0)),
+        Vector3::zeros()
+    );
+}
+
+#[test]
+fn acceleration_is_the_rigid_arm_minus_the_uncertainty() {
+    let p = paper_plant(OnsetMode::Event);
+    let x = State {
+        q: Vector3::new(0.3, -0.4, 1.1),
+        qd: Vector3::new(0.5, -1.0, 0.2),
+    };
+    let tau = Vector3::new(100.0, -50.0, 20.0);
+    let t = 3.0;
+    let arm = Arm::new(ArmParams::paper_link3_changed()).unwrap();
+    let want = arm
+        .forward_dynamics(
+            &x.q,
+            &x.qd,
+            &(tau - p.friction(&x.qd) - p.disturbance(t, true)),
+        )
+        .unwrap();
+    let got = p.acceleration(t, &x, &tau, true);
+    assert!((got - want).abs().max() < 1e-10);
+    let none = Plant::new(ArmParams::paper(), UncertaintyConfig::none()).unwrap();
+    let rigid = Arm::paper().forward_dynamics(&x.q, &x.qd, &tau).unwrap();
+    assert!((none.acceleration(t, &x, &tau, true) - rigid).abs().max() < 1e-12);
+}
+
+#[test]
+fn bad_uncertainty_names_the_field() {
+    let mut u = UncertaintyConfig::paper(2.0);
+    u.friction.viscous[1] = -5.0;
+    let e = Plant::new(ArmParams::paper(), u).unwrap_err();
+    assert_eq!(e.field(), Some("uncertainty.friction.viscous"));
+    let mut u = UncertaintyConfig::paper(2.0);
+    u.link3_change.to.mass = 0.0;
+    assert_eq!(
+        Plant::new(ArmParams::paper(), u).unwrap_err().field(),
+        Some("uncertainty.link3_change.to.mass")
+    );
+    let mut u = UncertaintyConfig::paper(2.0);
+    u.onset.time = f64::NAN;
+    assert_eq!(
+        Plant::new(ArmParams::paper(), u).unwrap_err().field(),
+        Some("uncertainty.onset.time")
+    );
+}
