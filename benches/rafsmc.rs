@@ -3,6 +3,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
+use rafsmc::core::fuzzy::PaperSystem;
 use rafsmc::core::{Arm, Dynamics, Scenario};
 
 fn model(c: &mut Criterion) {
@@ -21,6 +22,18 @@ fn model(c: &mut Criterion) {
     g.finish();
 }
 
+fn fuzzy(c: &mut Criterion) {
+    let f = PaperSystem::fsmc();
+    let mut g = c.benchmark_group("fuzzy");
+    g.bench_function("fsmc_7x7/fast", |b| {
+        b.iter(|| f.evaluate(black_box(0.137), black_box(-0.42)))
+    });
+    g.bench_function("fsmc_7x7/full", |b| {
+        b.iter(|| f.evaluate_full(black_box(0.137), black_box(-0.42)))
+    });
+    g.finish();
+}
+
 fn sim(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim");
     let mut sc = Scenario::paper("tracking", "ctc").expect("paper scenario");
@@ -32,5 +45,5 @@ fn sim(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, model, sim);
+criterion_group!(benches, model, fuzzy, sim);
 criterion_main!(benches);

@@ -27,6 +27,11 @@ pub(crate) fn sqrt(x: f64) -> f64 {
 }
 
 #[inline(always)]
+pub(crate) fn exp(x: f64) -> f64 {
+    Float::exp(x)
+}
+
+#[inline(always)]
 pub(crate) fn round(x: f64) -> f64 {
     Float::round(x)
 }

@@ -1,0 +1,114 @@
+//! The paper's three fuzzy systems (SPEC A4, A6): the FSMC of Table 1 and the two supervisors.
+use crate::fuzzy::engine::{Defuzzifier, FuzzySystem, TNorm};
+use crate::fuzzy::rules::{RuleBase, RuleTable};
+use crate::fuzzy::variable::Variable;
+use crate::Error;
+
+/// The paper's shape: 7 × 7 inputs, 7 output terms.
+pub type PaperSystem = FuzzySystem<7, 7, 7>;
+
+/// Half-width of the supervisors' input ranges, `e, ė ∈ [−0.05, 0.05]` `[rad]`, `[rad/s]`.
+pub const TUNER_INPUT_RANGE: f64 = 0.05;
+
+/// Table 1 (rows ṡ, columns s; 0 = NB … 6 = PB).
+pub const FSMC_TABLE: [[u8; 7]; 7] = [
+    [0, 0, 0, 0, 1, 2, 3], // ṡ NB
+    [0, 0, 0, 1, 2, 3, 4], // ṡ NM
+    [0, 0, 1, 2, 3, 4, 5], // ṡ NS
+    [0, 1, 2, 3, 4, 5, 6], // ṡ Z
+    [1, 2, 3, 4, 5, 6, 6], // ṡ PS
+    [2, 3, 4, 5, 6, 6, 6], // ṡ PM
+    [3, 4, 5, 6, 6, 6, 6], // ṡ PB
+];
+
+/// How the Λ supervisor moves the slope (SPEC A6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum SlopeRule {
+    /// `λmax` near zero error, smaller far away: index `6 − (|i_e − 3| + |i_ė − 3|)` (default).
+    #[default]
+    Shrink,
+    /// The K supervisor's table: `λmin` at zero error, `λmax` at the corners.
+    Grow,
+}
+
+impl SlopeRule {
+    /// Accepted names.
+    pub const NAMES: &'static str = "shrink|grow";
+
+    /// `"shrink"` or `"grow"`.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name {
+            "shrink" => Ok(SlopeRule::Shrink),
+            "grow" => Ok(SlopeRule::Grow),
+            other => Err(Error::unknown("slope_rule", other, Self::NAMES)),
+        }
+    }
+}
+
+/// `|i_e − 3| + |i_ė − 3|`: the distance of a cell from the table's centre.
+fn distance(i: usize, j: usize) -> u8 {
+    (i.abs_diff(3) + j.abs_diff(3)) as u8
+}
+
+impl PaperSystem {
+    /// The FSMC of Sec. 4 / Table 1 on normalised inputs `s/Ns`, `ṡ/Nṡ` ∈ [−1, 1], output `uf ∈ [−1, 1]`.
+    pub fn fsmc() -> Self {
+        let unit = Variable::uniform(-1.0, 1.0).expect("[-1, 1] is a valid range");
+        FuzzySystem::new(
+            unit,
+            unit,
+            unit,
+            RuleBase::Table(RuleTable { rows: FSMC_TABLE }),
+            TNorm::Min,
+            Defuzzifier::CenterAverage,
+            0.0,
+        )
+        .expect("Table 1 is a valid table")
+    }
+
+    /// The gain supervisor of Sec. 6: inputs `e`, `ė` on ±0.05, output `K ∈ [kmin, kmax]`
+    /// (`kmin` at zero error, `kmax` at the corners). Errors name `gain_range`.
+    pub fn gain_tuner(kmin: f64, kmax: f64) -> Result<Self, Error> {
+        Self::tuner(kmin, kmax, "gain_range", distance)
+    }
+
+    /// The slope supervisor of Sec. 7: inputs `e`, `ė` on ±0.05, output `Λ ∈ [lmin, lmax]`.
+    pub fn slope_tuner(lmin: f64, lmax: f64, rule: SlopeRule) -> Result<Self, Error> {
+        match rule {
+            SlopeRule::Shrink => Self::tuner(lmin, lmax, "slope_range", |i, j| 6 - distance(i, j)),
+            SlopeRule::Grow => Self::tuner(lmin, lmax, "slope_range", distance),
+        }
+    }
+
+    fn tuner(
+        lo: f64,
+        hi: f64,
+        field: &'static str,
+        f: impl FnMut(usize, usize) -> u8,
+    ) -> Result<Self, Error> {
+        if !(lo.is_finite() && lo > 0.0) {
+            return Err(Error::invalid_at(field, 0, lo, "must be finite and > 0"));
+        }
+        if !(hi.is_finite() && hi > lo) {
+            return Err(Error::invalid_at(
+                field,
+                1,
+                hi,
+                "must be finite and > the lower bound",
+            ));
+        }
+        let input = Variable::uniform(-TUNER_INPUT_RANGE, TUNER_INPUT_RANGE)?;
+        let output = Variable::uniform(lo, hi)?;
+        FuzzySystem::new(
+            input,
+            input,
+            output,
+            RuleBase::Table(RuleTable::from_fn(f)),
+            TNorm::Min,
+            Defuzzifier::CenterAverage,
+            lo,
+        )
+    }
+}

@@ -1,0 +1,158 @@
+//! Linguistic variables: a range and `N` terms.
+use crate::error::check;
+use crate::fuzzy::membership::Membership;
+use crate::Error;
+
+/// A linguistic variable over `[min, max]` with `N` terms.
+///
+/// A *uniform* variable ([`Variable::uniform`]) has `N` evenly spaced centres, triangles with 50 %
+/// overlap and saturating shoulders at both ends: an input beyond the range takes the outer term with
+/// degree 1. The engine evaluates such variables on a fast path that touches only the two active terms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Variable<const N: usize> {
+    min: f64,
+    max: f64,
+    terms: [Membership; N],
+    centres: [f64; N],
+    uniform: bool,
+}
+
+impl<const N: usize> Variable<N> {
+    /// The uniform 50 %-overlap partition of `[min, max]` into `N ≥ 2` terms (SPEC A4).
+    pub fn uniform(min: f64, max: f64) -> Result<Self, Error> {
+        Self::check_range(min, max)?;
+        if N < 2 {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.variable.terms",
+                expected: 2,
+                found: N,
+            });
+        }
+        // Interpolated from both ends, so a symmetric range gives exactly mirrored centres.
+        let n = (N - 1) as f64;
+        let centres: [f64; N] =
+            core::array::from_fn(|i| (min * (n - i as f64) + max * i as f64) / n);
+        let terms = core::array::from_fn(|i| {
+            if i == 0 {
+                Membership::LeftShoulder {
+                    c: centres[0],
+                    d: centres[1],
+                }
+            } else if i == N - 1 {
+                Membership::RightShoulder {
+                    a: centres[N - 2],
+                    b: centres[N - 1],
+                }
+            } else {
+                Membership::Triangle {
+                    a: centres[i - 1],
+                    b: centres[i],
+                    c: centres[i + 1],
+                }
+            }
+        });
+        Ok(Variable {
+            min,
+            max,
+            terms,
+            centres,
+            uniform: true,
+        })
+    }
+
+    /// A variable with the given terms (validated). Evaluated by the full engine.
+    pub fn new(min: f64, max: f64, terms: [Membership; N]) -> Result<Self, Error> {
+        Self::check_range(min, max)?;
+        if N == 0 {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.variable.terms",
+                expected: 1,
+                found: 0,
+            });
+        }
+        for t in &terms {
+            t.validate("fuzzy.variable.terms")?;
+        }
+        let centres = core::array::from_fn(|i| terms[i].centre());
+        Ok(Variable {
+            min,
+            max,
+            terms,
+            centres,
+            uniform: false,
+        })
+    }
+
+    fn check_range(min: f64, max: f64) -> Result<(), Error> {
+        check::finite("fuzzy.variable.min", min)?;
+        check::finite("fuzzy.variable.max", max)?;
+        if max <= min {
+            return Err(Error::invalid(
+                "fuzzy.variable.max",
+                max,
+                "range is empty or inverted: must be > min",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Lower end of the range.
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+
+    /// Upper end of the range.
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+
+    /// The terms.
+    pub fn terms(&self) -> &[Membership; N] {
+        &self.terms
+    }
+
+    /// The terms' centres (singleton positions).
+    pub fn centres(&self) -> &[f64; N] {
+        &self.centres
+    }
+
+    /// True for a [`Variable::uniform`] partition.
+    pub fn is_uniform(&self) -> bool {
+        self.uniform
+    }
+
+    /// Degrees of every term at `x`.
+    #[inline]
+    pub fn fuzzify(&self, x: f64) -> [f64; N] {
+        core::array::from_fn(|i| self.terms[i].degree(x))
+    }
+
+    /// Uniform partitions only: the index `i` and degrees `(μ_i, μ_{i+1})` of the two terms that can
+    /// be non-zero at `x`, computed with the very formulas of [`Membership::degree`] so the fast path
+    /// reproduces the full evaluation bit for bit.
+    #[inline]
+    pub(crate) fn active_pair(&self, x: f64) -> (usize, f64, f64) {
+        let c = &self.centres;
+        if x <= c[0] {
+            return (0, 1.0, 0.0);
+        }
+        if x >= c[N - 1] {
+            return (N - 2, 0.0, 1.0);
+        }
+        let step = (self.max - self.min) / (N - 1) as f64;
+        let mut i = (((x - self.min) / step) as usize).min(N - 2);
+        // Rounding can put the guess one cell off the stored centres.
+        while i > 0 && x < c[i] {
+            i -= 1;
+        }
+        while i < N - 2 && x >= c[i + 1] {
+            i += 1;
+        }
+        let (lo, hi) = (c[i], c[i + 1]);
+        // x == lo: term i is at its peak (degree 1 exactly), term i+1 at its foot.
+        if x == lo {
+            return (i, 1.0, 0.0);
+        }
+        (i, (hi - x) / (hi - lo), (x - lo) / (hi - lo))
+    }
+}
