@@ -5,6 +5,9 @@
 pub use rafsmc_core as core;
 
 pub mod error;
+pub mod paper;
+pub mod readings;
+pub mod reproduce;
 pub mod scenario_io;
 
 pub use error::Error;

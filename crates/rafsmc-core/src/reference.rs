@@ -135,7 +135,6 @@ impl Reference<3> for Sinusoids {
 
 /// The serde description of a reference; itself a [`Reference`].
 // The sinusoid table is stored inline (no allocator in the core); a scenario is built once per run.
-#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(

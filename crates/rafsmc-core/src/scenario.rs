@@ -229,6 +229,16 @@ impl Scenario {
         }
     }
 
+    /// A short name of the reference: `tracking`, `pick-and-place`, `constant`, `sinusoids`.
+    pub fn reference_name(&self) -> &'static str {
+        match self.reference {
+            ReferenceConfig::Tracking => "tracking",
+            ReferenceConfig::PickAndPlace { .. } => "pick-and-place",
+            ReferenceConfig::Constant { .. } => "constant",
+            ReferenceConfig::Sinusoids(_) => "sinusoids",
+        }
+    }
+
     /// Checks every field; errors name the field path and the value.
     pub fn validate(&self) -> Result<(), Error> {
         self.arm.validate()?;

@@ -7,9 +7,19 @@ use crate::reference::RefSample;
 use crate::Error;
 
 pub mod ctc;
+pub mod fsmc;
+pub mod rasmc;
+pub mod smc;
 pub mod surface;
 
 pub use ctc::Ctc;
+pub use fsmc::Fsmc;
+pub use rasmc::{EstimatorRate, Rasmc, Tuned};
+pub use smc::Smc;
+
+use crate::error::check;
+use crate::fuzzy::{PaperSystem, SlopeRule};
+use crate::scenario::Experiment;
 
 /// Everything a control law computed at one sample, so logging and plotting need no extra hooks.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,7 +66,8 @@ pub trait Controller<const N: usize> {
     fn reset(&mut self);
 }
 
-/// The serde description of a controller: `kind` plus its gains (SPEC A3, A5).
+/// The serde description of a controller: `kind` (one of [`ControllerConfig::IDS`]) plus its gains
+/// (SPEC A3, A5). Omitted fields take the tracking experiment's values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -64,62 +75,395 @@ pub trait Controller<const N: usize> {
     serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
 )]
 pub enum ControllerConfig {
+    /// Conventional SMC (eq. 11): `u = ueq − Kr sign(s)`.
+    Smc {
+        /// Λ `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::slope"))]
+        slope: [f64; 3],
+        /// Kr `[N·m]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::smc_gain"))]
+        gain: [f64; 3],
+    },
+    /// Fuzzy SMC (eq. 14): `u = ueq − Kf ⊙ FSMC(s/Ns, ṡ/Nṡ)`.
+    Fsmc {
+        /// Λ `[1/s]` (not printed; SPEC A6: the SMC value).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::slope"))]
+        slope: [f64; 3],
+        /// Kf `[N·m]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::fsmc_gain"))]
+        gain: [f64; 3],
+        /// `[Ns [rad/s], Nṡ [rad/s²]]` (SPEC A6: `[0.2, 5e4]`).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::input_scale"))]
+        input_scale: [f64; 2],
+    },
+    /// Robust adaptive SMC (eq. 37): `u = ueq − Bo (K s + Dest)`, `Ḋest = Γ s`.
+    Rasmc {
+        /// Λ `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::slope"))]
+        slope: [f64; 3],
+        /// K `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::rasmc_gain"))]
+        gain: [f64; 3],
+        /// G per joint.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::g"))]
+        g: [f64; 3],
+        /// Γ = 1/G or G.
+        #[cfg_attr(feature = "serde", serde(default))]
+        estimator_rate: EstimatorRate,
+    },
+    /// RAFSMC with the fuzzy gain supervisor (Sec. 6).
+    RafsmcK {
+        /// Λ `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::slope"))]
+        slope: [f64; 3],
+        /// `[kmin, kmax]` `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::gain_range"))]
+        gain_range: [f64; 2],
+        /// G per joint.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::g"))]
+        g: [f64; 3],
+        /// Γ = 1/G or G.
+        #[cfg_attr(feature = "serde", serde(default))]
+        estimator_rate: EstimatorRate,
+    },
+    /// RAFSMC with the fuzzy slope supervisor (Sec. 7).
+    RafsmcLambda {
+        /// `[λmin, λmax]` `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::slope_range"))]
+        slope_range: [f64; 2],
+        /// K `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::rasmc_gain"))]
+        gain: [f64; 3],
+        /// G per joint.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::g"))]
+        g: [f64; 3],
+        /// Γ = 1/G or G.
+        #[cfg_attr(feature = "serde", serde(default))]
+        estimator_rate: EstimatorRate,
+        /// Λ supervisor table.
+        #[cfg_attr(feature = "serde", serde(default))]
+        slope_rule: SlopeRule,
+    },
+    /// RAFSMC with both supervisors (Sec. 8).
+    RafsmcKLambda {
+        /// `[kmin, kmax]` `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::gain_range"))]
+        gain_range: [f64; 2],
+        /// `[λmin, λmax]` `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::slope_range"))]
+        slope_range: [f64; 2],
+        /// G per joint.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::g"))]
+        g: [f64; 3],
+        /// Γ = 1/G or G.
+        #[cfg_attr(feature = "serde", serde(default))]
+        estimator_rate: EstimatorRate,
+        /// Λ supervisor table.
+        #[cfg_attr(feature = "serde", serde(default))]
+        slope_rule: SlopeRule,
+    },
     /// Computed-torque baseline (not in the paper): `u = ueq − Bo K s`, i.e. PD computed torque with
     /// error poles at `−λ` and `−k`.
     Ctc {
         /// Λ `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::ctc"))]
         slope: [f64; 3],
         /// K `[1/s]`.
+        #[cfg_attr(feature = "serde", serde(default = "defaults::ctc"))]
         gain: [f64; 3],
     },
+}
+
+/// Default gains: the tracking experiment's (SPEC A5, A6).
+mod defaults {
+    pub(super) fn slope() -> [f64; 3] {
+        [2.5; 3]
+    }
+    pub(super) fn smc_gain() -> [f64; 3] {
+        [15000.0; 3]
+    }
+    pub(super) fn fsmc_gain() -> [f64; 3] {
+        [3500.0; 3]
+    }
+    pub(super) fn input_scale() -> [f64; 2] {
+        [0.2, 5e4]
+    }
+    pub(super) fn rasmc_gain() -> [f64; 3] {
+        [5000.0; 3]
+    }
+    pub(super) fn g() -> [f64; 3] {
+        [25000.0; 3]
+    }
+    pub(super) fn gain_range() -> [f64; 2] {
+        [5000.0, 15000.0]
+    }
+    pub(super) fn slope_range() -> [f64; 2] {
+        [0.5, 5.0]
+    }
+    pub(super) fn ctc() -> [f64; 3] {
+        [100.0; 3]
+    }
 }
 
 impl Default for ControllerConfig {
     fn default() -> Self {
         ControllerConfig::Ctc {
-            slope: [100.0; 3],
-            gain: [100.0; 3],
+            slope: defaults::ctc(),
+            gain: defaults::ctc(),
         }
     }
 }
 
 impl ControllerConfig {
-    /// The controller ids accepted in `kind`.
-    pub const IDS: &'static str = "ctc";
+    /// The controller ids accepted in `kind`, `|`-separated: the paper's six, then the baseline.
+    pub const IDS: &'static str = "smc|fsmc|rasmc|rafsmc-k|rafsmc-lambda|rafsmc-k-lambda|ctc";
 
-    /// The id of this configuration (`"ctc"`, `"smc"`, …).
+    /// The paper's six controller ids, in the paper's order.
+    pub const PAPER_IDS: [&'static str; 6] = [
+        "smc",
+        "fsmc",
+        "rasmc",
+        "rafsmc-k",
+        "rafsmc-lambda",
+        "rafsmc-k-lambda",
+    ];
+
+    /// The id of this configuration (`"smc"`, …, `"ctc"`).
     pub fn id(&self) -> &'static str {
         match self {
+            ControllerConfig::Smc { .. } => "smc",
+            ControllerConfig::Fsmc { .. } => "fsmc",
+            ControllerConfig::Rasmc { .. } => "rasmc",
+            ControllerConfig::RafsmcK { .. } => "rafsmc-k",
+            ControllerConfig::RafsmcLambda { .. } => "rafsmc-lambda",
+            ControllerConfig::RafsmcKLambda { .. } => "rafsmc-k-lambda",
             ControllerConfig::Ctc { .. } => "ctc",
         }
     }
 
-    /// The paper's gains for `exp` and controller `id` (SPEC A5, A6).
-    pub fn paper(exp: crate::scenario::Experiment, id: &str) -> Result<Self, Error> {
-        let _ = exp;
-        match id {
-            "ctc" => Ok(ControllerConfig::default()),
-            other => Err(Error::unknown("controller.kind", other, Self::IDS)),
+    /// The paper's gains for experiment `exp` and controller `id` (SPEC A5; unprinted values per A6),
+    /// with the default readings (Γ = 1/G, Λ rule `shrink`).
+    pub fn paper(exp: Experiment, id: &str) -> Result<Self, Error> {
+        let tracking = exp == Experiment::Tracking;
+        let lam = [exp.slope(); 3];
+        let g = defaults::g();
+        let estimator_rate = EstimatorRate::InverseG;
+        let slope_rule = SlopeRule::Shrink;
+        let k = if tracking { [5000.0; 3] } else { [25000.0; 3] };
+        let gain_range = if tracking {
+            [5000.0, 15000.0]
+        } else {
+            [25000.0, 50000.0]
+        };
+        let slope_range = if tracking { [0.5, 5.0] } else { [2.5, 7.5] };
+        Ok(match id {
+            "smc" => ControllerConfig::Smc {
+                slope: lam,
+                gain: [15000.0; 3],
+            },
+            "fsmc" => ControllerConfig::Fsmc {
+                slope: lam,
+                gain: if tracking { [3500.0; 3] } else { [5000.0; 3] },
+                input_scale: defaults::input_scale(),
+            },
+            "rasmc" => ControllerConfig::Rasmc {
+                slope: lam,
+                gain: k,
+                g,
+                estimator_rate,
+            },
+            "rafsmc-k" => ControllerConfig::RafsmcK {
+                slope: lam,
+                gain_range,
+                g,
+                estimator_rate,
+            },
+            "rafsmc-lambda" => ControllerConfig::RafsmcLambda {
+                slope_range,
+                gain: k,
+                g,
+                estimator_rate,
+                slope_rule,
+            },
+            "rafsmc-k-lambda" => ControllerConfig::RafsmcKLambda {
+                gain_range,
+                slope_range,
+                g,
+                estimator_rate,
+                slope_rule,
+            },
+            "ctc" => ControllerConfig::default(),
+            other => return Err(Error::unknown("controller.kind", other, Self::IDS)),
+        })
+    }
+
+    /// The estimator rate, for the laws that have one.
+    pub fn estimator_rate(&self) -> Option<EstimatorRate> {
+        match self {
+            ControllerConfig::Rasmc { estimator_rate, .. }
+            | ControllerConfig::RafsmcK { estimator_rate, .. }
+            | ControllerConfig::RafsmcLambda { estimator_rate, .. }
+            | ControllerConfig::RafsmcKLambda { estimator_rate, .. } => Some(*estimator_rate),
+            _ => None,
         }
     }
 
-    /// Checks every gain.
-    pub fn validate(&self) -> Result<(), Error> {
-        use crate::error::check;
+    /// Sets the estimator rate where the law has one (a no-op otherwise).
+    pub fn set_estimator_rate(&mut self, rate: EstimatorRate) {
         match self {
-            ControllerConfig::Ctc { slope, gain } => {
+            ControllerConfig::Rasmc { estimator_rate, .. }
+            | ControllerConfig::RafsmcK { estimator_rate, .. }
+            | ControllerConfig::RafsmcLambda { estimator_rate, .. }
+            | ControllerConfig::RafsmcKLambda { estimator_rate, .. } => *estimator_rate = rate,
+            _ => {}
+        }
+    }
+
+    /// Sets the Λ supervisor's rule where the law has one (a no-op otherwise).
+    pub fn set_slope_rule(&mut self, rule: SlopeRule) {
+        match self {
+            ControllerConfig::RafsmcLambda { slope_rule, .. }
+            | ControllerConfig::RafsmcKLambda { slope_rule, .. } => *slope_rule = rule,
+            _ => {}
+        }
+    }
+
+    /// Checks every gain; errors name `controller.<field>`.
+    pub fn validate(&self) -> Result<(), Error> {
+        let range = |field: &'static str, r: &[f64; 2]| -> Result<(), Error> {
+            check::all_positive(field, r)?;
+            if r[1] <= r[0] {
+                return Err(Error::invalid_at(
+                    field,
+                    1,
+                    r[1],
+                    "must be > the lower bound",
+                ));
+            }
+            Ok(())
+        };
+        match self {
+            ControllerConfig::Smc { slope, gain } | ControllerConfig::Ctc { slope, gain } => {
                 check::all_positive("controller.slope", slope)?;
                 check::all_positive("controller.gain", gain)
+            }
+            ControllerConfig::Fsmc {
+                slope,
+                gain,
+                input_scale,
+            } => {
+                check::all_positive("controller.slope", slope)?;
+                check::all_positive("controller.gain", gain)?;
+                check::all_positive("controller.input_scale", input_scale)
+            }
+            ControllerConfig::Rasmc { slope, gain, g, .. } => {
+                check::all_positive("controller.slope", slope)?;
+                check::all_positive("controller.gain", gain)?;
+                check::all_positive("controller.g", g)
+            }
+            ControllerConfig::RafsmcK {
+                slope,
+                gain_range,
+                g,
+                ..
+            } => {
+                check::all_positive("controller.slope", slope)?;
+                range("controller.gain_range", gain_range)?;
+                check::all_positive("controller.g", g)
+            }
+            ControllerConfig::RafsmcLambda {
+                slope_range,
+                gain,
+                g,
+                ..
+            } => {
+                range("controller.slope_range", slope_range)?;
+                check::all_positive("controller.gain", gain)?;
+                check::all_positive("controller.g", g)
+            }
+            ControllerConfig::RafsmcKLambda {
+                gain_range,
+                slope_range,
+                g,
+                ..
+            } => {
+                range("controller.gain_range", gain_range)?;
+                range("controller.slope_range", slope_range)?;
+                check::all_positive("controller.g", g)
             }
         }
     }
 
     /// Builds the law on the `nominal` model for control period `dt` `[s]`.
-    pub fn build(&self, nominal: Arm, _dt: f64) -> Result<AnyController, Error> {
+    pub fn build(&self, nominal: Arm, dt: f64) -> Result<AnyController, Error> {
         self.validate()?;
-        Ok(match *self {
+        check::positive("sim.dt", dt)?;
+        let gamma = |g: &[f64; 3], rate: EstimatorRate| g.map(|gi| rate.gamma(gi));
+        let fixed = |v: &[f64; 3]| Tuned::Fixed((*v).into());
+        let gain_tuner = |r: &[f64; 2]| PaperSystem::gain_tuner(r[0], r[1]).map(Tuned::Fuzzy);
+        let slope_tuner =
+            |r: &[f64; 2], rule| PaperSystem::slope_tuner(r[0], r[1], rule).map(Tuned::Fuzzy);
+        Ok(match self {
+            ControllerConfig::Smc { slope, gain } => {
+                AnyController::Smc(Smc::new(nominal, *slope, *gain))
+            }
+            ControllerConfig::Fsmc {
+                slope,
+                gain,
+                input_scale,
+            } => AnyController::Fsmc(Fsmc::new(nominal, *slope, *gain, *input_scale, dt)),
+            ControllerConfig::Rasmc {
+                slope,
+                gain,
+                g,
+                estimator_rate,
+            } => AnyController::Rasmc(Rasmc::new(
+                nominal,
+                fixed(gain),
+                fixed(slope),
+                gamma(g, *estimator_rate),
+                dt,
+            )),
+            ControllerConfig::RafsmcK {
+                slope,
+                gain_range,
+                g,
+                estimator_rate,
+            } => AnyController::Rasmc(Rasmc::new(
+                nominal,
+                gain_tuner(gain_range)?,
+                fixed(slope),
+                gamma(g, *estimator_rate),
+                dt,
+            )),
+            ControllerConfig::RafsmcLambda {
+                slope_range,
+                gain,
+                g,
+                estimator_rate,
+                slope_rule,
+            } => AnyController::Rasmc(Rasmc::new(
+                nominal,
+                fixed(gain),
+                slope_tuner(slope_range, *slope_rule)?,
+                gamma(g, *estimator_rate),
+                dt,
+            )),
+            ControllerConfig::RafsmcKLambda {
+                gain_range,
+                slope_range,
+                g,
+                estimator_rate,
+                slope_rule,
+            } => AnyController::Rasmc(Rasmc::new(
+                nominal,
+                gain_tuner(gain_range)?,
+                slope_tuner(slope_range, *slope_rule)?,
+                gamma(g, *estimator_rate),
+                dt,
+            )),
             ControllerConfig::Ctc { slope, gain } => {
-                AnyController::Ctc(Ctc::new(nominal, slope, gain))
+                AnyController::Ctc(Ctc::new(nominal, *slope, *gain))
             }
         })
     }
@@ -129,6 +473,12 @@ impl ControllerConfig {
 #[derive(Debug, Clone)]
 #[non_exhaustive]
 pub enum AnyController {
+    /// [`Smc`].
+    Smc(Smc),
+    /// [`Fsmc`].
+    Fsmc(Fsmc),
+    /// [`Rasmc`] (also the RAFSMC variants).
+    Rasmc(Rasmc),
     /// [`Ctc`].
     Ctc(Ctc),
 }
@@ -137,12 +487,18 @@ impl Controller<3> for AnyController {
     #[inline]
     fn control(&mut self, t: f64, state: &State<3>, reference: &RefSample<3>) -> ControlOutput<3> {
         match self {
+            AnyController::Smc(c) => c.control(t, state, reference),
+            AnyController::Fsmc(c) => c.control(t, state, reference),
+            AnyController::Rasmc(c) => c.control(t, state, reference),
             AnyController::Ctc(c) => c.control(t, state, reference),
         }
     }
 
     fn reset(&mut self) {
         match self {
+            AnyController::Smc(c) => c.reset(),
+            AnyController::Fsmc(c) => c.reset(),
+            AnyController::Rasmc(c) => c.reset(),
             AnyController::Ctc(c) => c.reset(),
         }
     }

@@ -61,7 +61,6 @@ fn one() -> f64 {
 
 /// The rules of a two-input system.
 // Stored inline (no allocator): a list is 2 KiB, a 7×7 table 49 bytes.
-#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum RuleBase<const N1: usize, const N2: usize> {
     /// All `N1 × N2` combinations, weight 1 (eligible for the fast path).

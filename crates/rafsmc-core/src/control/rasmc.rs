@@ -1,0 +1,128 @@
+//! Robust adaptive SMC with perturbation estimation (paper eq. 35–37) and its fuzzy self-tuned
+//! variants (Sec. 6–8):
+//!
+//! `u = ueq − Bo (K s + Dest)`, `Dest_{k+1} = Dest_k + h Γ s_k` (`Dest_0 = 0`, `u_k` uses `Dest_k`).
+//!
+//! `K` and `Λ` are either fixed or given per joint by a supervisor `F(e_i, ė_i)`; when `Λ` is tuned,
+//! `s` and `ueq` use the current `Λ(t)`. `Γ = 1/G` as printed (default) or `G` ([`EstimatorRate`]).
+use nalgebra::Vector3;
+
+use crate::control::surface::SurfaceTerms;
+use crate::control::{ControlOutput, Controller};
+use crate::fuzzy::PaperSystem;
+use crate::model::arm::Arm;
+use crate::model::State;
+use crate::reference::RefSample;
+
+/// The estimator rate `Γ` in `Ḋest = Γ s` (SPEC A3, A6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum EstimatorRate {
+    /// `Γ = 1/G`, eq. 35 as printed (`Dest = G⁻¹ ∫ s dt`). The default.
+    #[default]
+    InverseG,
+    /// `Γ = G`.
+    G,
+}
+
+impl EstimatorRate {
+    /// Accepted names.
+    pub const NAMES: &'static str = "inverse-g|g";
+
+    /// `"inverse-g"` or `"g"`.
+    pub fn from_name(name: &str) -> Result<Self, crate::Error> {
+        match name {
+            "inverse-g" => Ok(EstimatorRate::InverseG),
+            "g" => Ok(EstimatorRate::G),
+            other => Err(crate::Error::unknown("estimator_rate", other, Self::NAMES)),
+        }
+    }
+
+    /// `Γ` for the parameter `G`.
+    pub fn gamma(self, g: f64) -> f64 {
+        match self {
+            EstimatorRate::InverseG => 1.0 / g,
+            EstimatorRate::G => g,
+        }
+    }
+}
+
+/// A gain or slope: fixed per joint, or tuned per joint by a fuzzy supervisor of `(e_i, ė_i)`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Tuned {
+    /// Constant values.
+    Fixed(Vector3<f64>),
+    /// `value_i = F(e_i, ė_i)`.
+    Fuzzy(PaperSystem),
+}
+
+impl Tuned {
+    #[inline]
+    fn at(&self, e: &Vector3<f64>, ed: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Tuned::Fixed(v) => *v,
+            Tuned::Fuzzy(f) => Vector3::new(
+                f.evaluate(e[0], ed[0]),
+                f.evaluate(e[1], ed[1]),
+                f.evaluate(e[2], ed[2]),
+            ),
+        }
+    }
+}
+
+/// RASMC and the RAFSMC family.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rasmc {
+    nominal: Arm,
+    gain: Tuned,
+    slope: Tuned,
+    /// `h Γ` per joint.
+    h_gamma: Vector3<f64>,
+    d_est: Vector3<f64>,
+}
+
+impl Rasmc {
+    /// `gain` = K `[1/s]`, `slope` = Λ `[1/s]`, `gamma` = Γ per joint, control period `dt` `[s]`.
+    pub fn new(nominal: Arm, gain: Tuned, slope: Tuned, gamma: [f64; 3], dt: f64) -> Self {
+        Rasmc {
+            nominal,
+            gain,
+            slope,
+            h_gamma: Vector3::from(gamma) * dt,
+            d_est: Vector3::zeros(),
+        }
+    }
+
+    /// The current estimate `Dest` `[rad/s²]`.
+    pub fn d_est(&self) -> &Vector3<f64> {
+        &self.d_est
+    }
+}
+
+impl Controller<3> for Rasmc {
+    #[inline]
+    fn control(&mut self, _t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
+        let e = x.q - r.q;
+        let ed = x.qd - r.qd;
+        let lam = self.slope.at(&e, &ed);
+        let k = self.gain.at(&e, &ed);
+        let st = SurfaceTerms::new(&self.nominal, x, r, &lam);
+        let d_est = self.d_est;
+        let reach = -(st.b * (k.component_mul(&st.s) + d_est));
+        self.d_est += self.h_gamma.component_mul(&st.s);
+        ControlOutput {
+            u: st.ueq + reach,
+            s: st.s,
+            ueq: st.ueq,
+            reach,
+            k,
+            lam,
+            d_est,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.d_est = Vector3::zeros();
+    }
+}
