@@ -1,0 +1,107 @@
+//! The Python module `rafsmc_rs._rafsmc_rs`: the whole core behind numpy, the GIL released for
+//! simulation and batches. Errors cross the boundary only through [`error::BindingError`].
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+use rafsmc_core::model::arm::ArmParams;
+use rafsmc_core::{ControllerConfig, Scenario};
+
+mod arm;
+mod convert;
+mod error;
+mod fuzzy;
+mod simulation;
+
+use error::BindingError;
+
+/// The paper's scenario `experiment` × `controller` as a plain dict (SPEC B2).
+#[pyfunction]
+fn paper_scenario<'py>(
+    py: Python<'py>,
+    experiment: &str,
+    controller: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s = Scenario::paper(experiment, controller).map_err(BindingError::from)?;
+    convert::to_py(py, &s)
+}
+
+/// The paper's arm parameters as a dict; `link3_changed=True` gives link 3 after the onset.
+#[pyfunction]
+#[pyo3(signature = (link3_changed = false))]
+fn paper_arm(py: Python<'_>, link3_changed: bool) -> PyResult<Bound<'_, PyAny>> {
+    let p = if link3_changed {
+        ArmParams::paper_link3_changed()
+    } else {
+        ArmParams::paper()
+    };
+    convert::to_py(py, &p)
+}
+
+/// Runs every scenario in parallel in Rust with the GIL released. Returns a dict of stacked numpy
+/// arrays: `t` (B, T), `q, qd, q_ref, qd_ref, e, s, u, k, lam, d_est` (B, T, 3), `n_samples` (B,),
+/// `diverged` (B,), `metrics` (dict of (B, 3)). Runs shorter than T (diverged) are NaN-padded.
+/// Results are bit-identical whatever `threads` is.
+#[pyfunction]
+#[pyo3(signature = (scenarios, threads = None))]
+fn rollouts<'py>(
+    py: Python<'py>,
+    scenarios: &Bound<'py, PyAny>,
+    threads: Option<i64>,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let list = scenarios
+        .cast::<PyList>()
+        .map_err(|_| pyo3::exceptions::PyTypeError::new_err("scenarios must be a list of dicts"))?;
+    let mut parsed = Vec::with_capacity(list.len());
+    for (i, item) in list.iter().enumerate() {
+        parsed.push(
+            convert::scenario(&item)
+                .map_err(|e| PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(py))))?,
+        );
+    }
+    let n_threads = match threads {
+        None => 0,
+        Some(t) if t >= 1 => t as usize,
+        Some(t) => {
+            return Err(PyValueError::new_err(format!(
+                "threads = {t}: must be >= 1 or None"
+            )))
+        }
+    };
+    let runs = py
+        .detach(|| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n_threads)
+                .build()
+                .map_err(|e| e.to_string())?;
+            pool.install(|| {
+                use rayon::prelude::*;
+                parsed
+                    .par_iter()
+                    .map(|s| {
+                        s.build()
+                            .map(|mut sim| sim.run())
+                            .map_err(|e| e.to_string())
+                    })
+                    .collect::<Result<Vec<_>, String>>()
+            })
+        })
+        .map_err(PyValueError::new_err)?;
+    simulation::stack(py, &runs)
+}
+
+#[pymodule]
+fn _rafsmc_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add(
+        "CONTROLLERS",
+        pyo3::types::PyTuple::new(m.py(), ControllerConfig::PAPER_IDS)?,
+    )?;
+    m.add_function(wrap_pyfunction!(paper_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(paper_arm, m)?)?;
+    m.add_function(wrap_pyfunction!(rollouts, m)?)?;
+    m.add_class::<arm::PyArm>()?;
+    m.add_class::<fuzzy::PyFuzzySystem>()?;
+    m.add_class::<simulation::PySimulation>()?;
+    m.add_class::<simulation::PyRun>()?;
+    Ok(())
+}

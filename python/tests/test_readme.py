@@ -1,0 +1,16 @@
+"""The README's Python quickstart runs as written."""
+import pathlib
+import re
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def test_quickstart_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Python quickstart", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert 8 <= len(code.strip().splitlines()) <= 14
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "IAE per joint" in out
+    assert "(4, 4000, 3) 95.53" in out

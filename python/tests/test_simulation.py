@@ -1,0 +1,165 @@
+"""rafsmc_rs.Simulation, Run and rollouts: step/run agreement, shapes, determinism, errors."""
+import json
+
+import numpy as np
+import pytest
+
+import rafsmc_rs
+from conftest import short
+
+FIELDS_3 = ("q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est")
+
+
+def test_module_surface():
+    assert rafsmc_rs.CONTROLLERS == ("smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda")
+    assert isinstance(rafsmc_rs.__version__, str) and rafsmc_rs.__version__.count(".") == 2
+    s = rafsmc_rs.paper_scenario("pick-and-place", "rafsmc-k-lambda")
+    assert set(s) == {"arm", "uncertainty", "reference", "controller", "sim", "initial"}
+    assert s["controller"]["kind"] == "rafsmc-k-lambda"
+    assert list(s["controller"]["gain_range"]) == [25000.0, 50000.0]
+    assert s["sim"]["duration"] == 12.0 and s["uncertainty"]["onset"]["time"] == 4.0
+    json.dumps(s)  # a plain, JSON-able dict
+
+
+def ctc_torque(arm, obs, lam, k):
+    """The computed-torque law in Python: u = B (q̈d − (λ+k) ė − kλ e) + C q̇ + g."""
+    e = obs["q"] - obs["q_ref"]
+    ed = obs["qd"] - obs["qd_ref"]
+    v = obs["qdd_ref"] - (lam + k) * ed - k * lam * e
+    return arm.mass_matrix(obs["q"]) @ v + arm.bias(obs["q"], obs["qd"])
+
+
+def test_step_with_ctc_torque_reproduces_run():
+    scenario = short(rafsmc_rs.paper_scenario("tracking", "ctc"), 0.2)
+    scenario["controller"] = {"kind": "ctc", "slope": [20.0, 30.0, 40.0], "gain": [50.0, 60.0, 70.0]}
+    lam, k = np.array([20.0, 30.0, 40.0]), np.array([50.0, 60.0, 70.0])
+    reference = rafsmc_rs.Simulation(scenario).run()
+    sim = rafsmc_rs.Simulation(scenario)
+    arm = rafsmc_rs.Arm()
+    obs = sim.reset()
+    every = scenario["sim"]["log_every"]
+    q, u = [], []
+    step = 0
+    while not obs["done"]:
+        if step % every == 0:
+            q.append(obs["q"])
+        tau = ctc_torque(arm, obs, lam, k)
+        if step % every == 0:
+            u.append(tau)
+        obs = sim.step(tau)
+        step += 1
+    assert step == sim.n_steps == 10000
+    np.testing.assert_allclose(np.array(q), reference.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array(u), reference.u, rtol=1e-12, atol=1e-9)
+    # The scenario's own controller through step() gives the same bits as run().
+    scenario["sim"]["log_every"] = 1
+    every_step = rafsmc_rs.Simulation(scenario).run()
+    sim = rafsmc_rs.Simulation(scenario)
+    sim.reset()
+    own = np.array([sim.step()["u"] for _ in range(100)])
+    np.testing.assert_array_equal(own, every_step.u[:100])
+
+
+def test_run_shapes_dtypes_and_metrics():
+    run = rafsmc_rs.Simulation(short(rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda"), 0.5)).run()
+    assert len(run) == 500
+    assert run.t.shape == (500,) and run.t.dtype == np.float64
+    for f in FIELDS_3:
+        a = getattr(run, f)
+        assert a.shape == (500, 3) and a.dtype == np.float64, f
+    assert run.outcome == {"status": "completed"}
+    for key in ("iae", "itae", "iae_sum", "itae_sum", "ise", "max_abs_e", "rms_u", "chattering"):
+        assert len(run.metrics[key]) == 3
+    assert np.all((run.k >= 5000.0 - 1e-9) & (run.k <= 15000.0 + 1e-9))
+
+
+def test_step_dict_done_and_stepping_after_done():
+    sim = rafsmc_rs.Simulation(short(rafsmc_rs.paper_scenario("tracking", "smc"), 1e-3))
+    obs = sim.reset()
+    assert set(obs) == {"t", "q", "qd", "q_ref", "qd_ref", "qdd_ref", "e", "s", "u", "k", "lam", "d_est", "done", "diverged"}
+    assert obs["t"] == 0.0 and not obs["done"] and obs["q"].shape == (3,)
+    n = 0
+    while not obs["done"]:
+        obs = sim.step()
+        n += 1
+    assert n == 50 and sim.done and abs(obs["t"] - 1e-3) < 1e-15
+    assert np.all(obs["k"] == 15000.0)
+    with pytest.raises(RuntimeError, match="ended"):
+        sim.step()
+    assert not sim.reset()["done"]
+
+
+def eight_scenarios():
+    out = []
+    for i, c in enumerate(rafsmc_rs.CONTROLLERS + ("ctc", "rafsmc-k")):
+        s = short(rafsmc_rs.paper_scenario("tracking" if i % 2 == 0 else "pick-and-place", c), 0.3)
+        s["initial"] = {"kind": "given", "q": [0.01 * i, 0.0, -0.01 * i], "qd": [0.0, 0.0, 0.0]}
+        out.append(s)
+    return out
+
+
+def test_rollouts_equal_separate_runs_bit_for_bit():
+    scenarios = eight_scenarios()
+    singles = [rafsmc_rs.Simulation(s).run() for s in scenarios]
+    for threads in (1, 2):
+        batch = rafsmc_rs.rollouts(scenarios, threads=threads)
+        assert batch["q"].shape == (8, 300, 3) and batch["t"].shape == (8, 300)
+        assert list(batch["n_samples"]) == [300] * 8 and not batch["diverged"].any()
+        for i, run in enumerate(singles):
+            for f in FIELDS_3:
+                np.testing.assert_array_equal(batch[f][i], getattr(run, f))
+            np.testing.assert_array_equal(batch["metrics"]["iae"][i], run.metrics["iae"])
+    default = rafsmc_rs.rollouts(scenarios)
+    np.testing.assert_array_equal(default["u"], rafsmc_rs.rollouts(scenarios, threads=1)["u"])
+
+
+@pytest.mark.parametrize("mutate, exc, needle", [
+    (lambda s: s["sim"].update(dt=-1e-3), ValueError, "sim.dt"),
+    (lambda s: s["sim"].update(dt=float("nan")), ValueError, "sim.dt"),
+    (lambda s: s["sim"].update(substeps=0), ValueError, "sim.substeps"),
+    (lambda s: s.update(colour="red"), ValueError, "colour"),
+    (lambda s: s["sim"].update(step=1), ValueError, "step"),
+    (lambda s: s["controller"].update(kind="pid"), ValueError, "controller"),
+    (lambda s: s["arm"].update(link_mass=[10.0, 0.0, 10.0]), ValueError, "arm.link_mass[1]"),
+    (lambda s: s["arm"].update(link_mass=[10.0, 10.0]), ValueError, "link_mass"),
+    (lambda s: s["controller"].update(gain_range=[9.0, 1.0]), ValueError, "controller.gain_range[1]"),
+    (lambda s: s["sim"].update(duration="long"), ValueError, "duration"),
+])
+def test_bad_scenarios_name_the_field(mutate, exc, needle):
+    s = rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda")
+    mutate(s)
+    with pytest.raises(exc) as e:
+        rafsmc_rs.Simulation(s)
+    assert needle in str(e.value)
+    with pytest.raises(exc) as e:
+        rafsmc_rs.rollouts([rafsmc_rs.paper_scenario("tracking", "smc"), s])
+    assert "scenarios[1]" in str(e.value) and needle in str(e.value)
+
+
+def test_bad_step_inputs():
+    sim = rafsmc_rs.Simulation(short(rafsmc_rs.paper_scenario("tracking", "smc"), 0.01))
+    sim.reset()
+    for bad, needle in [(np.zeros(2), "shape (3,)"), (np.zeros((3, 1)), "shape (3,)"),
+                        (np.array([0.0, np.nan, 0.0]), "tau[1]")]:
+        with pytest.raises(ValueError) as e:
+            sim.step(bad)
+        assert needle in str(e.value) and "tau" in str(e.value)
+    with pytest.raises(TypeError):
+        rafsmc_rs.Simulation("tracking")
+    with pytest.raises(ValueError, match="threads"):
+        rafsmc_rs.rollouts([], threads=0)
+    with pytest.raises(ValueError, match="juggling"):
+        rafsmc_rs.paper_scenario("juggling", "smc")
+    with pytest.raises(ValueError, match="controller.kind"):
+        rafsmc_rs.paper_scenario("tracking", "pid")
+
+
+def test_divergence_is_flagged_and_padded():
+    good = short(rafsmc_rs.paper_scenario("tracking", "rasmc"), 0.5)
+    bad = json.loads(json.dumps(good))
+    bad["controller"]["gain"] = [50000.0] * 3
+    bad["controller"]["slope"] = [5.0] * 3
+    bad["sim"]["dt"] = 4.2e-5
+    run = rafsmc_rs.Simulation(bad).run()
+    assert run.outcome["status"] == "diverged" and 0.0 < run.outcome["t"] < 0.5
+    assert np.isfinite(run.q).all()
