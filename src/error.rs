@@ -14,6 +14,13 @@ pub enum Error {
         /// The parser's message (names the field and, for TOML, the line).
         message: String,
     },
+    /// An MCAP log could not be written or read.
+    Log {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// Reading or writing a file failed.
     Io {
         /// The path.
@@ -28,6 +35,7 @@ impl fmt::Display for Error {
         match self {
             Error::Core(e) => e.fmt(f),
             Error::Parse { format, message } => write!(f, "invalid {format} scenario: {message}"),
+            Error::Log { path, message } => write!(f, "{path}: MCAP log: {message}"),
             Error::Io { path, source } => write!(f, "{path}: {source}"),
         }
     }
@@ -38,7 +46,7 @@ impl std::error::Error for Error {
         match self {
             Error::Core(e) => Some(e),
             Error::Io { source, .. } => Some(source),
-            Error::Parse { .. } => None,
+            Error::Parse { .. } | Error::Log { .. } => None,
         }
     }
 }

@@ -10,11 +10,7 @@ use rafsmc::readings::Readings;
 use rafsmc::{reproduce, scenario_io, Error};
 
 #[derive(Parser)]
-#[command(
-    name = "rafsmc",
-    version,
-    about = "Robust adaptive fuzzy sliding-mode control of a 3-DOF arm"
-)]
+#[command(name = "rafsmc", version, about = "Robust adaptive fuzzy sliding-mode control of a 3-DOF arm")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -40,11 +36,19 @@ enum Command {
         /// Write the logged trajectory as CSV to this file.
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Log the run to this MCAP file (open it in Foxglove with foxglove/rafsmc.json).
+        #[arg(long)]
+        log: Option<PathBuf>,
+    },
+    /// Re-run the Scenario stored in an MCAP log and check every logged sample is reproduced bit for bit.
+    Replay {
+        /// The log.
+        file: PathBuf,
     },
     /// Run the paper's twelve runs, print Tables 2 and 3 beside the paper's, and rank the six laws
     /// under every combination of the readings that matter.
     Reproduce {
-        /// Directory for one trajectory file per run.
+        /// Directory for one MCAP log per run.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Write the whole report as JSON to this file.
@@ -88,16 +92,8 @@ struct Overrides {
 impl Overrides {
     fn apply(&self, s: &mut Scenario) -> Result<(), Error> {
         let readings = Readings {
-            estimator_rate: self
-                .estimator_rate
-                .as_deref()
-                .map(EstimatorRate::from_name)
-                .transpose()?,
-            slope_rule: self
-                .slope_rule
-                .as_deref()
-                .map(SlopeRule::from_name)
-                .transpose()?,
+            estimator_rate: self.estimator_rate.as_deref().map(EstimatorRate::from_name).transpose()?,
+            slope_rule: self.slope_rule.as_deref().map(SlopeRule::from_name).transpose()?,
             onset: match self.onset.as_deref() {
                 None => None,
                 Some("event") => Some(OnsetMode::Event),
@@ -138,22 +134,12 @@ fn main() -> ExitCode {
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), Error> {
-    std::fs::write(path, text).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    std::fs::write(path, text).map_err(|source| Error::Io { path: path.display().to_string(), source })
 }
 
 fn run(cli: Cli) -> Result<ExitCode, Error> {
     match cli.command {
-        Command::Run {
-            scenario,
-            experiment,
-            controller,
-            overrides,
-            json,
-            csv,
-        } => {
+        Command::Run { scenario, experiment, controller, overrides, json, csv, log } => {
             let mut sc = match scenario {
                 Some(path) => scenario_io::read(&path)?,
                 None => Scenario::paper(
@@ -162,8 +148,22 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 )?,
             };
             overrides.apply(&mut sc)?;
-            let runs = reproduce::run_all(std::slice::from_ref(&sc), csv.is_some(), &|_, _| ())?;
-            let run = &runs[0];
+            let run = match &log {
+                Some(path) => {
+                    let t0 = std::time::Instant::now();
+                    let r = rafsmc::log::run_logged(&sc, path)?;
+                    reproduce::RunReport {
+                        scenario: sc.clone(),
+                        metrics: r.metrics,
+                        outcome: r.outcome,
+                        wall_s: t0.elapsed().as_secs_f64(),
+                        trajectory: Some(r.trajectory),
+                    }
+                }
+                None => {
+                    reproduce::run_all(std::slice::from_ref(&sc), csv.is_some(), None, &|_, _| ())?.remove(0)
+                }
+            };
             let m = &run.metrics;
             println!(
                 "controller {}  steps {}  wall {:.3} s  outcome {:?}",
@@ -172,10 +172,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 run.wall_s,
                 run.outcome
             );
-            println!(
-                "{:<12} {:>14} {:>14} {:>14}",
-                "index", "joint 1", "joint 2", "joint 3"
-            );
+            println!("{:<12} {:>14} {:>14} {:>14}", "index", "joint 1", "joint 2", "joint 3");
             let rows: [(&str, [f64; 3]); 8] = [
                 ("IAE", m.iae),
                 ("ITAE", m.itae),
@@ -197,10 +194,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                     "metrics": m,
                     "wall_s": run.wall_s,
                 });
-                write_file(
-                    &path,
-                    &serde_json::to_string_pretty(&obj).expect("JSON value serialises"),
-                )?;
+                write_file(&path, &serde_json::to_string_pretty(&obj).expect("JSON value serialises"))?;
             }
             if let (Some(path), Some(tr)) = (csv, &run.trajectory) {
                 reproduce::write_csv(&path, tr)?;
@@ -211,45 +205,55 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 ExitCode::SUCCESS
             })
         }
-        Command::Reproduce {
-            out,
-            json,
-            no_study,
-        } => {
-            let opts = reproduce::Options {
-                study: !no_study,
-                record: out.is_some(),
-            };
+        Command::Reproduce { out, json, no_study } => {
+            if let Some(dir) = &out {
+                std::fs::create_dir_all(dir)
+                    .map_err(|source| Error::Io { path: dir.display().to_string(), source })?;
+            }
+            let opts = reproduce::Options { no_study, record: false, log_dir: out.clone() };
             let progress = |k: usize, n: usize| {
                 if k == n || k.is_multiple_of(4) {
                     eprint!("\rreproduce: {k}/{n} runs");
                 }
             };
-            let report = reproduce::reproduce(opts, &progress)?;
+            let report = reproduce::reproduce(&opts, &progress)?;
             eprintln!();
             print!("{}", reproduce::format_report(&report));
             if let Some(dir) = out {
-                std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
-                    path: dir.display().to_string(),
-                    source,
-                })?;
-                for run in &report.runs {
-                    let name = format!(
-                        "{}_{}.csv",
-                        run.scenario.reference_name(),
-                        run.scenario.controller.id()
-                    );
-                    if let Some(tr) = &run.trajectory {
-                        reproduce::write_csv(&dir.join(name), tr)?;
-                    }
-                }
+                eprintln!("wrote {} MCAP logs to {}", report.runs.len(), dir.display());
             }
             if let Some(path) = json {
-                let text = serde_json::to_string_pretty(&reproduce::report_json(&report))
-                    .expect("JSON serialises");
+                let text =
+                    serde_json::to_string_pretty(&reproduce::report_json(&report)).expect("JSON serialises");
                 write_file(&path, &text)?;
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay { file } => {
+            let r = rafsmc::log::replay(&file)?;
+            match r.mismatch {
+                None => {
+                    println!(
+                        "{}: {} samples and {} transforms reproduced bit for bit",
+                        file.display(),
+                        r.samples,
+                        r.transforms
+                    );
+                    Ok(ExitCode::SUCCESS)
+                }
+                Some(m) => {
+                    println!(
+                        "{}: MISMATCH on {} at t = {} s, field {}: logged {:e}, replayed {:e}",
+                        file.display(),
+                        m.topic,
+                        m.t,
+                        m.field,
+                        m.logged,
+                        m.replayed
+                    );
+                    Ok(ExitCode::from(1))
+                }
+            }
         }
     }
 }

@@ -86,7 +86,6 @@ pub fn paper_ranking(exp: Experiment) -> [usize; 6] {
 impl PaperTable {
     /// IAE of each controller relative to conventional SMC, per joint.
     pub fn iae_ratio(&self) -> [[f64; 3]; 6] {
-        self.iae
-            .map(|row| core::array::from_fn(|j| row[j] / self.iae[0][j]))
+        self.iae.map(|row| core::array::from_fn(|j| row[j] / self.iae[0][j]))
     }
 }

@@ -30,8 +30,7 @@ impl Readings {
         if let Some(m) = self.onset {
             s.uncertainty.onset.mode = m;
         }
-        if let (Some(o), ReferenceConfig::PickAndPlace { offset }) = (self.offset, &mut s.reference)
-        {
+        if let (Some(o), ReferenceConfig::PickAndPlace { offset }) = (self.offset, &mut s.reference) {
             *offset = o;
         }
         if let Some(i) = self.initial {

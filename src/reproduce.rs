@@ -1,6 +1,7 @@
 //! `rafsmc reproduce`: the paper's twelve runs, Tables 2 and 3 beside the paper's, and the study of
 //! the readings that move the ranking (estimator rate × Λ rule × onset mode).
 use std::fmt::Write as _;
+use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -28,11 +29,18 @@ pub struct RunReport {
     pub trajectory: Option<Trajectory>,
 }
 
+/// The log file name of run `i` of `s` under a directory: `03_tracking_rafsmc-k.mcap`.
+pub fn log_name(i: usize, s: &Scenario) -> String {
+    format!("{i:02}_{}_{}.mcap", s.reference_name(), s.controller.id())
+}
+
 /// Runs every scenario (in parallel on the current rayon pool); results are in input order and do
-/// not depend on the number of threads. `progress` is called after each run.
+/// not depend on the number of threads. With `log_dir`, each run is also logged to MCAP there
+/// ([`log_name`]). `progress` is called after each run.
 pub fn run_all(
     scenarios: &[Scenario],
     record: bool,
+    log_dir: Option<&Path>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<RunReport>, Error> {
     for s in scenarios {
@@ -42,25 +50,23 @@ pub fn run_all(
     let total = scenarios.len();
     scenarios
         .par_iter()
-        .map(|s| {
-            let mut sim = s.build()?;
+        .enumerate()
+        .map(|(i, s)| {
             let t0 = Instant::now();
-            let (metrics, outcome, trajectory) = if record {
-                let r = sim.run();
+            let (metrics, outcome, trajectory) = if let Some(dir) = log_dir {
+                let r = crate::log::run_logged(s, &dir.join(log_name(i, s)))?;
+                (r.metrics, r.outcome, record.then_some(r.trajectory))
+            } else if record {
+                let r = s.build()?.run();
                 (r.metrics, r.outcome, Some(r.trajectory))
             } else {
+                let mut sim = s.build()?;
                 let outcome = sim.run_observed(|_| ());
                 (sim.metrics(), outcome, None)
             };
             let wall_s = t0.elapsed().as_secs_f64();
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            Ok(RunReport {
-                scenario: s.clone(),
-                metrics,
-                outcome,
-                wall_s,
-                trajectory,
-            })
+            Ok(RunReport { scenario: s.clone(), metrics, outcome, wall_s, trajectory })
         })
         .collect()
 }
@@ -95,21 +101,14 @@ pub struct Report {
 }
 
 /// Options of [`reproduce`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Options {
-    /// Also run the readings study.
-    pub study: bool,
+    /// Skip the readings study.
+    pub no_study: bool,
     /// Keep the default runs' trajectories.
     pub record: bool,
-}
-
-impl Default for Options {
-    fn default() -> Self {
-        Options {
-            study: true,
-            record: false,
-        }
-    }
+    /// Log the twelve default runs to MCAP files in this directory.
+    pub log_dir: Option<std::path::PathBuf>,
 }
 
 /// The paper's twelve scenarios with the default readings.
@@ -123,14 +122,10 @@ pub fn paper_scenarios() -> Vec<Scenario> {
 
 /// Runs the twelve paper runs and (optionally) the readings study, deduplicating identical
 /// scenarios (a law without an estimator does not depend on the estimator rate, and so on).
-pub fn reproduce(opts: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Report, Error> {
+pub fn reproduce(opts: &Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Report, Error> {
     let t0 = Instant::now();
     let base = paper_scenarios();
-    let combos = if opts.study {
-        Readings::study()
-    } else {
-        vec![Readings::study()[0]]
-    };
+    let combos = if opts.no_study { vec![Readings::study()[0]] } else { Readings::study() };
     // Every (combination, scenario) pair, mapped onto a list of distinct scenarios.
     let mut unique: Vec<Scenario> = base.clone();
     let mut index = vec![vec![0usize; base.len()]; combos.len()];
@@ -148,11 +143,9 @@ pub fn reproduce(opts: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         }
     }
     // The default runs (recorded if asked) first, then the rest.
-    let mut runs = run_all(&unique[..base.len()], opts.record, progress)?;
+    let mut runs = run_all(&unique[..base.len()], opts.record, opts.log_dir.as_deref(), progress)?;
     let offset = base.len();
-    let rest = run_all(&unique[offset..], false, &|k, n| {
-        progress(offset + k, offset + n)
-    })?;
+    let rest = run_all(&unique[offset..], false, None, &|k, n| progress(offset + k, offset + n))?;
     runs.extend(rest);
     let mut study = Vec::new();
     for (ci, r) in combos.iter().enumerate() {
@@ -164,19 +157,11 @@ pub fn reproduce(opts: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
                     _ => f64::NAN,
                 }
             });
-            study.push(StudyRow {
-                readings: *r,
-                experiment: exp,
-                iae_total,
-            });
+            study.push(StudyRow { readings: *r, experiment: exp, iae_total });
         }
     }
     runs.truncate(base.len());
-    Ok(Report {
-        runs,
-        study,
-        wall_s: t0.elapsed().as_secs_f64(),
-    })
+    Ok(Report { runs, study, wall_s: t0.elapsed().as_secs_f64() })
 }
 
 const SHORT: [&str; 6] = ["SMC", "FSMC", "RASMC", "RAFSMC-K", "RAFSMC-λ", "RAFSMC-Kλ"];
@@ -198,12 +183,7 @@ pub fn format_report(r: &Report) -> String {
             Experiment::PickAndPlace => "Table 3 — pick-and-place (12 s, onset 4 s)",
         };
         let _ = writeln!(out, "\n{title}   [paper: {}]", table.source);
-        let columns: [(
-            &str,
-            fn(&Metrics) -> [f64; 3],
-            fn(&Metrics) -> [f64; 3],
-            &[[f64; 3]; 6],
-        ); 2] = [
+        let columns: [(&str, fn(&Metrics) -> [f64; 3], fn(&Metrics) -> [f64; 3], &[[f64; 3]; 6]); 2] = [
             ("IAE", |m| m.iae, |m| m.iae_sum, &table.iae),
             ("ITAE", |m| m.itae, |m| m.itae_sum, &table.itae),
         ];
@@ -211,12 +191,7 @@ pub fn format_report(r: &Report) -> String {
             let _ = writeln!(
                 out,
                 "{name:<5} {:<10} |{:^33}|{:^30}|{:^30}|{:^21}|{:^21}",
-                "",
-                "ours ∫ (j1 j2 j3)",
-                "ours Σ 1 ms",
-                "paper",
-                "ratio to SMC: ours",
-                "ratio: paper"
+                "", "ours ∫ (j1 j2 j3)", "ours Σ 1 ms", "paper", "ratio to SMC: ours", "ratio: paper"
             );
             let smc_int = integral(&runs[0].metrics);
             for (c, run) in runs.iter().enumerate() {
@@ -229,19 +204,9 @@ pub fn format_report(r: &Report) -> String {
                 out.push_str(" |");
                 row3(&mut out, &paper_vals[c], 9, 2);
                 out.push_str(" |");
-                row3(
-                    &mut out,
-                    &core::array::from_fn(|j| int[j] / smc_int[j]),
-                    6,
-                    3,
-                );
+                row3(&mut out, &core::array::from_fn(|j| int[j] / smc_int[j]), 6, 3);
                 out.push_str(" |");
-                row3(
-                    &mut out,
-                    &core::array::from_fn(|j| paper_vals[c][j] / paper_vals[0][j]),
-                    6,
-                    3,
-                );
+                row3(&mut out, &core::array::from_fn(|j| paper_vals[c][j] / paper_vals[0][j]), 6, 3);
                 if !matches!(run.outcome, Outcome::Completed) {
                     let _ = write!(out, "  ({:?})", run.outcome);
                 }
@@ -249,24 +214,10 @@ pub fn format_report(r: &Report) -> String {
             }
         }
     }
-    let names = |rank: [usize; 6]| {
-        rank.iter()
-            .map(|&i| SHORT[i])
-            .collect::<Vec<_>>()
-            .join(" < ")
-    };
-    let _ = writeln!(
-        out,
-        "\nRanking by total IAE (best first), for each reading of SPEC A6:"
-    );
+    let names = |rank: [usize; 6]| rank.iter().map(|&i| SHORT[i]).collect::<Vec<_>>().join(" < ");
+    let _ = writeln!(out, "\nRanking by total IAE (best first), for each reading of SPEC A6:");
     for &exp in &Experiment::ALL {
-        let _ = writeln!(
-            out,
-            "  {:<15} {:<32}: {}",
-            exp.name(),
-            "paper",
-            names(paper::paper_ranking(exp))
-        );
+        let _ = writeln!(out, "  {:<15} {:<32}: {}", exp.name(), "paper", names(paper::paper_ranking(exp)));
         for row in r.study.iter().filter(|s| s.experiment == exp) {
             let same = row.ranking() == paper::paper_ranking(exp);
             let _ = writeln!(
@@ -336,11 +287,9 @@ pub fn report_json(r: &Report) -> Value {
 }
 
 /// Writes a trajectory as CSV (one row per logged sample).
-pub fn write_csv(path: &std::path::Path, tr: &Trajectory) -> Result<(), Error> {
+pub fn write_csv(path: &Path, tr: &Trajectory) -> Result<(), Error> {
     let mut s = String::from("t");
-    for name in [
-        "q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est",
-    ] {
+    for name in ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"] {
         for j in 1..=3 {
             let _ = write!(s, ",{name}{j}");
         }
@@ -348,17 +297,12 @@ pub fn write_csv(path: &std::path::Path, tr: &Trajectory) -> Result<(), Error> {
     s.push('\n');
     for i in 0..tr.len() {
         let _ = write!(s, "{}", tr.t[i]);
-        for col in [
-            &tr.q, &tr.qd, &tr.q_ref, &tr.qd_ref, &tr.e, &tr.s, &tr.u, &tr.k, &tr.lam, &tr.d_est,
-        ] {
+        for col in [&tr.q, &tr.qd, &tr.q_ref, &tr.qd_ref, &tr.e, &tr.s, &tr.u, &tr.k, &tr.lam, &tr.d_est] {
             for v in col[i] {
                 let _ = write!(s, ",{v}");
             }
         }
         s.push('\n');
     }
-    std::fs::write(path, s).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    std::fs::write(path, s).map_err(|source| Error::Io { path: path.display().to_string(), source })
 }

@@ -8,34 +8,25 @@ use crate::Error;
 
 /// Parses a TOML scenario and validates it.
 pub fn from_toml(text: &str) -> Result<Scenario, Error> {
-    let s: Scenario = toml::from_str(text).map_err(|e| Error::Parse {
-        format: "toml",
-        message: e.to_string(),
-    })?;
+    let s: Scenario =
+        toml::from_str(text).map_err(|e| Error::Parse { format: "toml", message: e.to_string() })?;
     s.validate()?;
     Ok(s)
 }
 
 /// Parses a JSON scenario and validates it.
 pub fn from_json(text: &str) -> Result<Scenario, Error> {
-    let s: Scenario = serde_json::from_str(text).map_err(|e| Error::Parse {
-        format: "json",
-        message: e.to_string(),
-    })?;
+    let s: Scenario =
+        serde_json::from_str(text).map_err(|e| Error::Parse { format: "json", message: e.to_string() })?;
     s.validate()?;
     Ok(s)
 }
 
 /// Reads a scenario file; `.json` is JSON, anything else TOML.
 pub fn read(path: &Path) -> Result<Scenario, Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-    {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         from_json(&text)
     } else {
         from_toml(&text)

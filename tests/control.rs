@@ -5,8 +5,8 @@ use rafsmc::core::control::surface::SurfaceTerms;
 use rafsmc::core::control::{ControlOutput, EstimatorRate, Rasmc, Tuned};
 use rafsmc::core::reference::Constant;
 use rafsmc::core::{
-    Arm, ArmParams, Controller, ControllerConfig, Dynamics, Experiment, Outcome, Plant, RefSample,
-    Scenario, SimConfig, Simulation, State, UncertaintyConfig,
+    Arm, ArmParams, Controller, ControllerConfig, Dynamics, Experiment, Outcome, Plant, RefSample, Scenario,
+    SimConfig, Simulation, State, UncertaintyConfig,
 };
 use rafsmc::reproduce::run_all;
 
@@ -18,18 +18,11 @@ fn paper(exp: &str, id: &str) -> Scenario {
 
 #[test]
 fn every_law_keeps_the_error_bounded_on_both_experiments() {
-    let scenarios: Vec<Scenario> = ["tracking", "pick-and-place"]
-        .iter()
-        .flat_map(|e| IDS.iter().map(move |c| paper(e, c)))
-        .collect();
-    let runs = run_all(&scenarios, false, &|_, _| ()).unwrap();
+    let scenarios: Vec<Scenario> =
+        ["tracking", "pick-and-place"].iter().flat_map(|e| IDS.iter().map(move |c| paper(e, c))).collect();
+    let runs = run_all(&scenarios, false, None, &|_, _| ()).unwrap();
     for r in &runs {
-        assert_eq!(
-            r.outcome,
-            Outcome::Completed,
-            "{}",
-            r.scenario.controller.id()
-        );
+        assert_eq!(r.outcome, Outcome::Completed, "{}", r.scenario.controller.id());
         let worst = r.metrics.max_abs_e.iter().cloned().fold(0.0, f64::max);
         assert!(
             worst < 0.2,
@@ -59,14 +52,8 @@ fn flipping_the_reaching_sign_makes_smc_diverge() {
     let sc = paper("tracking", "smc");
     let plant = Plant::new(sc.arm, sc.uncertainty).unwrap();
     let x0 = sc.initial.resolve(&sc.reference);
-    let mut sim = Simulation::new(
-        plant,
-        FlippedSmc { arm: Arm::paper() },
-        sc.reference.clone(),
-        sc.sim,
-        x0,
-    )
-    .unwrap();
+    let mut sim =
+        Simulation::new(plant, FlippedSmc { arm: Arm::paper() }, sc.reference.clone(), sc.sim, x0).unwrap();
     let outcome = sim.run_observed(|_| ());
     assert!(matches!(outcome, Outcome::Diverged { .. }), "{outcome:?}");
     // The correct sign on the same plant completes with a small error.
@@ -91,7 +78,7 @@ fn on_the_nominal_plant_every_law_drives_s_and_e_to_zero() {
     let mut scenarios: Vec<Scenario> = IDS[1..].iter().map(|c| nominal(c, 2e-5, 3.0)).collect();
     scenarios.push(nominal("smc", 2e-6, 1.5));
     scenarios.push(nominal("smc", 2e-5, 1.5));
-    let runs = run_all(&scenarios, true, &|_, _| ()).unwrap();
+    let runs = run_all(&scenarios, true, None, &|_, _| ()).unwrap();
     let late_max = |r: &rafsmc::reproduce::RunReport| {
         let tr = r.trajectory.as_ref().unwrap();
         let (mut we, mut ws) = (0.0_f64, 0.0_f64);
@@ -118,10 +105,7 @@ fn on_the_nominal_plant_every_law_drives_s_and_e_to_zero() {
         );
     }
     let (fine, coarse) = (late_max(&runs[5]), late_max(&runs[6]));
-    assert!(
-        coarse.1 > 5.0 * fine.1,
-        "SMC band does not shrink with h: {coarse:?} vs {fine:?}"
-    );
+    assert!(coarse.1 > 5.0 * fine.1, "SMC band does not shrink with h: {coarse:?} vs {fine:?}");
 }
 
 fn rasmc_50000(dt: f64) -> Scenario {
@@ -149,13 +133,7 @@ fn sampled_loop_stability_bound_h_below_2_over_k_plus_lambda() {
         o => panic!("expected divergence at h = 4.2e-5, got {o:?}"),
     }
     // Reported, not NaN: every logged value is finite.
-    assert!(unstable
-        .trajectory
-        .q
-        .iter()
-        .chain(&unstable.trajectory.u)
-        .flatten()
-        .all(|v| v.is_finite()));
+    assert!(unstable.trajectory.q.iter().chain(&unstable.trajectory.u).flatten().all(|v| v.is_finite()));
 }
 
 #[test]
@@ -170,32 +148,16 @@ fn with_rate_g_the_estimate_converges_to_the_lumped_step_disturbance() {
     let arm = Arm::paper();
     let gamma = [EstimatorRate::G.gamma(25000.0); 3];
     let dt = 2e-5;
-    let ctl = Rasmc::new(
-        arm,
-        Tuned::Fixed(Vector3::repeat(5000.0)),
-        Tuned::Fixed(Vector3::repeat(2.5)),
-        gamma,
-        dt,
-    );
+    let ctl =
+        Rasmc::new(arm, Tuned::Fixed(Vector3::repeat(5000.0)), Tuned::Fixed(Vector3::repeat(2.5)), gamma, dt);
     let q_star = [0.4, -0.3, 0.8];
     let x0 = State::at_rest(q_star.into());
-    let cfg = SimConfig {
-        dt,
-        duration: 5.0,
-        ..SimConfig::default()
-    };
+    let cfg = SimConfig { dt, duration: 5.0, ..SimConfig::default() };
     let mut sim = Simulation::new(plant, ctl, Constant(q_star), cfg, x0).unwrap();
     assert_eq!(sim.run_observed(|_| ()), Outcome::Completed);
-    let d = -arm
-        .mass_matrix(&sim.state().q)
-        .cholesky()
-        .unwrap()
-        .solve(&Vector3::repeat(500.0));
+    let d = -arm.mass_matrix(&sim.state().q).cholesky().unwrap().solve(&Vector3::repeat(500.0));
     let est = sim.controller().d_est();
-    assert!(
-        (est - d).abs().max() <= 1e-3 * d.abs().max(),
-        "Dest = {est}, D = {d}"
-    );
+    assert!((est - d).abs().max() <= 1e-3 * d.abs().max(), "Dest = {est}, D = {d}");
     assert!((sim.state().q - Vector3::from(q_star)).abs().max() < 1e-6);
 }
 
@@ -203,12 +165,7 @@ fn with_rate_g_the_estimate_converges_to_the_lumped_step_disturbance() {
 fn supervised_gains_and_slopes_stay_in_their_ranges() {
     for exp in ["tracking", "pick-and-place"] {
         let sc = paper(exp, "rafsmc-k-lambda");
-        let ControllerConfig::RafsmcKLambda {
-            gain_range,
-            slope_range,
-            ..
-        } = sc.controller
-        else {
+        let ControllerConfig::RafsmcKLambda { gain_range, slope_range, .. } = sc.controller else {
             unreachable!()
         };
         let run = sc.build().unwrap().run();
@@ -216,11 +173,7 @@ fn supervised_gains_and_slopes_stay_in_their_ranges() {
         let (mut kseen, mut lseen) = ([f64::MAX, f64::MIN], [f64::MAX, f64::MIN]);
         for (k, l) in run.trajectory.k.iter().zip(&run.trajectory.lam) {
             for j in 0..3 {
-                assert!(
-                    k[j] >= gain_range[0] - 1e-9 && k[j] <= gain_range[1] + 1e-9,
-                    "K = {}",
-                    k[j]
-                );
+                assert!(k[j] >= gain_range[0] - 1e-9 && k[j] <= gain_range[1] + 1e-9, "K = {}", k[j]);
                 assert!(
                     l[j] >= slope_range[0] - 1e-12 && l[j] <= slope_range[1] + 1e-12 && l[j] > 0.0,
                     "Λ = {}",
@@ -237,10 +190,7 @@ fn supervised_gains_and_slopes_stay_in_their_ranges() {
 }
 
 fn total_iae(runs: &[rafsmc::reproduce::RunReport], id: &str) -> f64 {
-    let r = runs
-        .iter()
-        .find(|r| r.scenario.controller.id() == id)
-        .unwrap();
+    let r = runs.iter().find(|r| r.scenario.controller.id() == id).unwrap();
     assert_eq!(r.outcome, Outcome::Completed);
     r.metrics.iae.iter().sum()
 }
@@ -256,21 +206,14 @@ fn headline_claim_on_tracking_with_both_estimator_rates() {
                 s
             })
             .collect();
-        let runs = run_all(&scenarios, false, &|_, _| ()).unwrap();
+        let runs = run_all(&scenarios, false, None, &|_, _| ()).unwrap();
         let iae: Vec<f64> = IDS.iter().map(|c| total_iae(&runs, c)).collect();
         let best = iae.iter().cloned().fold(f64::MAX, f64::min);
         let worst = iae.iter().cloned().fold(f64::MIN, f64::max);
-        assert_eq!(
-            best, iae[5],
-            "{rate:?}: rafsmc-k-lambda is not the best: {iae:?}"
-        );
+        assert_eq!(best, iae[5], "{rate:?}: rafsmc-k-lambda is not the best: {iae:?}");
         assert_eq!(worst, iae[0], "{rate:?}: smc is not the worst: {iae:?}");
         for a in 2..6 {
-            assert!(
-                iae[a] < iae[1],
-                "{rate:?}: {} does not beat fsmc: {iae:?}",
-                IDS[a]
-            );
+            assert!(iae[a] < iae[1], "{rate:?}: {} does not beat fsmc: {iae:?}", IDS[a]);
         }
     }
 }
@@ -285,15 +228,7 @@ fn reset_clears_the_estimator_and_the_backward_difference() {
         let a = sim.run();
         let b = sim.run();
         assert_eq!(a, b, "{id}");
-        assert!(
-            id == "fsmc"
-                || a.trajectory
-                    .d_est
-                    .last()
-                    .unwrap()
-                    .iter()
-                    .any(|d| d.abs() > 1e-3)
-        );
+        assert!(id == "fsmc" || a.trajectory.d_est.last().unwrap().iter().any(|d| d.abs() > 1e-3));
     }
 }
 
@@ -319,13 +254,7 @@ fn paper_gains_are_those_of_spec_a5() {
         }
     ));
     let c = ControllerConfig::paper(Experiment::PickAndPlace, "smc").unwrap();
-    assert!(matches!(
-        c,
-        ControllerConfig::Smc {
-            gain: [15000.0, 15000.0, 15000.0],
-            slope: [5.0, 5.0, 5.0]
-        }
-    ));
+    assert!(matches!(c, ControllerConfig::Smc { gain: [15000.0, 15000.0, 15000.0], slope: [5.0, 5.0, 5.0] }));
 }
 
 #[test]
@@ -340,24 +269,13 @@ fn bad_gains_name_the_field() {
     };
     let e = s.build().unwrap_err();
     assert!(e.to_string().contains("controller.gain_range[1]"), "{e}");
-    s.controller = ControllerConfig::Smc {
-        slope: [2.5, -1.0, 2.5],
-        gain: [1.0; 3],
-    };
-    assert!(s
-        .build()
-        .unwrap_err()
-        .to_string()
-        .contains("controller.slope[1]"));
+    s.controller = ControllerConfig::Smc { slope: [2.5, -1.0, 2.5], gain: [1.0; 3] };
+    assert!(s.build().unwrap_err().to_string().contains("controller.slope[1]"));
     s.controller = ControllerConfig::Rasmc {
         slope: [2.5; 3],
         gain: [5000.0; 3],
         g: [0.0; 3],
         estimator_rate: EstimatorRate::G,
     };
-    assert!(s
-        .build()
-        .unwrap_err()
-        .to_string()
-        .contains("controller.g[0]"));
+    assert!(s.build().unwrap_err().to_string().contains("controller.g[0]"));
 }

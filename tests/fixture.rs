@@ -15,17 +15,12 @@ fn states() -> Vec<([f64; 3], [f64; 3], [f64; 3])> {
 
 fn fixture() -> Value {
     let mut cases = Vec::new();
-    for (changed, p) in [
-        (false, ArmParams::paper()),
-        (true, ArmParams::paper_link3_changed()),
-    ] {
+    for (changed, p) in [(false, ArmParams::paper()), (true, ArmParams::paper_link3_changed())] {
         let arm = Arm::new(p).unwrap();
         for (q, qd, tau) in states() {
             let (qv, qdv, tv) = (Vector3::from(q), Vector3::from(qd), Vector3::from(tau));
             let m = |x: nalgebra::Matrix3<f64>| {
-                (0..3)
-                    .map(|i| (0..3).map(|j| x[(i, j)]).collect::<Vec<_>>())
-                    .collect::<Vec<_>>()
+                (0..3).map(|i| (0..3).map(|j| x[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>()
             };
             cases.push(json!({
                 "link3_changed": changed,

@@ -2,8 +2,7 @@
 //! an independent engine (pyfuzzylite, tests/data), bad definitions, serde.
 use rafsmc::core::fuzzy::engine::FuzzySystemSpec;
 use rafsmc::core::fuzzy::{
-    Defuzzifier, FuzzySystem, Membership, PaperSystem, RuleBase, RuleTable, SlopeRule, TNorm,
-    Variable,
+    Defuzzifier, FuzzySystem, Membership, PaperSystem, RuleBase, RuleTable, SlopeRule, TNorm, Variable,
 };
 use rafsmc::core::Error;
 use rand::rngs::SmallRng;
@@ -11,55 +10,24 @@ use rand::{Rng, SeedableRng};
 
 #[test]
 fn membership_shapes() {
-    let tri = Membership::Triangle {
-        a: 0.0,
-        b: 1.0,
-        c: 3.0,
-    };
+    let tri = Membership::Triangle { a: 0.0, b: 1.0, c: 3.0 };
     assert_eq!(
-        [
-            tri.degree(-1.0),
-            tri.degree(0.5),
-            tri.degree(1.0),
-            tri.degree(2.0),
-            tri.degree(3.0)
-        ],
+        [tri.degree(-1.0), tri.degree(0.5), tri.degree(1.0), tri.degree(2.0), tri.degree(3.0)],
         [0.0, 0.5, 1.0, 0.5, 0.0]
     );
-    let trap = Membership::Trapezoid {
-        a: 0.0,
-        b: 1.0,
-        c: 2.0,
-        d: 4.0,
-    };
+    let trap = Membership::Trapezoid { a: 0.0, b: 1.0, c: 2.0, d: 4.0 };
     assert_eq!(
-        [
-            trap.degree(0.5),
-            trap.degree(1.5),
-            trap.degree(3.0),
-            trap.degree(5.0)
-        ],
+        [trap.degree(0.5), trap.degree(1.5), trap.degree(3.0), trap.degree(5.0)],
         [0.5, 1.0, 0.5, 0.0]
     );
     let left = Membership::LeftShoulder { c: 0.0, d: 2.0 };
     assert_eq!(
-        [
-            left.degree(-100.0),
-            left.degree(0.0),
-            left.degree(1.5),
-            left.degree(2.0)
-        ],
+        [left.degree(-100.0), left.degree(0.0), left.degree(1.5), left.degree(2.0)],
         [1.0, 1.0, 0.25, 0.0]
     );
     let right = Membership::RightShoulder { a: 0.0, b: 2.0 };
-    assert_eq!(
-        [right.degree(-1.0), right.degree(0.5), right.degree(9.0)],
-        [0.0, 0.25, 1.0]
-    );
-    let g = Membership::Gaussian {
-        mean: 1.0,
-        sigma: 2.0,
-    };
+    assert_eq!([right.degree(-1.0), right.degree(0.5), right.degree(9.0)], [0.0, 0.25, 1.0]);
+    let g = Membership::Gaussian { mean: 1.0, sigma: 2.0 };
     assert!((g.degree(3.0) - (-0.5f64).exp()).abs() < 1e-15 && g.degree(1.0) == 1.0);
     // Every shape stays in [0, 1].
     let mut rng = SmallRng::seed_from_u64(3);
@@ -93,18 +61,9 @@ fn uniform_partition_has_50_percent_overlap_and_saturates() {
 fn systems() -> Vec<(&'static str, PaperSystem)> {
     vec![
         ("fsmc", PaperSystem::fsmc()),
-        (
-            "gain_tuner",
-            PaperSystem::gain_tuner(5000.0, 15000.0).unwrap(),
-        ),
-        (
-            "slope_tuner_shrink",
-            PaperSystem::slope_tuner(0.5, 5.0, SlopeRule::Shrink).unwrap(),
-        ),
-        (
-            "slope_tuner_grow",
-            PaperSystem::slope_tuner(2.5, 7.5, SlopeRule::Grow).unwrap(),
-        ),
+        ("gain_tuner", PaperSystem::gain_tuner(5000.0, 15000.0).unwrap()),
+        ("slope_tuner_shrink", PaperSystem::slope_tuner(0.5, 5.0, SlopeRule::Shrink).unwrap()),
+        ("slope_tuner_grow", PaperSystem::slope_tuner(2.5, 7.5, SlopeRule::Grow).unwrap()),
     ]
 }
 
@@ -134,16 +93,9 @@ fn product_tnorm_fast_path_too() {
     let v = Variable::<5>::uniform(-2.0, 3.0).unwrap();
     let out = Variable::<5>::uniform(0.0, 1.0).unwrap();
     let table = RuleTable::<5, 5>::from_fn(|i, j| ((i + 2 * j) % 5) as u8);
-    let f = FuzzySystem::new(
-        v,
-        v,
-        out,
-        RuleBase::Table(table),
-        TNorm::Product,
-        Defuzzifier::CenterAverage,
-        0.0,
-    )
-    .unwrap();
+    let f =
+        FuzzySystem::new(v, v, out, RuleBase::Table(table), TNorm::Product, Defuzzifier::CenterAverage, 0.0)
+            .unwrap();
     let mut rng = SmallRng::seed_from_u64(6);
     for _ in 0..10_000 {
         let (x1, x2) = (rng.random_range(-3.0..4.0), rng.random_range(-3.0..4.0));
@@ -154,40 +106,27 @@ fn product_tnorm_fast_path_too() {
 /// Reads the pyfuzzylite reference produced by scripts/fuzzy_reference.py.
 #[test]
 fn agrees_with_pyfuzzylite() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/fuzzy_reference.json"
-    ))
-    .unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fuzzy_reference.json"))
+            .unwrap();
     let data: serde_json::Value = serde_json::from_str(&text).unwrap();
     let resolution = data["centroid_resolution"].as_u64().unwrap() as u32;
     let mut checked = 0;
     for (name, f) in systems() {
-        let sys = data["systems"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|s| s["name"] == name)
-            .unwrap();
+        let sys = data["systems"].as_array().unwrap().iter().find(|s| s["name"] == name).unwrap();
         let spec = FuzzySystemSpec::from(f.clone());
         let mut cspec = spec.clone();
         cspec.defuzzifier = Defuzzifier::Centroid { resolution };
         let centroid = PaperSystem::try_from(cspec).unwrap();
         let scale = sys["output_range"][1].as_f64().unwrap().abs();
         for p in sys["points"].as_array().unwrap() {
-            let (x1, x2, y) = (
-                p["x1"].as_f64().unwrap(),
-                p["x2"].as_f64().unwrap(),
-                p["y"].as_f64().unwrap(),
-            );
+            let (x1, x2, y) =
+                (p["x1"].as_f64().unwrap(), p["x2"].as_f64().unwrap(), p["y"].as_f64().unwrap());
             let (ours, tol) = match p["defuzzifier"].as_str().unwrap() {
                 "center-average" => (f.evaluate(x1, x2), 1e-9),
                 _ => (centroid.evaluate(x1, x2), 1e-6),
             };
-            assert!(
-                (ours - y).abs() <= tol * scale,
-                "{name} at ({x1}, {x2}): ours {ours} vs fuzzylite {y}"
-            );
+            assert!((ours - y).abs() <= tol * scale, "{name} at ({x1}, {x2}): ours {ours} vs fuzzylite {y}");
             checked += 1;
         }
     }
@@ -199,41 +138,17 @@ fn nan_input_gives_the_default_or_an_error() {
     let f = PaperSystem::gain_tuner(5000.0, 15000.0).unwrap();
     assert_eq!(f.evaluate(f64::NAN, 0.0), 5000.0);
     assert_eq!(f.evaluate_full(0.0, f64::NAN), 5000.0);
-    assert_eq!(
-        f.try_evaluate(f64::NAN, 0.0).unwrap_err().field(),
-        Some("x1")
-    );
-    assert_eq!(
-        f.try_evaluate(0.0, f64::NAN).unwrap_err().field(),
-        Some("x2")
-    );
+    assert_eq!(f.try_evaluate(f64::NAN, 0.0).unwrap_err().field(), Some("x1"));
+    assert_eq!(f.try_evaluate(0.0, f64::NAN).unwrap_err().field(), Some("x2"));
     assert_eq!(f.evaluate(f64::INFINITY, f64::NEG_INFINITY), 15000.0);
 }
 
 #[test]
 fn no_rule_fires_gives_the_default() {
-    let v = Variable::new(
-        0.0,
-        1.0,
-        [Membership::Triangle {
-            a: 0.0,
-            b: 0.5,
-            c: 1.0,
-        }],
-    )
-    .unwrap();
+    let v = Variable::new(0.0, 1.0, [Membership::Triangle { a: 0.0, b: 0.5, c: 1.0 }]).unwrap();
     let out = Variable::<1>::uniform(0.0, 1.0);
     assert!(out.is_err(), "a 1-term uniform partition has no width");
-    let out = Variable::new(
-        0.0,
-        1.0,
-        [Membership::Triangle {
-            a: 0.0,
-            b: 0.7,
-            c: 1.0,
-        }],
-    )
-    .unwrap();
+    let out = Variable::new(0.0, 1.0, [Membership::Triangle { a: 0.0, b: 0.7, c: 1.0 }]).unwrap();
     let f = FuzzySystem::new(
         v,
         v,
@@ -252,45 +167,20 @@ fn no_rule_fires_gives_the_default() {
 fn bad_definitions_are_errors() {
     assert!(matches!(
         Variable::<7>::uniform(1.0, 1.0),
-        Err(Error::InvalidParameter {
-            field: "fuzzy.variable.max",
-            ..
-        })
+        Err(Error::InvalidParameter { field: "fuzzy.variable.max", .. })
     ));
     assert!(Variable::<7>::uniform(1.0, -1.0).is_err());
     assert!(Variable::<7>::uniform(f64::NAN, 1.0).is_err());
-    let bad_tri = Membership::Triangle {
-        a: 1.0,
-        b: 0.0,
-        c: 2.0,
-    };
+    let bad_tri = Membership::Triangle { a: 1.0, b: 0.0, c: 2.0 };
     assert!(matches!(
         Variable::new(0.0, 1.0, [bad_tri]),
-        Err(Error::InvalidParameter {
-            field: "fuzzy.variable.terms",
-            ..
-        })
+        Err(Error::InvalidParameter { field: "fuzzy.variable.terms", .. })
     ));
-    assert!(Membership::Gaussian {
-        mean: 0.0,
-        sigma: 0.0
-    }
-    .validate("g")
-    .is_err());
+    assert!(Membership::Gaussian { mean: 0.0, sigma: 0.0 }.validate("g").is_err());
     let v = Variable::<3>::uniform(0.0, 1.0).unwrap();
-    let table = RuleTable::<3, 3> {
-        rows: [[0, 1, 2], [0, 9, 2], [0, 1, 2]],
-    };
-    let e = FuzzySystem::new(
-        v,
-        v,
-        v,
-        RuleBase::Table(table),
-        TNorm::Min,
-        Defuzzifier::CenterAverage,
-        0.0,
-    )
-    .unwrap_err();
+    let table = RuleTable::<3, 3> { rows: [[0, 1, 2], [0, 9, 2], [0, 1, 2]] };
+    let e = FuzzySystem::new(v, v, v, RuleBase::Table(table), TNorm::Min, Defuzzifier::CenterAverage, 0.0)
+        .unwrap_err();
     assert_eq!(e.field(), Some("fuzzy.rules"));
     let e = FuzzySystem::new(
         v,
@@ -302,15 +192,8 @@ fn bad_definitions_are_errors() {
         0.0,
     )
     .unwrap_err();
-    assert!(matches!(
-        e,
-        Error::SizeMismatch {
-            field: "fuzzy.rules",
-            ..
-        }
-    ));
-    assert!(PaperSystem::gain_tuner(15000.0, 5000.0)
-        .is_err_and(|e| e.to_string().contains("gain_range[1]")));
+    assert!(matches!(e, Error::SizeMismatch { field: "fuzzy.rules", .. }));
+    assert!(PaperSystem::gain_tuner(15000.0, 5000.0).is_err_and(|e| e.to_string().contains("gain_range[1]")));
     assert!(PaperSystem::slope_tuner(-1.0, 5.0, SlopeRule::Shrink)
         .is_err_and(|e| e.to_string().contains("slope_range[0]")));
 }
@@ -322,13 +205,10 @@ fn table_size_mismatch_in_a_file_is_an_error() {
         "output": {"min": -1.0, "max": 1.0},
         "table": [[0, 1, 2], [0, 1, 2]]
     });
-    let e = serde_json::from_value::<PaperSystem>(json)
-        .unwrap_err()
-        .to_string();
+    let e = serde_json::from_value::<PaperSystem>(json).unwrap_err().to_string();
     assert!(e.contains("fuzzy.table") && e.contains("expected 7"), "{e}");
-    let e =
-        serde_json::from_value::<PaperSystem>(serde_json::json!({"input1": {"min": 0, "max": 1}}))
-            .unwrap_err();
+    let e = serde_json::from_value::<PaperSystem>(serde_json::json!({"input1": {"min": 0, "max": 1}}))
+        .unwrap_err();
     assert!(e.to_string().contains("input2"), "{e}");
 }
 
@@ -377,7 +257,5 @@ fn surface_sampler_fills_the_grid() {
     }
     assert!(f.surface(1, 3).is_err());
     let mut out = [0.0; 4];
-    assert!(f
-        .surface_into(&mut [0.0; 2], &mut [0.0; 3], &mut out)
-        .is_err());
+    assert!(f.surface_into(&mut [0.0; 2], &mut [0.0; 3], &mut out).is_err());
 }

@@ -13,11 +13,7 @@ fn close(a: f64, b: f64) -> bool {
 fn table_1_is_the_clamped_index_sum() {
     for (j, row) in FSMC_TABLE.iter().enumerate() {
         for (i, &o) in row.iter().enumerate() {
-            assert_eq!(
-                o as i32,
-                (i as i32 + j as i32 - 3).clamp(0, 6),
-                "cell s={i}, ṡ={j}"
-            );
+            assert_eq!(o as i32, (i as i32 + j as i32 - 3).clamp(0, 6), "cell s={i}, ṡ={j}");
         }
     }
 }
@@ -50,10 +46,7 @@ fn fsmc_is_odd_bounded_and_reaches_with_the_sign_of_s() {
     for _ in 0..20_000 {
         let (s, sd) = (rng.random_range(-1.5..1.5), rng.random_range(-1.5..1.5));
         let u = f.evaluate(s, sd);
-        assert!(
-            (u + f.evaluate(-s, -sd)).abs() <= 1e-15,
-            "not odd at ({s}, {sd})"
-        );
+        assert!((u + f.evaluate(-s, -sd)).abs() <= 1e-15, "not odd at ({s}, {sd})");
         assert!(u.abs() <= 1.0);
         if s * sd > 0.0 {
             assert!(u * s > 0.0, "uf({s}, {sd}) = {u} has not the sign of s");
@@ -66,13 +59,7 @@ fn gain_tuner_hand_computed_values() {
     let f = PaperSystem::gain_tuner(5000.0, 15000.0).unwrap();
     let step = 10000.0 / 6.0;
     assert!(close(f.evaluate(0.0, 0.0), 5000.0));
-    for (e, ed) in [
-        (0.05, 0.05),
-        (-0.05, 0.05),
-        (0.05, -0.05),
-        (-0.05, -0.05),
-        (0.3, -1.0),
-    ] {
+    for (e, ed) in [(0.05, 0.05), (-0.05, 0.05), (0.05, -0.05), (-0.05, -0.05), (0.3, -1.0)] {
         assert!(close(f.evaluate(e, ed), 15000.0), "corner ({e}, {ed})");
     }
     // Edge of the range on one input: distance 3 → VB... index 3 = M = 10000.
@@ -92,10 +79,7 @@ fn gain_tuner_is_even_monotone_and_bounded() {
         let k = f.evaluate(e, ed);
         assert!((5000.0..=15000.0).contains(&k));
         for (a, b) in [(-e, ed), (e, -ed), (-e, -ed)] {
-            assert!(
-                (f.evaluate(a, b) - k).abs() <= 1e-9,
-                "not even at ({e}, {ed})"
-            );
+            assert!((f.evaluate(a, b) - k).abs() <= 1e-9, "not even at ({e}, {ed})");
         }
         // Growing |e| or |ė| never lowers K.
         let d = rng.random_range(0.0..0.02);

@@ -19,11 +19,7 @@ fn indices_of_a_linear_error_and_a_square_wave_torque() {
     }
     let m = acc.metrics();
     let close = |a: f64, b: f64| (a - b).abs() < 1e-9 * b.abs().max(1.0);
-    assert!(
-        close(m.iae[0], 2.0) && close(m.iae[1], 4.0) && close(m.iae[2], 1.0),
-        "{:?}",
-        m.iae
-    );
+    assert!(close(m.iae[0], 2.0) && close(m.iae[1], 4.0) && close(m.iae[2], 1.0), "{:?}", m.iae);
     // ITAE of t·t over [0, 2] = 8/3; trapezoid error h²·(b−a)/12·f'' = 1e-6·2/12·2.
     assert!((m.itae[0] - 8.0 / 3.0).abs() < 1e-6, "{}", m.itae[0]);
     assert!((m.ise[1] - 4.0 * 8.0 / 3.0).abs() < 1e-5);

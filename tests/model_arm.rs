@@ -17,52 +17,27 @@ struct Hd {
 
 impl Hd {
     fn k(a: f64) -> Self {
-        Hd {
-            a,
-            b: 0.0,
-            c: 0.0,
-            d: 0.0,
-        }
+        Hd { a, b: 0.0, c: 0.0, d: 0.0 }
     }
     fn sin(self) -> Self {
         let (s, c) = self.a.sin_cos();
-        Hd {
-            a: s,
-            b: c * self.b,
-            c: c * self.c,
-            d: c * self.d - s * self.b * self.c,
-        }
+        Hd { a: s, b: c * self.b, c: c * self.c, d: c * self.d - s * self.b * self.c }
     }
     fn cos(self) -> Self {
         let (s, c) = self.a.sin_cos();
-        Hd {
-            a: c,
-            b: -s * self.b,
-            c: -s * self.c,
-            d: -s * self.d - c * self.b * self.c,
-        }
+        Hd { a: c, b: -s * self.b, c: -s * self.c, d: -s * self.d - c * self.b * self.c }
     }
 }
 impl std::ops::Add for Hd {
     type Output = Hd;
     fn add(self, o: Hd) -> Hd {
-        Hd {
-            a: self.a + o.a,
-            b: self.b + o.b,
-            c: self.c + o.c,
-            d: self.d + o.d,
-        }
+        Hd { a: self.a + o.a, b: self.b + o.b, c: self.c + o.c, d: self.d + o.d }
     }
 }
 impl std::ops::Sub for Hd {
     type Output = Hd;
     fn sub(self, o: Hd) -> Hd {
-        Hd {
-            a: self.a - o.a,
-            b: self.b - o.b,
-            c: self.c - o.c,
-            d: self.d - o.d,
-        }
+        Hd { a: self.a - o.a, b: self.b - o.b, c: self.c - o.c, d: self.d - o.d }
     }
 }
 impl std::ops::Mul for Hd {
@@ -79,12 +54,7 @@ impl std::ops::Mul for Hd {
 impl std::ops::Mul<Hd> for f64 {
     type Output = Hd;
     fn mul(self, o: Hd) -> Hd {
-        Hd {
-            a: self * o.a,
-            b: self * o.b,
-            c: self * o.c,
-            d: self * o.d,
-        }
+        Hd { a: self * o.a, b: self * o.b, c: self * o.c, d: self * o.d }
     }
 }
 
@@ -123,10 +93,7 @@ fn lagrangian(p: &ArmParams, q: [Hd; 3], qd: [Hd; 3]) -> Hd {
         potential = potential + (p.gravity * p.link_mass[i]) * cy;
         let _ = cx;
         joint_pos = [joint_pos[0] + a * c, joint_pos[1] + a * s];
-        joint_vel = [
-            joint_vel[0] - a * (omega * s),
-            joint_vel[1] + a * (omega * c),
-        ];
+        joint_vel = [joint_vel[0] - a * (omega * s), joint_vel[1] + a * (omega * c)];
     }
     kinetic - potential
 }
@@ -140,18 +107,8 @@ fn lagrange_inverse_dynamics(
     qdd: [f64; 3],
 ) -> ([f64; 3], Matrix3<f64>) {
     let eval = |dq: [(f64, f64); 3], dqd: [(f64, f64); 3]| {
-        let qh = [0, 1, 2].map(|i| Hd {
-            a: q[i],
-            b: dq[i].0,
-            c: dq[i].1,
-            d: 0.0,
-        });
-        let qdh = [0, 1, 2].map(|i| Hd {
-            a: qd[i],
-            b: dqd[i].0,
-            c: dqd[i].1,
-            d: 0.0,
-        });
+        let qh = [0, 1, 2].map(|i| Hd { a: q[i], b: dq[i].0, c: dq[i].1, d: 0.0 });
+        let qdh = [0, 1, 2].map(|i| Hd { a: qd[i], b: dqd[i].0, c: dqd[i].1, d: 0.0 });
         lagrangian(p, qh, qdh)
     };
     let unit = |i: usize, slot: u8| {
@@ -191,10 +148,7 @@ fn random_state(rng: &mut SmallRng) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>
 }
 
 fn both_arms() -> [Arm; 2] {
-    [
-        Arm::new(ArmParams::paper()).unwrap(),
-        Arm::new(ArmParams::paper_link3_changed()).unwrap(),
-    ]
+    [Arm::new(ArmParams::paper()).unwrap(), Arm::new(ArmParams::paper_link3_changed()).unwrap()]
 }
 
 #[test]
@@ -239,8 +193,7 @@ fn bdot_minus_2c_is_skew_symmetric() {
         for _ in 0..200 {
             let (q, qd, _) = random_state(&mut rng);
             let eps = 1e-6;
-            let bdot =
-                (arm.mass_matrix(&(q + qd * eps)) - arm.mass_matrix(&(q - qd * eps))) / (2.0 * eps);
+            let bdot = (arm.mass_matrix(&(q + qd * eps)) - arm.mass_matrix(&(q - qd * eps))) / (2.0 * eps);
             let n = bdot - 2.0 * arm.coriolis_matrix(&q, &qd);
             let asym = (n + n.transpose()).abs().max();
             let scale = n.abs().max().max(1.0);
@@ -266,11 +219,7 @@ fn agrees_with_independent_lagrangian_derivation() {
             gear_ratio: [50.0, 30.0, 7.0],
             gravity: 9.81,
         }
-        .with_link3(&Link3Values {
-            mass: 2.5,
-            inertia: 0.1,
-            com_distance: 0.4,
-        }),
+        .with_link3(&Link3Values { mass: 2.5, inertia: 0.1, com_distance: 0.4 }),
     ];
     for p in params {
         let arm = Arm::new(p).unwrap();
@@ -288,10 +237,7 @@ fn agrees_with_independent_lagrangian_derivation() {
                 );
             }
             let b = arm.mass_matrix(&q);
-            assert!(
-                (b - b_ref).abs().max() <= 1e-10 * b_ref.abs().max(),
-                "B: {b} vs {b_ref}"
-            );
+            assert!((b - b_ref).abs().max() <= 1e-10 * b_ref.abs().max(), "B: {b} vs {b_ref}");
             // C q̇ + g alone (q̈ = 0) must agree too.
             let (n_ref, _) = lagrange_inverse_dynamics(&p, q.into(), qd.into(), [0.0; 3]);
             let n = arm.bias(&q, &qd);
@@ -318,14 +264,10 @@ fn gravity_torque_holds_the_arm_at_rest() {
     for arm in both_arms() {
         for _ in 0..200 {
             let (q, _, _) = random_state(&mut rng);
-            let acc = arm
-                .forward_dynamics(&q, &Vector3::zeros(), &arm.gravity(&q))
-                .unwrap();
+            let acc = arm.forward_dynamics(&q, &Vector3::zeros(), &arm.gravity(&q)).unwrap();
             assert!(acc.abs().max() < 1e-12, "q̈ = {acc} at {q}");
             // And without support the arm falls: q̈ ≠ 0 wherever g ≠ 0.
-            let fall = arm
-                .forward_dynamics(&q, &Vector3::zeros(), &Vector3::zeros())
-                .unwrap();
+            let fall = arm.forward_dynamics(&q, &Vector3::zeros(), &Vector3::zeros()).unwrap();
             assert!(fall.norm() > 1e-6 || arm.gravity(&q).norm() < 1e-6);
         }
     }
@@ -352,26 +294,16 @@ fn bad_parameters_are_typed_errors_naming_the_field() {
     let cases: [(fn(&mut ArmParams), &str, Option<usize>); 6] = [
         (|p| p.link_mass[1] = -1.0, "arm.link_mass", Some(1)),
         (|p| p.link_mass[0] = 0.0, "arm.link_mass", Some(0)),
-        (
-            |p| p.link_inertia[2] = f64::NAN,
-            "arm.link_inertia",
-            Some(2),
-        ),
+        (|p| p.link_inertia[2] = f64::NAN, "arm.link_inertia", Some(2)),
         (|p| p.link_length[0] = 0.0, "arm.link_length", Some(0)),
-        (
-            |p| p.com_distance[2] = f64::INFINITY,
-            "arm.com_distance",
-            Some(2),
-        ),
+        (|p| p.com_distance[2] = f64::INFINITY, "arm.com_distance", Some(2)),
         (|p| p.gear_ratio[1] = 0.0, "arm.gear_ratio", Some(1)),
     ];
     for (mutate, field, index) in cases {
         let mut p = ArmParams::paper();
         mutate(&mut p);
         match Arm::new(p) {
-            Err(Error::InvalidParameter {
-                field: f, index: i, ..
-            }) => {
+            Err(Error::InvalidParameter { field: f, index: i, .. }) => {
                 assert_eq!((f, i), (field, index));
             }
             other => panic!("expected an error on {field}, got {other:?}"),
@@ -387,24 +319,8 @@ fn forward_dynamics_rejects_nan_and_names_the_argument() {
     let ok = Vector3::zeros();
     let nan = Vector3::new(0.0, f64::NAN, 0.0);
     let e = arm.forward_dynamics(&nan, &ok, &ok).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidParameter {
-                field: "q",
-                index: Some(1),
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    assert!(matches!(e, Error::InvalidParameter { field: "q", index: Some(1), .. }), "{e:?}");
     assert!(e.to_string().contains("q[1]"), "{e}");
-    assert_eq!(
-        arm.forward_dynamics(&ok, &nan, &ok).unwrap_err().field(),
-        Some("qd")
-    );
-    assert_eq!(
-        arm.forward_dynamics(&ok, &ok, &nan).unwrap_err().field(),
-        Some("tau")
-    );
+    assert_eq!(arm.forward_dynamics(&ok, &nan, &ok).unwrap_err().field(), Some("qd"));
+    assert_eq!(arm.forward_dynamics(&ok, &ok, &nan).unwrap_err().field(), Some("tau"));
 }

@@ -21,12 +21,7 @@ fn disturbance_matches_spec_a2_after_onset() {
         500.0 + 500.0 * (common + (FRAC_1_SQRT_2 * t).cos() + (SQRT_2 * t).sin()),
     ];
     for i in 0..3 {
-        assert!(
-            (d[i] - want[i]).abs() < 1e-9,
-            "τd[{i}] = {} vs {}",
-            d[i],
-            want[i]
-        );
+        assert!((d[i] - want[i]).abs() < 1e-9, "τd[{i}] = {} vs {}", d[i], want[i]);
     }
     // Event mode: nothing before the onset.
     assert_eq!(p.disturbance(1.0, false), Vector3::zeros());
@@ -57,14 +52,7 @@ fn link3_changes_at_onset() {
     let p = paper_plant(OnsetMode::Event);
     assert_eq!(p.arm(false).params(), &ArmParams::paper());
     let after = p.arm(true).params();
-    assert_eq!(
-        (
-            after.link_mass[2],
-            after.link_inertia[2],
-            after.com_distance[2]
-        ),
-        (30.0, 3.0, 0.75)
-    );
+    assert_eq!((after.link_mass[2], after.link_inertia[2], after.com_distance[2]), (30.0, 3.0, 0.75));
     let mut u = UncertaintyConfig::paper(2.0);
     u.link3_change.enabled = false;
     let q = Plant::new(ArmParams::paper(), u).unwrap();
@@ -77,29 +65,18 @@ fn friction_is_viscous_plus_static_with_sign_zero() {
     let f = p.friction(&Vector3::new(0.3, 0.0, -2.0));
     assert_eq!(f, Vector3::new(5.0 * 0.3 + 5.0, 0.0, -10.0 - 5.0));
     let none = Plant::new(ArmParams::paper(), UncertaintyConfig::none()).unwrap();
-    assert_eq!(
-        none.friction(&Vector3::new(1.0, 1.0, 1.0)),
-        Vector3::zeros()
-    );
+    assert_eq!(none.friction(&Vector3::new(1.0, 1.0, 1.0)), Vector3::zeros());
 }
 
 #[test]
 fn acceleration_is_the_rigid_arm_minus_the_uncertainty() {
     let p = paper_plant(OnsetMode::Event);
-    let x = State {
-        q: Vector3::new(0.3, -0.4, 1.1),
-        qd: Vector3::new(0.5, -1.0, 0.2),
-    };
+    let x = State { q: Vector3::new(0.3, -0.4, 1.1), qd: Vector3::new(0.5, -1.0, 0.2) };
     let tau = Vector3::new(100.0, -50.0, 20.0);
     let t = 3.0;
     let arm = Arm::new(ArmParams::paper_link3_changed()).unwrap();
-    let want = arm
-        .forward_dynamics(
-            &x.q,
-            &x.qd,
-            &(tau - p.friction(&x.qd) - p.disturbance(t, true)),
-        )
-        .unwrap();
+    let want =
+        arm.forward_dynamics(&x.q, &x.qd, &(tau - p.friction(&x.qd) - p.disturbance(t, true))).unwrap();
     let got = p.acceleration(t, &x, &tau, true);
     assert!((got - want).abs().max() < 1e-10);
     let none = Plant::new(ArmParams::paper(), UncertaintyConfig::none()).unwrap();
@@ -121,8 +98,5 @@ fn bad_uncertainty_names_the_field() {
     );
     let mut u = UncertaintyConfig::paper(2.0);
     u.onset.time = f64::NAN;
-    assert_eq!(
-        Plant::new(ArmParams::paper(), u).unwrap_err().field(),
-        Some("uncertainty.onset.time")
-    );
+    assert_eq!(Plant::new(ArmParams::paper(), u).unwrap_err().field(), Some("uncertainty.onset.time"));
 }

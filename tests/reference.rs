@@ -12,11 +12,7 @@ fn check_derivatives(r: &impl Reference<3>, t0: f64, t1: f64) {
         for i in 0..3 {
             let dq = (p.q[i] - m.q[i]) / (2.0 * h);
             let ddq = (p.qd[i] - m.qd[i]) / (2.0 * h);
-            assert!(
-                (dq - a.qd[i]).abs() < 1e-5 * (1.0 + a.qd[i].abs()),
-                "q̇ at {t}: {dq} vs {}",
-                a.qd[i]
-            );
+            assert!((dq - a.qd[i]).abs() < 1e-5 * (1.0 + a.qd[i].abs()), "q̇ at {t}: {dq} vs {}", a.qd[i]);
             assert!(
                 (ddq - a.qdd[i]).abs() < 1e-4 * (1.0 + a.qdd[i].abs()),
                 "q̈ at {t}: {ddq} vs {}",
@@ -55,44 +51,24 @@ fn pick_and_place_matches_spec_a6() {
 fn sinusoids_and_constant() {
     let mut terms = rafsmc::core::heapless::Vec::new();
     terms
-        .push(SineTerm {
-            amplitude: [0.5, 1.0, 0.0],
-            omega: [2.0, 3.0, 1.0],
-            phase: [0.0, 0.3, 0.0],
-        })
+        .push(SineTerm { amplitude: [0.5, 1.0, 0.0], omega: [2.0, 3.0, 1.0], phase: [0.0, 0.3, 0.0] })
         .unwrap();
     terms
-        .push(SineTerm {
-            amplitude: [0.1, 0.0, 0.2],
-            omega: [7.0, 1.0, 5.0],
-            phase: [1.0, 0.0, 0.0],
-        })
+        .push(SineTerm { amplitude: [0.1, 0.0, 0.2], omega: [7.0, 1.0, 5.0], phase: [1.0, 0.0, 0.0] })
         .unwrap();
-    let r = Sinusoids {
-        offset: [1.0, 0.0, -1.0],
-        terms,
-    };
+    let r = Sinusoids { offset: [1.0, 0.0, -1.0], terms };
     let t = 0.8;
     let a = r.sample(t);
     assert!((a.q[0] - (1.0 + 0.5 * (2.0 * t).sin() + 0.1 * (7.0 * t + 1.0).sin())).abs() < 1e-15);
     check_derivatives(&r, 0.0, 3.0);
     let c = Constant([0.1, 0.2, 0.3]).sample(5.0);
-    assert_eq!(
-        c,
-        RefSample {
-            q: [0.1, 0.2, 0.3].into(),
-            qd: Default::default(),
-            qdd: Default::default()
-        }
-    );
+    assert_eq!(c, RefSample { q: [0.1, 0.2, 0.3].into(), qd: Default::default(), qdd: Default::default() });
     let cfg = ReferenceConfig::Sinusoids(r.clone());
     assert_eq!(cfg.sample(t), r.sample(t));
 }
 
 #[test]
 fn non_finite_reference_is_rejected() {
-    let r = ReferenceConfig::Constant {
-        q: [0.0, f64::INFINITY, 0.0],
-    };
+    let r = ReferenceConfig::Constant { q: [0.0, f64::INFINITY, 0.0] };
     assert_eq!(r.validate().unwrap_err().field(), Some("reference.q"));
 }

@@ -21,14 +21,7 @@ fn paper_tables_are_the_printed_values() {
 
 #[test]
 fn reproduce_runs_the_twelve_and_reports_json() {
-    let report = reproduce::reproduce(
-        Options {
-            study: false,
-            record: false,
-        },
-        &|_, _| (),
-    )
-    .unwrap();
+    let report = reproduce::reproduce(&Options { no_study: true, ..Options::default() }, &|_, _| ()).unwrap();
     assert_eq!(report.runs.len(), 12);
     assert_eq!(report.study.len(), 2);
     assert!(report.wall_s < 60.0, "twelve runs took {} s", report.wall_s);
@@ -38,21 +31,8 @@ fn reproduce_runs_the_twelve_and_reports_json() {
     assert_eq!(runs[0]["experiment"], "tracking");
     assert_eq!(runs[11]["experiment"], "pick-and-place");
     assert_eq!(runs[5]["controller"], "rafsmc-k-lambda");
-    for key in [
-        "iae",
-        "itae",
-        "iae_sum",
-        "itae_sum",
-        "ise",
-        "max_abs_e",
-        "rms_u",
-        "chattering",
-    ] {
-        assert_eq!(
-            runs[3]["metrics"][key].as_array().unwrap().len(),
-            3,
-            "{key}"
-        );
+    for key in ["iae", "itae", "iae_sum", "itae_sum", "ise", "max_abs_e", "rms_u", "chattering"] {
+        assert_eq!(runs[3]["metrics"][key].as_array().unwrap().len(), 3, "{key}");
     }
     assert_eq!(runs[0]["scenario"]["controller"]["kind"], "smc");
     assert_eq!(j["rankings"].as_array().unwrap().len(), 2);
@@ -60,19 +40,10 @@ fn reproduce_runs_the_twelve_and_reports_json() {
     assert_eq!(j["paper"]["tracking"]["iae"][0][0], 59.77);
     // The text report has both tables and the ranking section.
     let text = reproduce::format_report(&report);
-    assert!(
-        text.contains("Table 2")
-            && text.contains("Table 3")
-            && text.contains("Ranking by total IAE")
-    );
+    assert!(text.contains("Table 2") && text.contains("Table 3") && text.contains("Ranking by total IAE"));
     // iae_sum on a 1 ms grid is ≈ 1000 × the integral for a smooth error.
     let m = &report.runs[2].metrics;
-    assert!(
-        (m.iae_sum[0] / m.iae[0] - 1000.0).abs() < 5.0,
-        "{} vs {}",
-        m.iae_sum[0],
-        m.iae[0]
-    );
+    assert!((m.iae_sum[0] / m.iae[0] - 1000.0).abs() < 5.0, "{} vs {}", m.iae_sum[0], m.iae[0]);
 }
 
 fn rafsmc() -> Command {
@@ -108,48 +79,25 @@ fn cli_run_accepts_every_reading_and_writes_json() {
         .arg(&json)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let c = &v["scenario"]["controller"];
     assert_eq!(
-        (
-            c["kind"].as_str(),
-            c["estimator_rate"].as_str(),
-            c["slope_rule"].as_str()
-        ),
+        (c["kind"].as_str(), c["estimator_rate"].as_str(), c["slope_rule"].as_str()),
         (Some("rafsmc-lambda"), Some("g"), Some("grow"))
     );
     assert_eq!(v["scenario"]["uncertainty"]["onset"]["mode"], "step");
     assert_eq!(v["scenario"]["initial"]["kind"], "zero");
-    assert_eq!(
-        v["scenario"]["reference"]["offset"],
-        -std::f64::consts::FRAC_PI_2
-    );
+    assert_eq!(v["scenario"]["reference"]["offset"], -std::f64::consts::FRAC_PI_2);
     assert_eq!(v["metrics"]["iae"].as_array().unwrap().len(), 3);
     // A scenario file with the same content re-runs to the same metrics.
     let toml_path = dir.join("s.toml");
     let sc: rafsmc::core::Scenario = serde_json::from_value(v["scenario"].clone()).unwrap();
     std::fs::write(&toml_path, rafsmc::scenario_io::to_toml(&sc)).unwrap();
     let json2 = dir.join("run2.json");
-    let out = rafsmc()
-        .arg("run")
-        .arg(&toml_path)
-        .arg("--json")
-        .arg(&json2)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v2: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json2).unwrap()).unwrap();
+    let out = rafsmc().arg("run").arg(&toml_path).arg("--json").arg(&json2).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v2: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json2).unwrap()).unwrap();
     assert_eq!(v["metrics"], v2["metrics"]);
 }
 
@@ -167,4 +115,34 @@ fn cli_errors_name_the_bad_value() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn cli_reproduce_writes_one_log_per_run_and_the_json() {
+    let dir = std::env::temp_dir().join(format!("rafsmc-repro-{}", std::process::id()));
+    let json = dir.join("report.json");
+    let out = rafsmc()
+        .args(["reproduce", "--no-study", "--out"])
+        .arg(&dir)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("Table 2") && stdout.contains("RAFSMC-Kλ"));
+    let mut logs: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".mcap"))
+        .collect();
+    logs.sort();
+    assert_eq!(logs.len(), 12);
+    assert_eq!(logs[0], "00_tracking_smc.mcap");
+    assert_eq!(logs[11], "11_pick-and-place_rafsmc-k-lambda.mcap");
+    let back = rafsmc::log::read_log(&dir.join(&logs[11])).unwrap();
+    assert_eq!(back.trajectory.len(), 12000);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 12);
+    assert_eq!(v["runs"][11]["metrics"], serde_json::to_value(back.metrics.unwrap()).unwrap());
 }

@@ -12,19 +12,13 @@ fn paper_tracking_scenario_has_the_spec_values() {
     assert_eq!(s.reference, ReferenceConfig::Tracking);
     let p = Scenario::paper("pick-and-place", "ctc").unwrap();
     assert_eq!((p.sim.duration, p.uncertainty.onset.time), (12.0, 4.0));
-    assert_eq!(
-        Experiment::from_name("pick-and-place").unwrap().slope(),
-        5.0
-    );
+    assert_eq!(Experiment::from_name("pick-and-place").unwrap().slope(), 5.0);
 }
 
 #[test]
 fn unknown_names_are_errors() {
     let e = Scenario::paper("juggling", "ctc").unwrap_err();
-    assert!(
-        e.to_string().contains("experiment") && e.to_string().contains("juggling"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("experiment") && e.to_string().contains("juggling"), "{e}");
     let e = Scenario::paper("tracking", "pid").unwrap_err();
     assert_eq!(e.field(), Some("controller.kind"));
 }
@@ -40,8 +34,10 @@ fn toml_and_json_round_trip() {
 
 #[test]
 fn a_short_toml_takes_defaults_for_the_rest() {
-    let s = scenario_io::from_toml("[sim]\nduration = 1.5\n[controller]\nkind = \"ctc\"\nslope = [1, 2, 3]\ngain = [4, 5, 6]\n")
-        .unwrap();
+    let s = scenario_io::from_toml(
+        "[sim]\nduration = 1.5\n[controller]\nkind = \"ctc\"\nslope = [1, 2, 3]\ngain = [4, 5, 6]\n",
+    )
+    .unwrap();
     assert_eq!(s.sim.duration, 1.5);
     assert_eq!(s.sim.dt, 2e-5);
     assert_eq!(s.arm.link_mass, [10.0; 3]);
@@ -53,10 +49,7 @@ fn unknown_fields_are_rejected_with_their_name() {
         ("[sim]\nstep = 1e-3\n", "step"),
         ("colour = \"red\"\n", "colour"),
         ("[arm]\nlink_mas = [1, 1, 1]\n", "link_mas"),
-        (
-            "[controller]\nkind = \"ctc\"\nslope = [1,1,1]\ngain = [1,1,1]\nextra = 1\n",
-            "extra",
-        ),
+        ("[controller]\nkind = \"ctc\"\nslope = [1,1,1]\ngain = [1,1,1]\nextra = 1\n", "extra"),
     ] {
         match scenario_io::from_toml(text) {
             Err(Error::Parse { message, .. }) => assert!(message.contains(key), "{message}"),

@@ -3,8 +3,8 @@ use nalgebra::Vector3;
 use rafsmc::core::control::ControlOutput;
 use rafsmc::core::reference::Constant;
 use rafsmc::core::{
-    Arm, ArmParams, Controller, Error, Outcome, Plant, RefSample, Scenario, SimConfig, Simulation,
-    State, UncertaintyConfig,
+    Arm, ArmParams, Controller, Error, Outcome, Plant, RefSample, Scenario, SimConfig, Simulation, State,
+    UncertaintyConfig,
 };
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
@@ -22,13 +22,7 @@ fn limp_sim(friction: bool, x0: State<3>) -> Simulation<Limp, Constant> {
     let mut u = UncertaintyConfig::none();
     u.friction.enabled = friction;
     let plant = Plant::new(ArmParams::paper(), u).unwrap();
-    let cfg = SimConfig {
-        dt: 1e-4,
-        substeps: 1,
-        duration: 5.0,
-        log_every: 1,
-        ..SimConfig::default()
-    };
+    let cfg = SimConfig { dt: 1e-4, substeps: 1, duration: 5.0, log_every: 1, ..SimConfig::default() };
     Simulation::new(plant, Limp, Constant([0.0; 3]), cfg, x0).unwrap()
 }
 
@@ -60,11 +54,7 @@ fn frictionless_unforced_arm_conserves_energy() {
         assert_eq!(sim.outcome(), Outcome::Completed);
         assert_eq!(n, 50_000);
         let end = (energy(&arm, sim.state()) - e0).abs() / e0;
-        assert!(
-            worst.max(end) <= 1e-9,
-            "relative energy drift {:e} (seed {seed})",
-            worst.max(end)
-        );
+        assert!(worst.max(end) <= 1e-9, "relative energy drift {:e} (seed {seed})", worst.max(end));
         // The arm really moved (a test on a resting arm would prove nothing).
         assert!((sim.state().q - x0.q).norm() > 0.5);
     }
@@ -87,10 +77,7 @@ fn friction_never_increases_energy() {
     });
     assert_eq!(increases, 0);
     let e_end = energy(&arm, sim.state());
-    assert!(
-        e_end < 0.9 * e0,
-        "friction dissipated too little: {e0} → {e_end}"
-    );
+    assert!(e_end < 0.9 * e0, "friction dissipated too little: {e0} → {e_end}");
 }
 
 #[test]
@@ -111,12 +98,7 @@ fn ctc_on_nominal_plant_tracks_within_1e_6() {
         .fold(0.0, f64::max);
     assert!(worst <= 1e-6, "max |e| after 0.1 s = {worst:e}");
     // The reference really moved by ~2 rad, so tracking is not trivial.
-    let span = run
-        .trajectory
-        .q_ref
-        .iter()
-        .map(|q| q[0])
-        .fold(f64::MIN, f64::max);
+    let span = run.trajectory.q_ref.iter().map(|q| q[0]).fold(f64::MIN, f64::max);
     assert!(span > 1.99);
 }
 
@@ -173,10 +155,7 @@ fn stepping_after_the_end_is_an_error() {
 fn divergence_is_reported_not_nan() {
     let mut sc = Scenario::paper("tracking", "ctc").unwrap();
     // A huge gain at a coarse period: the sampled loop is unstable.
-    sc.controller = rafsmc::core::ControllerConfig::Ctc {
-        slope: [10.0; 3],
-        gain: [1e6; 3],
-    };
+    sc.controller = rafsmc::core::ControllerConfig::Ctc { slope: [10.0; 3], gain: [1e6; 3] };
     sc.sim.dt = 1e-3;
     let res = sc.build().unwrap().run();
     match res.outcome {
@@ -201,12 +180,7 @@ fn external_torque_drives_the_arm() {
         sim.step_with_torque(&g).unwrap();
     }
     assert!(sim.state().q.abs().max() < 1e-12);
-    assert!(
-        sim.step_with_torque(&Vector3::new(f64::NAN, 0.0, 0.0))
-            .unwrap_err()
-            .field()
-            == Some("tau")
-    );
+    assert!(sim.step_with_torque(&Vector3::new(f64::NAN, 0.0, 0.0)).unwrap_err().field() == Some("tau"));
 }
 
 #[test]
@@ -227,9 +201,6 @@ fn bad_sim_settings_name_the_field() {
         assert!(err.to_string().contains(field));
     }
     let mut sc = Scenario::paper("tracking", "ctc").unwrap();
-    sc.initial = rafsmc::core::InitialState::Given {
-        q: [0.0, f64::NAN, 0.0],
-        qd: [0.0; 3],
-    };
+    sc.initial = rafsmc::core::InitialState::Given { q: [0.0, f64::NAN, 0.0], qd: [0.0; 3] };
     assert_eq!(sc.build().unwrap_err().field(), Some("initial.q"));
 }

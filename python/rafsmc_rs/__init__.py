@@ -18,6 +18,7 @@ from ._rafsmc_rs import (
     __version__,
     paper_arm,
     paper_scenario,
+    read_log,
     rollouts,
 )
 
@@ -30,5 +31,6 @@ __all__ = [
     "__version__",
     "paper_arm",
     "paper_scenario",
+    "read_log",
     "rollouts",
 ]

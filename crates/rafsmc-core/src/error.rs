@@ -49,22 +49,12 @@ pub enum Error {
 impl Error {
     /// Shorthand for [`Error::InvalidParameter`] on a scalar field.
     pub fn invalid(field: &'static str, value: f64, reason: &'static str) -> Self {
-        Error::InvalidParameter {
-            field,
-            index: None,
-            value,
-            reason,
-        }
+        Error::InvalidParameter { field, index: None, value, reason }
     }
 
     /// Shorthand for [`Error::InvalidParameter`] on element `index` of an array field.
     pub fn invalid_at(field: &'static str, index: usize, value: f64, reason: &'static str) -> Self {
-        Error::InvalidParameter {
-            field,
-            index: Some(index),
-            value,
-            reason,
-        }
+        Error::InvalidParameter { field, index: Some(index), value, reason }
     }
 
     /// Shorthand for [`Error::UnknownName`].
@@ -75,11 +65,7 @@ impl Error {
                 break;
             }
         }
-        Error::UnknownName {
-            field,
-            name: n,
-            expected,
-        }
+        Error::UnknownName { field, name: n, expected }
     }
 
     /// The field path this error is about, if any (`"sim.dt"`, `"arm.link_mass"`).
@@ -96,42 +82,19 @@ impl Error {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Error::InvalidParameter {
-                field,
-                index: Some(i),
-                value,
-                reason,
-            } => {
+            Error::InvalidParameter { field, index: Some(i), value, reason } => {
                 write!(f, "invalid {field}[{i}] = {value}: {reason}")
             }
-            Error::InvalidParameter {
-                field,
-                index: None,
-                value,
-                reason,
-            } => {
+            Error::InvalidParameter { field, index: None, value, reason } => {
                 write!(f, "invalid {field} = {value}: {reason}")
             }
-            Error::UnknownName {
-                field,
-                name,
-                expected,
-            } => {
+            Error::UnknownName { field, name, expected } => {
                 write!(f, "unknown {field} \"{name}\": expected one of {expected}")
             }
-            Error::SizeMismatch {
-                field,
-                expected,
-                found,
-            } => {
-                write!(
-                    f,
-                    "size mismatch in {field}: expected {expected}, found {found}"
-                )
+            Error::SizeMismatch { field, expected, found } => {
+                write!(f, "size mismatch in {field}: expected {expected}, found {found}")
             }
-            Error::NotPositiveDefinite => {
-                f.write_str("inertia matrix is not symmetric positive definite")
-            }
+            Error::NotPositiveDefinite => f.write_str("inertia matrix is not symmetric positive definite"),
             Error::Finished { t } => write!(f, "the run has ended at t = {t} s; call reset()"),
         }
     }

@@ -42,8 +42,7 @@ pub use error::Error;
 pub use metrics::{Metrics, MetricsAccumulator};
 pub use model::arm::{Arm, ArmParams};
 pub use model::plant::{
-    DisturbanceConfig, FrictionConfig, Link3Change, OnsetConfig, OnsetMode, Plant,
-    UncertaintyConfig,
+    DisturbanceConfig, FrictionConfig, Link3Change, OnsetConfig, OnsetMode, Plant, UncertaintyConfig,
 };
 pub use model::{Dynamics, State};
 pub use reference::{RefSample, Reference, ReferenceConfig};

@@ -19,11 +19,7 @@ pub struct RefSample<const N: usize> {
 impl<const N: usize> RefSample<N> {
     /// The same scalar trajectory `(q, q̇, q̈)` on every joint.
     pub fn uniform(q: f64, qd: f64, qdd: f64) -> Self {
-        RefSample {
-            q: SVector::repeat(q),
-            qd: SVector::repeat(qd),
-            qdd: SVector::repeat(qdd),
-        }
+        RefSample { q: SVector::repeat(q), qd: SVector::repeat(qd), qdd: SVector::repeat(qdd) }
     }
 }
 
@@ -76,11 +72,7 @@ pub struct Constant(pub [f64; 3]);
 impl Reference<3> for Constant {
     #[inline]
     fn sample(&self, _t: f64) -> RefSample<3> {
-        RefSample {
-            q: self.0.into(),
-            qd: SVector::zeros(),
-            qdd: SVector::zeros(),
-        }
+        RefSample { q: self.0.into(), qd: SVector::zeros(), qdd: SVector::zeros() }
     }
 }
 
@@ -115,11 +107,7 @@ pub struct Sinusoids {
 
 impl Reference<3> for Sinusoids {
     fn sample(&self, t: f64) -> RefSample<3> {
-        let mut r = RefSample {
-            q: self.offset.into(),
-            qd: SVector::zeros(),
-            qdd: SVector::zeros(),
-        };
+        let mut r = RefSample { q: self.offset.into(), qd: SVector::zeros(), qdd: SVector::zeros() };
         for term in &self.terms {
             for i in 0..3 {
                 let (a, w) = (term.amplitude[i], term.omega[i]);
@@ -137,10 +125,7 @@ impl Reference<3> for Sinusoids {
 // The sinusoid table is stored inline (no allocator in the core); a scenario is built once per run.
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum ReferenceConfig {
     /// [`Tracking`].
     #[default]

@@ -32,14 +32,7 @@ pub struct SimConfig {
 
 impl Default for SimConfig {
     fn default() -> Self {
-        SimConfig {
-            dt: 2e-5,
-            substeps: 1,
-            duration: 4.0,
-            log_every: 50,
-            max_abs_q: 100.0,
-            max_abs_qd: 1e4,
-        }
+        SimConfig { dt: 2e-5, substeps: 1, duration: 4.0, log_every: 50, max_abs_q: 100.0, max_abs_qd: 1e4 }
     }
 }
 
@@ -80,10 +73,7 @@ impl SimConfig {
 /// The state at `t = 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum InitialState {
     /// `q(0) = qd(0)`, `q̇(0) = q̇d(0)` (SPEC A6 default).
     #[default]
@@ -109,10 +99,7 @@ impl InitialState {
                 State { q: r.q, qd: r.qd }
             }
             InitialState::Zero => State::at_rest(Vector3::zeros()),
-            InitialState::Given { q, qd } => State {
-                q: q.into(),
-                qd: qd.into(),
-            },
+            InitialState::Given { q, qd } => State { q: q.into(), qd: qd.into() },
         }
     }
 }
@@ -208,10 +195,7 @@ impl Scenario {
     /// the SPEC A6 defaults.
     pub fn paper(experiment: &str, controller: &str) -> Result<Self, Error> {
         let exp = Experiment::from_name(experiment)?;
-        Ok(Self::paper_for(
-            exp,
-            ControllerConfig::paper(exp, controller)?,
-        ))
+        Ok(Self::paper_for(exp, ControllerConfig::paper(exp, controller)?))
     }
 
     /// The paper's experiment `exp` run by `controller`.
@@ -221,10 +205,7 @@ impl Scenario {
             uncertainty: UncertaintyConfig::paper(exp.onset()),
             reference: exp.reference(),
             controller,
-            sim: SimConfig {
-                duration: exp.duration(),
-                ..SimConfig::default()
-            },
+            sim: SimConfig { duration: exp.duration(), ..SimConfig::default() },
             initial: InitialState::Reference,
         }
     }

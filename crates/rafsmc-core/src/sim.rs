@@ -98,11 +98,7 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         self.state = self.initial;
         self.controller.reset();
         self.metrics = MetricsAccumulator::new(self.cfg.dt);
-        self.outcome = if self.n_steps == 0 {
-            Outcome::Completed
-        } else {
-            Outcome::Running
-        };
+        self.outcome = if self.n_steps == 0 { Outcome::Completed } else { Outcome::Running };
     }
 
     /// Current time `t_k = k h` `[s]`.
@@ -193,14 +189,7 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
             Some(u) => ControlOutput::from_torque(u),
         };
         let e = self.state.q - r.q;
-        let sample = Sample {
-            k,
-            t,
-            state: self.state,
-            reference: r,
-            e,
-            control,
-        };
+        let sample = Sample { k, t, state: self.state, reference: r, e, control };
         self.metrics.push_error(k, t, &e);
 
         if let Some(j) = control.u.iter().position(|u| !u.is_finite()) {
@@ -247,26 +236,14 @@ fn rk4(plant: &Plant, t: f64, h: f64, x: &State<3>, u: &Vector3<f64>, active: bo
     let f = |t: f64, s: &State<3>| (s.qd, plant.acceleration(t, s, u, active));
     let half = 0.5 * h;
     let (k1q, k1v) = f(t, x);
-    let x2 = State {
-        q: x.q + k1q * half,
-        qd: x.qd + k1v * half,
-    };
+    let x2 = State { q: x.q + k1q * half, qd: x.qd + k1v * half };
     let (k2q, k2v) = f(t + half, &x2);
-    let x3 = State {
-        q: x.q + k2q * half,
-        qd: x.qd + k2v * half,
-    };
+    let x3 = State { q: x.q + k2q * half, qd: x.qd + k2v * half };
     let (k3q, k3v) = f(t + half, &x3);
-    let x4 = State {
-        q: x.q + k3q * h,
-        qd: x.qd + k3v * h,
-    };
+    let x4 = State { q: x.q + k3q * h, qd: x.qd + k3v * h };
     let (k4q, k4v) = f(t + h, &x4);
     let h6 = h / 6.0;
-    State {
-        q: x.q + (k1q + (k2q + k3q) * 2.0 + k4q) * h6,
-        qd: x.qd + (k1v + (k2v + k3v) * 2.0 + k4v) * h6,
-    }
+    State { q: x.q + (k1q + (k2q + k3q) * 2.0 + k4q) * h6, qd: x.qd + (k1v + (k2v + k3v) * 2.0 + k4v) * h6 }
 }
 
 #[cfg(feature = "std")]
@@ -363,11 +340,7 @@ mod recorded {
             let n = self.n_steps / self.cfg.log_every as usize + 1;
             let mut trajectory = Trajectory::with_capacity(n);
             let outcome = self.run_observed(|s| trajectory.push(s));
-            RunResult {
-                trajectory,
-                metrics: self.metrics(),
-                outcome,
-            }
+            RunResult { trajectory, metrics: self.metrics(), outcome }
         }
     }
 }

@@ -15,9 +15,7 @@ pub struct PyArm {
 }
 
 fn mat<'py>(py: Python<'py>, m: &nalgebra::Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
-    let rows: Vec<Vec<f64>> = (0..3)
-        .map(|i| (0..3).map(|j| m[(i, j)]).collect())
-        .collect();
+    let rows: Vec<Vec<f64>> = (0..3).map(|i| (0..3).map(|j| m[(i, j)]).collect()).collect();
     PyArray2::from_vec2(py, &rows).expect("3x3 rows are rectangular")
 }
 
@@ -34,9 +32,7 @@ impl PyArm {
             None => ArmParams::paper(),
             Some(obj) => crate::convert::depythonize_at::<ArmParams>(obj, "params")?,
         };
-        Ok(PyArm {
-            arm: Arm::new(p).map_err(BindingError::from)?,
-        })
+        Ok(PyArm { arm: Arm::new(p).map_err(BindingError::from)? })
     }
 
     /// The parameters as a dict.
@@ -60,18 +56,11 @@ impl PyArm {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        Ok(mat(
-            py,
-            &self.arm.coriolis_matrix(&vec3("q", q)?, &vec3("qd", qd)?),
-        ))
+        Ok(mat(py, &self.arm.coriolis_matrix(&vec3("q", q)?, &vec3("qd", qd)?)))
     }
 
     /// Gravity torque g(q) [N·m], shape (3,).
-    fn gravity<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(vec(py, &self.arm.gravity(&vec3("q", q)?)))
     }
 
@@ -93,12 +82,7 @@ impl PyArm {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(vec(
-            py,
-            &self
-                .arm
-                .inverse_dynamics(&vec3("q", q)?, &vec3("qd", qd)?, &vec3("qdd", qdd)?),
-        ))
+        Ok(vec(py, &self.arm.inverse_dynamics(&vec3("q", q)?, &vec3("qd", qd)?, &vec3("qdd", qdd)?)))
     }
 
     /// Forward dynamics q̈ = B⁻¹(τ − C q̇ − g) [rad/s²] of the rigid arm (no friction, no disturbance).

@@ -15,70 +15,46 @@ pub fn vec3(field: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vector3<f64>> {
         Err(_) => {
             let np = obj.py().import("numpy")?;
             let converted = np.call_method1("asarray", (obj, "float64")).map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "{field} must be an array of 3 floats, got {}",
-                    type_name(obj)
-                ))
+                PyTypeError::new_err(format!("{field} must be an array of 3 floats, got {}", type_name(obj)))
             })?;
-            converted.cast_into::<PyArrayDyn<f64>>().map_err(|_| {
-                PyTypeError::new_err(format!("{field} must be an array of 3 floats"))
-            })?
+            converted
+                .cast_into::<PyArrayDyn<f64>>()
+                .map_err(|_| PyTypeError::new_err(format!("{field} must be an array of 3 floats")))?
         }
     };
     if arr.shape() != [3] {
-        return Err(PyValueError::new_err(format!(
-            "{field} must have shape (3,), got {:?}",
-            arr.shape()
-        )));
+        return Err(PyValueError::new_err(format!("{field} must have shape (3,), got {:?}", arr.shape())));
     }
-    let v = arr
-        .to_vec()
-        .map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?;
+    let v = arr.to_vec().map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?;
     for (i, x) in v.iter().enumerate() {
         if !x.is_finite() {
-            return Err(PyValueError::new_err(format!(
-                "{field}[{i}] = {x}: must be finite"
-            )));
+            return Err(PyValueError::new_err(format!("{field}[{i}] = {x}: must be finite")));
         }
     }
     Ok(Vector3::new(v[0], v[1], v[2]))
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {
-    obj.get_type()
-        .name()
-        .map(|n| n.to_string())
-        .unwrap_or_else(|_| "?".into())
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
 }
 
 /// A validated [`Scenario`] from a dict (or any mapping pythonize accepts). Unknown keys and bad
 /// values are `ValueError`s naming the key or field.
 pub fn scenario(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if !obj.is_instance_of::<PyDict>() {
-        return Err(PyTypeError::new_err(format!(
-            "scenario must be a dict, got {}",
-            type_name(obj)
-        )));
+        return Err(PyTypeError::new_err(format!("scenario must be a dict, got {}", type_name(obj))));
     }
     let s: Scenario = depythonize_at(obj, "scenario")?;
-    s.validate()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    s.validate().map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok(s)
 }
 
 /// Deserialises `obj`, naming the path of the offending key in the error (`scenario.sim.dt: …`).
-pub fn depythonize_at<T: serde::de::DeserializeOwned>(
-    obj: &Bound<'_, PyAny>,
-    what: &str,
-) -> PyResult<T> {
+pub fn depythonize_at<T: serde::de::DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     let mut de = pythonize::Depythonizer::from_object(obj);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
-        let at = if path == "." {
-            what.to_string()
-        } else {
-            format!("{what}.{path}")
-        };
+        let at = if path == "." { what.to_string() } else { format!("{what}.{path}") };
         PyValueError::new_err(format!("invalid {at}: {}", e.inner()))
     })
 }

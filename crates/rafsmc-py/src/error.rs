@@ -24,9 +24,7 @@ impl From<BindingError> for PyErr {
     fn from(BindingError(e): BindingError) -> PyErr {
         let msg = e.to_string();
         match e {
-            rafsmc::Error::Core(rafsmc_core::Error::Finished { .. }) => {
-                PyRuntimeError::new_err(msg)
-            }
+            rafsmc::Error::Core(rafsmc_core::Error::Finished { .. }) => PyRuntimeError::new_err(msg),
             rafsmc::Error::Io { .. } => PyOSError::new_err(msg),
             _ => PyValueError::new_err(msg),
         }

@@ -18,17 +18,13 @@ impl PyFuzzySystem {
     /// The FSMC of Table 1 on normalised inputs s/Ns, ṡ/Nṡ ∈ [−1, 1]; output in [−1, 1].
     #[staticmethod]
     fn fsmc() -> Self {
-        PyFuzzySystem {
-            fis: PaperSystem::fsmc(),
-        }
+        PyFuzzySystem { fis: PaperSystem::fsmc() }
     }
 
     /// The gain supervisor: inputs e [rad], ė [rad/s] on ±0.05, output K ∈ [kmin, kmax].
     #[staticmethod]
     fn gain_tuner(kmin: f64, kmax: f64) -> PyResult<Self> {
-        Ok(PyFuzzySystem {
-            fis: PaperSystem::gain_tuner(kmin, kmax).map_err(BindingError::from)?,
-        })
+        Ok(PyFuzzySystem { fis: PaperSystem::gain_tuner(kmin, kmax).map_err(BindingError::from)? })
     }
 
     /// The slope supervisor: output Λ ∈ [lmin, lmax]; rule "shrink" (default) or "grow".
@@ -36,9 +32,7 @@ impl PyFuzzySystem {
     #[pyo3(signature = (lmin, lmax, rule = "shrink"))]
     fn slope_tuner(lmin: f64, lmax: f64, rule: &str) -> PyResult<Self> {
         let rule = SlopeRule::from_name(rule).map_err(BindingError::from)?;
-        Ok(PyFuzzySystem {
-            fis: PaperSystem::slope_tuner(lmin, lmax, rule).map_err(BindingError::from)?,
-        })
+        Ok(PyFuzzySystem { fis: PaperSystem::slope_tuner(lmin, lmax, rule).map_err(BindingError::from)? })
     }
 
     /// A system from its dict form (see `to_dict()`).
@@ -67,12 +61,8 @@ impl PyFuzzySystem {
         x2: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let np = py.import("numpy")?;
-        let a = np
-            .call_method1("ascontiguousarray", (x1, "float64"))?
-            .cast_into::<PyArrayDyn<f64>>()?;
-        let b = np
-            .call_method1("ascontiguousarray", (x2, "float64"))?
-            .cast_into::<PyArrayDyn<f64>>()?;
+        let a = np.call_method1("ascontiguousarray", (x1, "float64"))?.cast_into::<PyArrayDyn<f64>>()?;
+        let b = np.call_method1("ascontiguousarray", (x2, "float64"))?.cast_into::<PyArrayDyn<f64>>()?;
         if a.shape() != b.shape() {
             return Err(PyValueError::new_err(format!(
                 "x1 and x2 must have the same shape, got {:?} and {:?}",
@@ -83,12 +73,7 @@ impl PyFuzzySystem {
         let shape = a.shape().to_vec();
         let (va, vb) = (a.to_vec()?, b.to_vec()?);
         let fis = &self.fis;
-        let out: Vec<f64> = py.detach(|| {
-            va.iter()
-                .zip(&vb)
-                .map(|(&p, &q)| fis.evaluate(p, q))
-                .collect()
-        });
+        let out: Vec<f64> = py.detach(|| va.iter().zip(&vb).map(|(&p, &q)| fis.evaluate(p, q)).collect());
         out.to_pyarray(py).reshape(shape)
     }
 
@@ -101,11 +86,7 @@ impl PyFuzzySystem {
         py: Python<'py>,
         n1: usize,
         n2: usize,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray2<f64>>,
-    )> {
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
         let (a, b, y) = self.fis.surface(n1, n2).map_err(BindingError::from)?;
         let y = y.to_pyarray(py).reshape([n2, n1])?;
         Ok((a.to_pyarray(py), b.to_pyarray(py), y))

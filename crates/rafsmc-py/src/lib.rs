@@ -16,11 +16,7 @@ use error::BindingError;
 
 /// The paper's scenario `experiment` × `controller` as a plain dict (SPEC B2).
 #[pyfunction]
-fn paper_scenario<'py>(
-    py: Python<'py>,
-    experiment: &str,
-    controller: &str,
-) -> PyResult<Bound<'py, PyAny>> {
+fn paper_scenario<'py>(py: Python<'py>, experiment: &str, controller: &str) -> PyResult<Bound<'py, PyAny>> {
     let s = Scenario::paper(experiment, controller).map_err(BindingError::from)?;
     convert::to_py(py, &s)
 }
@@ -29,11 +25,7 @@ fn paper_scenario<'py>(
 #[pyfunction]
 #[pyo3(signature = (link3_changed = false))]
 fn paper_arm(py: Python<'_>, link3_changed: bool) -> PyResult<Bound<'_, PyAny>> {
-    let p = if link3_changed {
-        ArmParams::paper_link3_changed()
-    } else {
-        ArmParams::paper()
-    };
+    let p = if link3_changed { ArmParams::paper_link3_changed() } else { ArmParams::paper() };
     convert::to_py(py, &p)
 }
 
@@ -61,27 +53,17 @@ fn rollouts<'py>(
     let n_threads = match threads {
         None => 0,
         Some(t) if t >= 1 => t as usize,
-        Some(t) => {
-            return Err(PyValueError::new_err(format!(
-                "threads = {t}: must be >= 1 or None"
-            )))
-        }
+        Some(t) => return Err(PyValueError::new_err(format!("threads = {t}: must be >= 1 or None"))),
     };
     let runs = py
         .detach(|| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n_threads)
-                .build()
-                .map_err(|e| e.to_string())?;
+            let pool =
+                rayon::ThreadPoolBuilder::new().num_threads(n_threads).build().map_err(|e| e.to_string())?;
             pool.install(|| {
                 use rayon::prelude::*;
                 parsed
                     .par_iter()
-                    .map(|s| {
-                        s.build()
-                            .map(|mut sim| sim.run())
-                            .map_err(|e| e.to_string())
-                    })
+                    .map(|s| s.build().map(|mut sim| sim.run()).map_err(|e| e.to_string()))
                     .collect::<Result<Vec<_>, String>>()
             })
         })
@@ -89,16 +71,26 @@ fn rollouts<'py>(
     simulation::stack(py, &runs)
 }
 
+/// Reads an MCAP log written by this library back into a `Run` (its `scenario` from the metadata).
+#[pyfunction]
+fn read_log(py: Python<'_>, path: std::path::PathBuf) -> PyResult<simulation::PyRun> {
+    let logged = py.detach(|| rafsmc::log::read_log(&path)).map_err(BindingError::from)?;
+    let result = rafsmc_core::sim::RunResult {
+        trajectory: logged.trajectory,
+        metrics: logged.metrics.unwrap_or_default(),
+        outcome: logged.outcome.unwrap_or(rafsmc_core::Outcome::Running),
+    };
+    simulation::PyRun::from_result(py, result, &logged.scenario)
+}
+
 #[pymodule]
 fn _rafsmc_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add(
-        "CONTROLLERS",
-        pyo3::types::PyTuple::new(m.py(), ControllerConfig::PAPER_IDS)?,
-    )?;
+    m.add("CONTROLLERS", pyo3::types::PyTuple::new(m.py(), ControllerConfig::PAPER_IDS)?)?;
     m.add_function(wrap_pyfunction!(paper_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(paper_arm, m)?)?;
     m.add_function(wrap_pyfunction!(rollouts, m)?)?;
+    m.add_function(wrap_pyfunction!(read_log, m)?)?;
     m.add_class::<arm::PyArm>()?;
     m.add_class::<fuzzy::PyFuzzySystem>()?;
     m.add_class::<simulation::PySimulation>()?;

@@ -48,10 +48,7 @@ impl PySimulation {
         d.set_item("lam", arr(py, last.map_or(&z, |c| &c.lam)))?;
         d.set_item("d_est", arr(py, last.map_or(&z, |c| &c.d_est)))?;
         d.set_item("done", self.sim.is_done())?;
-        d.set_item(
-            "diverged",
-            matches!(self.sim.outcome(), Outcome::Diverged { .. }),
-        )?;
+        d.set_item("diverged", matches!(self.sim.outcome(), Outcome::Diverged { .. }))?;
         Ok(d)
     }
 }
@@ -92,11 +89,24 @@ impl PySimulation {
         self.observation(py, Some(&sample.control))
     }
 
-    /// Resets and runs to the end with the GIL released; returns a `Run`.
-    fn run(&mut self, py: Python<'_>) -> PyResult<PyRun> {
-        let sim = &mut self.sim;
-        let res = py.detach(|| sim.run());
-        PyRun::from_result(py, res)
+    /// Resets and runs to the end with the GIL released; returns a `Run`. With `log`, the run is
+    /// also written to that MCAP file (open it in Foxglove; `read_log` reads it back).
+    #[pyo3(signature = (log = None))]
+    fn run(&mut self, py: Python<'_>, log: Option<std::path::PathBuf>) -> PyResult<PyRun> {
+        let res = match log {
+            None => {
+                let sim = &mut self.sim;
+                py.detach(|| sim.run())
+            }
+            Some(path) => {
+                let scenario = &self.scenario;
+                let res =
+                    py.detach(|| rafsmc::log::run_logged(scenario, &path)).map_err(BindingError::from)?;
+                self.sim.reset();
+                res
+            }
+        };
+        PyRun::from_result(py, res, &self.scenario)
     }
 
     /// Current time [s].
@@ -124,8 +134,8 @@ impl PySimulation {
 }
 
 /// A finished run: numpy arrays of shape (T,) for `t` and (T, 3) for the rest, `metrics` (dict of
-/// per-joint lists, keys as in SPEC B4) and `outcome` (dict with `status`, and `t`, `joint` when
-/// diverged).
+/// per-joint lists, keys as in SPEC B4), `outcome` (dict with `status`, and `t`, `joint` when
+/// diverged) and the `scenario` dict it came from.
 #[pyclass(name = "Run", module = "rafsmc_rs", frozen, get_all)]
 pub struct PyRun {
     t: Py<PyArray1<f64>>,
@@ -141,6 +151,7 @@ pub struct PyRun {
     d_est: Py<PyArray2<f64>>,
     metrics: Py<PyAny>,
     outcome: Py<PyAny>,
+    scenario: Py<PyAny>,
 }
 
 /// The named (T, 3) columns of a trajectory, in a fixed order.
@@ -161,13 +172,11 @@ pub fn columns(tr: &Trajectory) -> [(&'static str, &Vec<[f64; 3]>); 10] {
 
 fn table<'py>(py: Python<'py>, rows: &[[f64; 3]]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-    Array2::from_shape_vec((rows.len(), 3), flat)
-        .expect("rows of 3")
-        .into_pyarray(py)
+    Array2::from_shape_vec((rows.len(), 3), flat).expect("rows of 3").into_pyarray(py)
 }
 
 impl PyRun {
-    pub fn from_result(py: Python<'_>, r: RunResult) -> PyResult<Self> {
+    pub fn from_result(py: Python<'_>, r: RunResult, scenario: &Scenario) -> PyResult<Self> {
         let tr = &r.trajectory;
         let col = |v: &Vec<[f64; 3]>| table(py, v).unbind();
         Ok(PyRun {
@@ -184,6 +193,7 @@ impl PyRun {
             d_est: col(&tr.d_est),
             metrics: to_py(py, &r.metrics)?.unbind(),
             outcome: to_py(py, &r.outcome)?.unbind(),
+            scenario: to_py(py, scenario)?.unbind(),
         })
     }
 }
@@ -195,11 +205,7 @@ impl PyRun {
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {
-        format!(
-            "Run(samples={}, outcome={})",
-            self.__len__(py),
-            self.outcome.bind(py)
-        )
+        format!("Run(samples={}, outcome={})", self.__len__(py), self.outcome.bind(py))
     }
 }
 
@@ -228,19 +234,14 @@ pub fn stack<'py>(py: Python<'py>, runs: &[RunResult]) -> PyResult<Bound<'py, Py
             }
         }
         if b == 0 {
-            name = [
-                "q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est",
-            ][name_idx];
+            name = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"][name_idx];
         }
         let arr: Bound<'py, PyArray3<f64>> = a.into_pyarray(py);
         d.set_item(name, arr)?;
     }
     let n: Vec<i64> = runs.iter().map(|r| r.trajectory.len() as i64).collect();
     d.set_item("n_samples", n.to_pyarray(py))?;
-    let diverged: Vec<bool> = runs
-        .iter()
-        .map(|r| matches!(r.outcome, Outcome::Diverged { .. }))
-        .collect();
+    let diverged: Vec<bool> = runs.iter().map(|r| matches!(r.outcome, Outcome::Diverged { .. })).collect();
     d.set_item("diverged", diverged.to_pyarray(py))?;
     let metrics = PyDict::new(py);
     let fields: [(&str, fn(&rafsmc_core::Metrics) -> [f64; 3]); 8] = [

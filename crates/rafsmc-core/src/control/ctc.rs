@@ -21,11 +21,7 @@ pub struct Ctc {
 impl Ctc {
     /// `lam` = Λ `[1/s]`, `k` = K `[1/s]` per joint.
     pub fn new(nominal: Arm, lam: [f64; 3], k: [f64; 3]) -> Self {
-        Ctc {
-            nominal,
-            lam: lam.into(),
-            k: k.into(),
-        }
+        Ctc { nominal, lam: lam.into(), k: k.into() }
     }
 }
 

@@ -48,10 +48,7 @@ impl Controller<3> for Fsmc {
             None => Vector3::zeros(),
         };
         self.prev_s = Some(st.s);
-        let uf = Vector3::from_fn(|i, _| {
-            self.fis
-                .evaluate(st.s[i] * self.inv_ns, sd[i] * self.inv_nsd)
-        });
+        let uf = Vector3::from_fn(|i, _| self.fis.evaluate(st.s[i] * self.inv_ns, sd[i] * self.inv_nsd));
         let reach = -self.kf.component_mul(&uf);
         ControlOutput {
             u: st.ueq + reach,

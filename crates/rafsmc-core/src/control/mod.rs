@@ -44,15 +44,7 @@ impl<const N: usize> ControlOutput<N> {
     /// An output that records only a torque chosen outside any law (every other term is zero).
     pub fn from_torque(u: SVector<f64, N>) -> Self {
         let z = SVector::zeros();
-        ControlOutput {
-            u,
-            s: z,
-            ueq: z,
-            reach: u,
-            k: z,
-            lam: z,
-            d_est: z,
-        }
+        ControlOutput { u, s: z, ueq: z, reach: u, k: z, lam: z, d_est: z }
     }
 }
 
@@ -70,10 +62,7 @@ pub trait Controller<const N: usize> {
 /// (SPEC A3, A5). Omitted fields take the tracking experiment's values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum ControllerConfig {
     /// Conventional SMC (eq. 11): `u = ueq − Kr sign(s)`.
     Smc {
@@ -207,10 +196,7 @@ mod defaults {
 
 impl Default for ControllerConfig {
     fn default() -> Self {
-        ControllerConfig::Ctc {
-            slope: defaults::ctc(),
-            gain: defaults::ctc(),
-        }
+        ControllerConfig::Ctc { slope: defaults::ctc(), gain: defaults::ctc() }
     }
 }
 
@@ -219,14 +205,8 @@ impl ControllerConfig {
     pub const IDS: &'static str = "smc|fsmc|rasmc|rafsmc-k|rafsmc-lambda|rafsmc-k-lambda|ctc";
 
     /// The paper's six controller ids, in the paper's order.
-    pub const PAPER_IDS: [&'static str; 6] = [
-        "smc",
-        "fsmc",
-        "rasmc",
-        "rafsmc-k",
-        "rafsmc-lambda",
-        "rafsmc-k-lambda",
-    ];
+    pub const PAPER_IDS: [&'static str; 6] =
+        ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda"];
 
     /// The id of this configuration (`"smc"`, …, `"ctc"`).
     pub fn id(&self) -> &'static str {
@@ -250,48 +230,23 @@ impl ControllerConfig {
         let estimator_rate = EstimatorRate::InverseG;
         let slope_rule = SlopeRule::Shrink;
         let k = if tracking { [5000.0; 3] } else { [25000.0; 3] };
-        let gain_range = if tracking {
-            [5000.0, 15000.0]
-        } else {
-            [25000.0, 50000.0]
-        };
+        let gain_range = if tracking { [5000.0, 15000.0] } else { [25000.0, 50000.0] };
         let slope_range = if tracking { [0.5, 5.0] } else { [2.5, 7.5] };
         Ok(match id {
-            "smc" => ControllerConfig::Smc {
-                slope: lam,
-                gain: [15000.0; 3],
-            },
+            "smc" => ControllerConfig::Smc { slope: lam, gain: [15000.0; 3] },
             "fsmc" => ControllerConfig::Fsmc {
                 slope: lam,
                 gain: if tracking { [3500.0; 3] } else { [5000.0; 3] },
                 input_scale: defaults::input_scale(),
             },
-            "rasmc" => ControllerConfig::Rasmc {
-                slope: lam,
-                gain: k,
-                g,
-                estimator_rate,
-            },
-            "rafsmc-k" => ControllerConfig::RafsmcK {
-                slope: lam,
-                gain_range,
-                g,
-                estimator_rate,
-            },
-            "rafsmc-lambda" => ControllerConfig::RafsmcLambda {
-                slope_range,
-                gain: k,
-                g,
-                estimator_rate,
-                slope_rule,
-            },
-            "rafsmc-k-lambda" => ControllerConfig::RafsmcKLambda {
-                gain_range,
-                slope_range,
-                g,
-                estimator_rate,
-                slope_rule,
-            },
+            "rasmc" => ControllerConfig::Rasmc { slope: lam, gain: k, g, estimator_rate },
+            "rafsmc-k" => ControllerConfig::RafsmcK { slope: lam, gain_range, g, estimator_rate },
+            "rafsmc-lambda" => {
+                ControllerConfig::RafsmcLambda { slope_range, gain: k, g, estimator_rate, slope_rule }
+            }
+            "rafsmc-k-lambda" => {
+                ControllerConfig::RafsmcKLambda { gain_range, slope_range, g, estimator_rate, slope_rule }
+            }
             "ctc" => ControllerConfig::default(),
             other => return Err(Error::unknown("controller.kind", other, Self::IDS)),
         })
@@ -333,12 +288,7 @@ impl ControllerConfig {
         let range = |field: &'static str, r: &[f64; 2]| -> Result<(), Error> {
             check::all_positive(field, r)?;
             if r[1] <= r[0] {
-                return Err(Error::invalid_at(
-                    field,
-                    1,
-                    r[1],
-                    "must be > the lower bound",
-                ));
+                return Err(Error::invalid_at(field, 1, r[1], "must be > the lower bound"));
             }
             Ok(())
         };
@@ -347,11 +297,7 @@ impl ControllerConfig {
                 check::all_positive("controller.slope", slope)?;
                 check::all_positive("controller.gain", gain)
             }
-            ControllerConfig::Fsmc {
-                slope,
-                gain,
-                input_scale,
-            } => {
+            ControllerConfig::Fsmc { slope, gain, input_scale } => {
                 check::all_positive("controller.slope", slope)?;
                 check::all_positive("controller.gain", gain)?;
                 check::all_positive("controller.input_scale", input_scale)
@@ -361,32 +307,17 @@ impl ControllerConfig {
                 check::all_positive("controller.gain", gain)?;
                 check::all_positive("controller.g", g)
             }
-            ControllerConfig::RafsmcK {
-                slope,
-                gain_range,
-                g,
-                ..
-            } => {
+            ControllerConfig::RafsmcK { slope, gain_range, g, .. } => {
                 check::all_positive("controller.slope", slope)?;
                 range("controller.gain_range", gain_range)?;
                 check::all_positive("controller.g", g)
             }
-            ControllerConfig::RafsmcLambda {
-                slope_range,
-                gain,
-                g,
-                ..
-            } => {
+            ControllerConfig::RafsmcLambda { slope_range, gain, g, .. } => {
                 range("controller.slope_range", slope_range)?;
                 check::all_positive("controller.gain", gain)?;
                 check::all_positive("controller.g", g)
             }
-            ControllerConfig::RafsmcKLambda {
-                gain_range,
-                slope_range,
-                g,
-                ..
-            } => {
+            ControllerConfig::RafsmcKLambda { gain_range, slope_range, g, .. } => {
                 range("controller.gain_range", gain_range)?;
                 range("controller.slope_range", slope_range)?;
                 check::all_positive("controller.g", g)
@@ -401,70 +332,41 @@ impl ControllerConfig {
         let gamma = |g: &[f64; 3], rate: EstimatorRate| g.map(|gi| rate.gamma(gi));
         let fixed = |v: &[f64; 3]| Tuned::Fixed((*v).into());
         let gain_tuner = |r: &[f64; 2]| PaperSystem::gain_tuner(r[0], r[1]).map(Tuned::Fuzzy);
-        let slope_tuner =
-            |r: &[f64; 2], rule| PaperSystem::slope_tuner(r[0], r[1], rule).map(Tuned::Fuzzy);
+        let slope_tuner = |r: &[f64; 2], rule| PaperSystem::slope_tuner(r[0], r[1], rule).map(Tuned::Fuzzy);
         Ok(match self {
-            ControllerConfig::Smc { slope, gain } => {
-                AnyController::Smc(Smc::new(nominal, *slope, *gain))
+            ControllerConfig::Smc { slope, gain } => AnyController::Smc(Smc::new(nominal, *slope, *gain)),
+            ControllerConfig::Fsmc { slope, gain, input_scale } => {
+                AnyController::Fsmc(Fsmc::new(nominal, *slope, *gain, *input_scale, dt))
             }
-            ControllerConfig::Fsmc {
-                slope,
-                gain,
-                input_scale,
-            } => AnyController::Fsmc(Fsmc::new(nominal, *slope, *gain, *input_scale, dt)),
-            ControllerConfig::Rasmc {
-                slope,
-                gain,
-                g,
-                estimator_rate,
-            } => AnyController::Rasmc(Rasmc::new(
+            ControllerConfig::Rasmc { slope, gain, g, estimator_rate } => AnyController::Rasmc(Rasmc::new(
                 nominal,
                 fixed(gain),
                 fixed(slope),
                 gamma(g, *estimator_rate),
                 dt,
             )),
-            ControllerConfig::RafsmcK {
-                slope,
-                gain_range,
-                g,
-                estimator_rate,
-            } => AnyController::Rasmc(Rasmc::new(
-                nominal,
-                gain_tuner(gain_range)?,
-                fixed(slope),
-                gamma(g, *estimator_rate),
-                dt,
-            )),
-            ControllerConfig::RafsmcLambda {
-                slope_range,
-                gain,
-                g,
-                estimator_rate,
-                slope_rule,
-            } => AnyController::Rasmc(Rasmc::new(
-                nominal,
-                fixed(gain),
-                slope_tuner(slope_range, *slope_rule)?,
-                gamma(g, *estimator_rate),
-                dt,
-            )),
-            ControllerConfig::RafsmcKLambda {
-                gain_range,
-                slope_range,
-                g,
-                estimator_rate,
-                slope_rule,
-            } => AnyController::Rasmc(Rasmc::new(
-                nominal,
-                gain_tuner(gain_range)?,
-                slope_tuner(slope_range, *slope_rule)?,
-                gamma(g, *estimator_rate),
-                dt,
-            )),
-            ControllerConfig::Ctc { slope, gain } => {
-                AnyController::Ctc(Ctc::new(nominal, *slope, *gain))
+            ControllerConfig::RafsmcK { slope, gain_range, g, estimator_rate } => AnyController::Rasmc(
+                Rasmc::new(nominal, gain_tuner(gain_range)?, fixed(slope), gamma(g, *estimator_rate), dt),
+            ),
+            ControllerConfig::RafsmcLambda { slope_range, gain, g, estimator_rate, slope_rule } => {
+                AnyController::Rasmc(Rasmc::new(
+                    nominal,
+                    fixed(gain),
+                    slope_tuner(slope_range, *slope_rule)?,
+                    gamma(g, *estimator_rate),
+                    dt,
+                ))
             }
+            ControllerConfig::RafsmcKLambda { gain_range, slope_range, g, estimator_rate, slope_rule } => {
+                AnyController::Rasmc(Rasmc::new(
+                    nominal,
+                    gain_tuner(gain_range)?,
+                    slope_tuner(slope_range, *slope_rule)?,
+                    gamma(g, *estimator_rate),
+                    dt,
+                ))
+            }
+            ControllerConfig::Ctc { slope, gain } => AnyController::Ctc(Ctc::new(nominal, *slope, *gain)),
         })
     }
 }

@@ -62,11 +62,9 @@ impl Tuned {
     fn at(&self, e: &Vector3<f64>, ed: &Vector3<f64>) -> Vector3<f64> {
         match self {
             Tuned::Fixed(v) => *v,
-            Tuned::Fuzzy(f) => Vector3::new(
-                f.evaluate(e[0], ed[0]),
-                f.evaluate(e[1], ed[1]),
-                f.evaluate(e[2], ed[2]),
-            ),
+            Tuned::Fuzzy(f) => {
+                Vector3::new(f.evaluate(e[0], ed[0]), f.evaluate(e[1], ed[1]), f.evaluate(e[2], ed[2]))
+            }
         }
     }
 }
@@ -85,13 +83,7 @@ pub struct Rasmc {
 impl Rasmc {
     /// `gain` = K `[1/s]`, `slope` = Λ `[1/s]`, `gamma` = Γ per joint, control period `dt` `[s]`.
     pub fn new(nominal: Arm, gain: Tuned, slope: Tuned, gamma: [f64; 3], dt: f64) -> Self {
-        Rasmc {
-            nominal,
-            gain,
-            slope,
-            h_gamma: Vector3::from(gamma) * dt,
-            d_est: Vector3::zeros(),
-        }
+        Rasmc { nominal, gain, slope, h_gamma: Vector3::from(gamma) * dt, d_est: Vector3::zeros() }
     }
 
     /// The current estimate `Dest` `[rad/s²]`.
@@ -111,15 +103,7 @@ impl Controller<3> for Rasmc {
         let d_est = self.d_est;
         let reach = -(st.b * (k.component_mul(&st.s) + d_est));
         self.d_est += self.h_gamma.component_mul(&st.s);
-        ControlOutput {
-            u: st.ueq + reach,
-            s: st.s,
-            ueq: st.ueq,
-            reach,
-            k,
-            lam,
-            d_est,
-        }
+        ControlOutput { u: st.ueq + reach, s: st.s, ueq: st.ueq, reach, k, lam, d_est }
     }
 
     fn reset(&mut self) {

@@ -19,11 +19,7 @@ pub struct Smc {
 impl Smc {
     /// `lam` = Λ `[1/s]`, `kr` = hitting gain Kr `[N·m]`.
     pub fn new(nominal: Arm, lam: [f64; 3], kr: [f64; 3]) -> Self {
-        Smc {
-            nominal,
-            lam: lam.into(),
-            kr: kr.into(),
-        }
+        Smc { nominal, lam: lam.into(), kr: kr.into() }
     }
 }
 

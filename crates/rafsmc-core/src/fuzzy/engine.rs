@@ -45,10 +45,7 @@ impl TNorm {
 /// How the fuzzy output becomes a number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum Defuzzifier {
     /// `Σ w c / Σ w` over rules (the paper's).
     #[default]
@@ -88,27 +85,14 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         check::finite("fuzzy.default", default)?;
         if let Defuzzifier::Centroid { resolution } = defuzzifier {
             if resolution == 0 {
-                return Err(Error::invalid(
-                    "fuzzy.defuzzifier.resolution",
-                    0.0,
-                    "must be >= 1",
-                ));
+                return Err(Error::invalid("fuzzy.defuzzifier.resolution", 0.0, "must be >= 1"));
             }
         }
         let fast = input1.is_uniform()
             && input2.is_uniform()
             && matches!(rules, RuleBase::Table(_))
             && defuzzifier == Defuzzifier::CenterAverage;
-        Ok(FuzzySystem {
-            input1,
-            input2,
-            output,
-            rules,
-            tnorm,
-            defuzzifier,
-            default,
-            fast,
-        })
+        Ok(FuzzySystem { input1, input2, output, rules, tnorm, defuzzifier, default, fast })
     }
 
     /// First input.
@@ -279,26 +263,13 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
 
     /// Samples the control surface on an `n1 × n2` grid spanning both input ranges into `out`
     /// (row-major: `out[j * n1 + i] = y(x1_i, x2_j)`); `x1`, `x2` receive the grid coordinates.
-    pub fn surface_into(
-        &self,
-        x1: &mut [f64],
-        x2: &mut [f64],
-        out: &mut [f64],
-    ) -> Result<(), Error> {
+    pub fn surface_into(&self, x1: &mut [f64], x2: &mut [f64], out: &mut [f64]) -> Result<(), Error> {
         let (n1, n2) = (x1.len(), x2.len());
         if n1 < 2 || n2 < 2 {
-            return Err(Error::SizeMismatch {
-                field: "surface.n",
-                expected: 2,
-                found: n1.min(n2),
-            });
+            return Err(Error::SizeMismatch { field: "surface.n", expected: 2, found: n1.min(n2) });
         }
         if out.len() != n1 * n2 {
-            return Err(Error::SizeMismatch {
-                field: "surface.out",
-                expected: n1 * n2,
-                found: out.len(),
-            });
+            return Err(Error::SizeMismatch { field: "surface.out", expected: n1 * n2, found: out.len() });
         }
         for (i, x) in x1.iter_mut().enumerate() {
             *x = Self::grid(self.input1.min(), self.input1.max(), i, n1);
@@ -374,19 +345,12 @@ mod spec {
         pub default: f64,
     }
 
-    fn variable<const N: usize>(
-        s: &VariableSpec,
-        field: &'static str,
-    ) -> Result<Variable<N>, Error> {
+    fn variable<const N: usize>(s: &VariableSpec, field: &'static str) -> Result<Variable<N>, Error> {
         match &s.terms {
             None => Variable::uniform(s.min, s.max),
             Some(t) => {
                 if t.len() != N {
-                    return Err(Error::SizeMismatch {
-                        field,
-                        expected: N,
-                        found: t.len(),
-                    });
+                    return Err(Error::SizeMismatch { field, expected: N, found: t.len() });
                 }
                 Variable::new(s.min, s.max, core::array::from_fn(|i| t[i]))
             }
@@ -397,17 +361,11 @@ mod spec {
         VariableSpec {
             min: v.min(),
             max: v.max(),
-            terms: if v.is_uniform() {
-                None
-            } else {
-                Some(v.terms().iter().copied().collect())
-            },
+            terms: if v.is_uniform() { None } else { Some(v.terms().iter().copied().collect()) },
         }
     }
 
-    impl<const N1: usize, const N2: usize, const NO: usize> TryFrom<FuzzySystemSpec>
-        for FuzzySystem<N1, N2, NO>
-    {
+    impl<const N1: usize, const N2: usize, const NO: usize> TryFrom<FuzzySystemSpec> for FuzzySystem<N1, N2, NO> {
         type Error = Error;
         fn try_from(s: FuzzySystemSpec) -> Result<Self, Error> {
             let input1 = variable::<N1>(&s.input1, "fuzzy.input1.terms")?;
@@ -435,11 +393,7 @@ mod spec {
                 }
                 (None, Some(list)) => RuleBase::List(list),
                 (None, None) => {
-                    return Err(Error::SizeMismatch {
-                        field: "fuzzy.table",
-                        expected: N1 * N2,
-                        found: 0,
-                    })
+                    return Err(Error::SizeMismatch { field: "fuzzy.table", expected: N1 * N2, found: 0 })
                 }
                 (Some(_), Some(_)) => {
                     return Err(Error::invalid(
@@ -449,27 +403,16 @@ mod spec {
                     ))
                 }
             };
-            FuzzySystem::new(
-                input1,
-                input2,
-                output,
-                rules,
-                s.tnorm,
-                s.defuzzifier,
-                s.default,
-            )
+            FuzzySystem::new(input1, input2, output, rules, s.tnorm, s.defuzzifier, s.default)
         }
     }
 
-    impl<const N1: usize, const N2: usize, const NO: usize> From<FuzzySystem<N1, N2, NO>>
-        for FuzzySystemSpec
-    {
+    impl<const N1: usize, const N2: usize, const NO: usize> From<FuzzySystem<N1, N2, NO>> for FuzzySystemSpec {
         fn from(f: FuzzySystem<N1, N2, NO>) -> Self {
             let (table, rules) = match &f.rules {
-                RuleBase::Table(t) => (
-                    Some(t.rows.iter().map(|r| r.iter().copied().collect()).collect()),
-                    None,
-                ),
+                RuleBase::Table(t) => {
+                    (Some(t.rows.iter().map(|r| r.iter().copied().collect()).collect()), None)
+                }
                 RuleBase::List(l) => (None, Some(l.clone())),
             };
             FuzzySystemSpec {
@@ -485,9 +428,7 @@ mod spec {
         }
     }
 
-    impl<const N1: usize, const N2: usize, const NO: usize> serde::Serialize
-        for FuzzySystem<N1, N2, NO>
-    {
+    impl<const N1: usize, const N2: usize, const NO: usize> serde::Serialize for FuzzySystem<N1, N2, NO> {
         fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
             FuzzySystemSpec::from(self.clone()).serialize(s)
         }

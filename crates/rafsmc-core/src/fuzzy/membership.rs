@@ -6,10 +6,7 @@ use crate::Error;
 /// A membership function.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "shape", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "shape", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum Membership {
     /// Triangle with feet `a`, `c` and peak `b` (`a ≤ b ≤ c`, `a < c`); `a = b` or `b = c` give a
     /// vertical edge.
@@ -125,21 +122,11 @@ impl Membership {
             check::all_finite(field, p)?;
             for i in 1..p.len() {
                 if p[i] < p[i - 1] {
-                    return Err(Error::invalid_at(
-                        field,
-                        i,
-                        p[i],
-                        "parameters must be non-decreasing",
-                    ));
+                    return Err(Error::invalid_at(field, i, p[i], "parameters must be non-decreasing"));
                 }
             }
             if p[p.len() - 1] <= p[0] {
-                return Err(Error::invalid_at(
-                    field,
-                    0,
-                    p[0],
-                    "support must have positive width",
-                ));
+                return Err(Error::invalid_at(field, 0, p[0], "support must have positive width"));
             }
             Ok(())
         };

@@ -92,12 +92,7 @@ impl PaperSystem {
             return Err(Error::invalid_at(field, 0, lo, "must be finite and > 0"));
         }
         if !(hi.is_finite() && hi > lo) {
-            return Err(Error::invalid_at(
-                field,
-                1,
-                hi,
-                "must be finite and > the lower bound",
-            ));
+            return Err(Error::invalid_at(field, 1, hi, "must be finite and > the lower bound"));
         }
         let input = Variable::uniform(-TUNER_INPUT_RANGE, TUNER_INPUT_RANGE)?;
         let output = Variable::uniform(lo, hi)?;

@@ -15,9 +15,7 @@ pub struct RuleTable<const N1: usize, const N2: usize> {
 impl<const N1: usize, const N2: usize> RuleTable<N1, N2> {
     /// Builds a table from `f(i1, i2) → output term`.
     pub fn from_fn(mut f: impl FnMut(usize, usize) -> u8) -> Self {
-        RuleTable {
-            rows: core::array::from_fn(|j| core::array::from_fn(|i| f(i, j))),
-        }
+        RuleTable { rows: core::array::from_fn(|j| core::array::from_fn(|i| f(i, j))) }
     }
 
     /// Checks every entry indexes one of `n_out` output terms.
@@ -25,11 +23,7 @@ impl<const N1: usize, const N2: usize> RuleTable<N1, N2> {
         for row in &self.rows {
             for &o in row {
                 if o as usize >= n_out {
-                    return Err(Error::invalid(
-                        "fuzzy.rules",
-                        o as f64,
-                        "output term index out of range",
-                    ));
+                    return Err(Error::invalid("fuzzy.rules", o as f64, "output term index out of range"));
                 }
             }
         }
@@ -76,11 +70,7 @@ impl<const N1: usize, const N2: usize> RuleBase<N1, N2> {
             RuleBase::Table(t) => t.validate(n_out),
             RuleBase::List(list) => {
                 if list.is_empty() {
-                    return Err(Error::SizeMismatch {
-                        field: "fuzzy.rules",
-                        expected: 1,
-                        found: 0,
-                    });
+                    return Err(Error::SizeMismatch { field: "fuzzy.rules", expected: 1, found: 0 });
                 }
                 for r in list {
                     if r.if1.is_some_and(|i| i as usize >= N1) {
@@ -105,11 +95,7 @@ impl<const N1: usize, const N2: usize> RuleBase<N1, N2> {
                         ));
                     }
                     if !(0.0..=1.0).contains(&r.weight) {
-                        return Err(Error::invalid(
-                            "fuzzy.rules.weight",
-                            r.weight,
-                            "must be in [0, 1]",
-                        ));
+                        return Err(Error::invalid("fuzzy.rules.weight", r.weight, "must be in [0, 1]"));
                     }
                 }
                 Ok(())

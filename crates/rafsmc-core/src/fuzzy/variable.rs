@@ -22,65 +22,34 @@ impl<const N: usize> Variable<N> {
     pub fn uniform(min: f64, max: f64) -> Result<Self, Error> {
         Self::check_range(min, max)?;
         if N < 2 {
-            return Err(Error::SizeMismatch {
-                field: "fuzzy.variable.terms",
-                expected: 2,
-                found: N,
-            });
+            return Err(Error::SizeMismatch { field: "fuzzy.variable.terms", expected: 2, found: N });
         }
         // Interpolated from both ends, so a symmetric range gives exactly mirrored centres.
         let n = (N - 1) as f64;
-        let centres: [f64; N] =
-            core::array::from_fn(|i| (min * (n - i as f64) + max * i as f64) / n);
+        let centres: [f64; N] = core::array::from_fn(|i| (min * (n - i as f64) + max * i as f64) / n);
         let terms = core::array::from_fn(|i| {
             if i == 0 {
-                Membership::LeftShoulder {
-                    c: centres[0],
-                    d: centres[1],
-                }
+                Membership::LeftShoulder { c: centres[0], d: centres[1] }
             } else if i == N - 1 {
-                Membership::RightShoulder {
-                    a: centres[N - 2],
-                    b: centres[N - 1],
-                }
+                Membership::RightShoulder { a: centres[N - 2], b: centres[N - 1] }
             } else {
-                Membership::Triangle {
-                    a: centres[i - 1],
-                    b: centres[i],
-                    c: centres[i + 1],
-                }
+                Membership::Triangle { a: centres[i - 1], b: centres[i], c: centres[i + 1] }
             }
         });
-        Ok(Variable {
-            min,
-            max,
-            terms,
-            centres,
-            uniform: true,
-        })
+        Ok(Variable { min, max, terms, centres, uniform: true })
     }
 
     /// A variable with the given terms (validated). Evaluated by the full engine.
     pub fn new(min: f64, max: f64, terms: [Membership; N]) -> Result<Self, Error> {
         Self::check_range(min, max)?;
         if N == 0 {
-            return Err(Error::SizeMismatch {
-                field: "fuzzy.variable.terms",
-                expected: 1,
-                found: 0,
-            });
+            return Err(Error::SizeMismatch { field: "fuzzy.variable.terms", expected: 1, found: 0 });
         }
         for t in &terms {
             t.validate("fuzzy.variable.terms")?;
         }
         let centres = core::array::from_fn(|i| terms[i].centre());
-        Ok(Variable {
-            min,
-            max,
-            terms,
-            centres,
-            uniform: false,
-        })
+        Ok(Variable { min, max, terms, centres, uniform: false })
     }
 
     fn check_range(min: f64, max: f64) -> Result<(), Error> {

@@ -93,12 +93,7 @@ impl ArmParams {
         check::all_finite("arm.gear_ratio", &self.gear_ratio)?;
         for (i, &k) in self.gear_ratio.iter().enumerate() {
             if k == 0.0 {
-                return Err(Error::invalid_at(
-                    "arm.gear_ratio",
-                    i,
-                    k,
-                    "must be non-zero",
-                ));
+                return Err(Error::invalid_at("arm.gear_ratio", i, k, "must be non-zero"));
             }
         }
         check::non_negative("arm.gravity", self.gravity)
@@ -120,11 +115,7 @@ pub struct Link3Values {
 
 impl Link3Values {
     /// The paper's changed link 3: 30 kg, 3 kg·m², 0.75 m.
-    pub const PAPER: Link3Values = Link3Values {
-        mass: 30.0,
-        inertia: 3.0,
-        com_distance: 0.75,
-    };
+    pub const PAPER: Link3Values = Link3Values { mass: 30.0, inertia: 3.0, com_distance: 0.75 };
 }
 
 /// The 3R arm with its lumped coefficients precomputed from [`ArmParams`].
@@ -226,17 +217,7 @@ impl Arm {
         let s3 = math::sin(q[2]);
         let s23 = math::sin(q[1] + q[2]);
         let a = self.p12 * s2 + self.p13 * s23;
-        let d2 = Matrix3::new(
-            -2.0 * a,
-            -a,
-            -self.p13 * s23,
-            -a,
-            0.0,
-            0.0,
-            -self.p13 * s23,
-            0.0,
-            0.0,
-        );
+        let d2 = Matrix3::new(-2.0 * a, -a, -self.p13 * s23, -a, 0.0, 0.0, -self.p13 * s23, 0.0, 0.0);
         let b11 = -2.0 * (self.p13 * s23 + self.p23 * s3);
         let b12 = -(self.p13 * s23 + 2.0 * self.p23 * s3);
         let b13 = -(self.p13 * s23 + self.p23 * s3);
@@ -281,9 +262,7 @@ impl Dynamics<3> for Arm {
         let zero = Matrix3::zeros();
         let d = [&zero, &d2, &d3];
         Matrix3::from_fn(|i, j| {
-            (0..3)
-                .map(|k| 0.5 * (d[k][(i, j)] + d[j][(i, k)] - d[i][(j, k)]) * qd[k])
-                .sum()
+            (0..3).map(|k| 0.5 * (d[k][(i, j)] + d[j][(i, k)] - d[i][(j, k)]) * qd[k]).sum()
         })
     }
 

@@ -24,10 +24,7 @@ pub struct State<const N: usize> {
 impl<const N: usize> State<N> {
     /// The state at rest at `q`.
     pub fn at_rest(q: Vector<N>) -> Self {
-        State {
-            q,
-            qd: Vector::<N>::zeros(),
-        }
+        State { q, qd: Vector::<N>::zeros() }
     }
 
     /// True when every component is finite.
@@ -64,20 +61,12 @@ pub trait Dynamics<const N: usize> {
     ///
     /// Errors name the argument holding a non-finite value (`q`, `qd`, `tau`), or report
     /// [`Error::NotPositiveDefinite`].
-    fn forward_dynamics(
-        &self,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        tau: &Vector<N>,
-    ) -> Result<Vector<N>, Error> {
+    fn forward_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>) -> Result<Vector<N>, Error> {
         crate::error::check::all_finite("q", q.as_slice())?;
         crate::error::check::all_finite("qd", qd.as_slice())?;
         crate::error::check::all_finite("tau", tau.as_slice())?;
         let rhs = tau - self.bias(q, qd);
-        let chol = self
-            .mass_matrix(q)
-            .cholesky()
-            .ok_or(Error::NotPositiveDefinite)?;
+        let chol = self.mass_matrix(q).cholesky().ok_or(Error::NotPositiveDefinite)?;
         Ok(chol.solve(&rhs))
     }
 }

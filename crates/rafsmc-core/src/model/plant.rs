@@ -30,11 +30,7 @@ pub struct FrictionConfig {
 
 impl Default for FrictionConfig {
     fn default() -> Self {
-        FrictionConfig {
-            enabled: true,
-            viscous: [5.0; 3],
-            coulomb: [5.0; 3],
-        }
+        FrictionConfig { enabled: true, viscous: [5.0; 3], coulomb: [5.0; 3] }
     }
 }
 
@@ -62,16 +58,10 @@ pub struct Wave {
 
 impl Wave {
     const fn sin(omega: f64) -> Self {
-        Wave {
-            kind: WaveKind::Sin,
-            omega,
-        }
+        Wave { kind: WaveKind::Sin, omega }
     }
     const fn cos(omega: f64) -> Self {
-        Wave {
-            kind: WaveKind::Cos,
-            omega,
-        }
+        Wave { kind: WaveKind::Cos, omega }
     }
     #[inline]
     fn eval(&self, t: f64) -> f64 {
@@ -104,24 +94,9 @@ impl Default for DisturbanceConfig {
             offset: [500.0; 3],
             amplitude: [500.0; 3],
             waves: [
-                [
-                    Wave::sin(2.0),
-                    Wave::sin(1.5),
-                    Wave::cos(SQRT_2),
-                    Wave::sin(FRAC_1_SQRT_2),
-                ],
-                [
-                    Wave::sin(2.0),
-                    Wave::sin(1.5),
-                    Wave::cos(SQRT_2),
-                    Wave::sin(SQRT_2),
-                ],
-                [
-                    Wave::sin(2.0),
-                    Wave::sin(1.5),
-                    Wave::cos(FRAC_1_SQRT_2),
-                    Wave::sin(SQRT_2),
-                ],
+                [Wave::sin(2.0), Wave::sin(1.5), Wave::cos(SQRT_2), Wave::sin(FRAC_1_SQRT_2)],
+                [Wave::sin(2.0), Wave::sin(1.5), Wave::cos(SQRT_2), Wave::sin(SQRT_2)],
+                [Wave::sin(2.0), Wave::sin(1.5), Wave::cos(FRAC_1_SQRT_2), Wave::sin(SQRT_2)],
             ],
         }
     }
@@ -131,9 +106,7 @@ impl DisturbanceConfig {
     /// The oscillating part `amplitude_i Σ waves` `[N·m]`.
     #[inline]
     pub fn waves_at(&self, t: f64) -> Vector3<f64> {
-        Vector3::from_fn(|i, _| {
-            self.amplitude[i] * self.waves[i].iter().map(|w| w.eval(t)).sum::<f64>()
-        })
+        Vector3::from_fn(|i, _| self.amplitude[i] * self.waves[i].iter().map(|w| w.eval(t)).sum::<f64>())
     }
 }
 
@@ -150,10 +123,7 @@ pub struct Link3Change {
 
 impl Default for Link3Change {
     fn default() -> Self {
-        Link3Change {
-            enabled: true,
-            to: Link3Values::PAPER,
-        }
+        Link3Change { enabled: true, to: Link3Values::PAPER }
     }
 }
 
@@ -182,10 +152,7 @@ pub struct OnsetConfig {
 
 impl Default for OnsetConfig {
     fn default() -> Self {
-        OnsetConfig {
-            time: 2.0,
-            mode: OnsetMode::Event,
-        }
+        OnsetConfig { time: 2.0, mode: OnsetMode::Event }
     }
 }
 
@@ -208,10 +175,7 @@ impl UncertaintyConfig {
     /// The paper's uncertainty with onset at `t_c` `[s]`.
     pub fn paper(onset_time: f64) -> Self {
         UncertaintyConfig {
-            onset: OnsetConfig {
-                time: onset_time,
-                mode: OnsetMode::Event,
-            },
+            onset: OnsetConfig { time: onset_time, mode: OnsetMode::Event },
             ..Default::default()
         }
     }
@@ -230,27 +194,15 @@ impl UncertaintyConfig {
         check::all_non_negative("uncertainty.friction.viscous", &self.friction.viscous)?;
         check::all_non_negative("uncertainty.friction.coulomb", &self.friction.coulomb)?;
         check::all_finite("uncertainty.disturbance.offset", &self.disturbance.offset)?;
-        check::all_finite(
-            "uncertainty.disturbance.amplitude",
-            &self.disturbance.amplitude,
-        )?;
+        check::all_finite("uncertainty.disturbance.amplitude", &self.disturbance.amplitude)?;
         for joint in &self.disturbance.waves {
             for w in joint {
                 check::finite("uncertainty.disturbance.waves.omega", w.omega)?;
             }
         }
-        check::positive(
-            "uncertainty.link3_change.to.mass",
-            self.link3_change.to.mass,
-        )?;
-        check::positive(
-            "uncertainty.link3_change.to.inertia",
-            self.link3_change.to.inertia,
-        )?;
-        check::positive(
-            "uncertainty.link3_change.to.com_distance",
-            self.link3_change.to.com_distance,
-        )?;
+        check::positive("uncertainty.link3_change.to.mass", self.link3_change.to.mass)?;
+        check::positive("uncertainty.link3_change.to.inertia", self.link3_change.to.inertia)?;
+        check::positive("uncertainty.link3_change.to.com_distance", self.link3_change.to.com_distance)?;
         check::finite("uncertainty.onset.time", self.uncertainty_onset())
     }
 
@@ -272,11 +224,8 @@ impl Plant {
     pub fn new(arm: ArmParams, cfg: UncertaintyConfig) -> Result<Self, Error> {
         cfg.validate()?;
         let before = Arm::new(arm)?;
-        let after = if cfg.link3_change.enabled {
-            Arm::new(arm.with_link3(&cfg.link3_change.to))?
-        } else {
-            before
-        };
+        let after =
+            if cfg.link3_change.enabled { Arm::new(arm.with_link3(&cfg.link3_change.to))? } else { before };
         Ok(Plant { before, after, cfg })
     }
 
@@ -329,13 +278,7 @@ impl Plant {
     /// True-plant acceleration `q̈ = B⁻¹ (τ − C q̇ − g − Fd q̇ − Fs − τd)` `[rad/s²]`.
     /// A singular or non-finite configuration yields NaN, which the simulation reports as divergence.
     #[inline]
-    pub fn acceleration(
-        &self,
-        t: f64,
-        x: &State<3>,
-        tau: &Vector3<f64>,
-        active: bool,
-    ) -> Vector3<f64> {
+    pub fn acceleration(&self, t: f64, x: &State<3>, tau: &Vector3<f64>, active: bool) -> Vector3<f64> {
         let arm = self.arm(active);
         let rhs = tau - arm.bias(&x.q, &x.qd) - self.friction(&x.qd) - self.disturbance(t, active);
         match arm.mass_matrix(&x.q).cholesky() {
