@@ -1,10 +1,15 @@
-//! Criterion benches, one group per core module (`cargo bench`).
+//! Criterion benches, one group per module (`cargo bench`; `cargo bench -- model` for one group).
 use std::hint::black_box;
+use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
 use rafsmc::core::fuzzy::PaperSystem;
-use rafsmc::core::{Arm, Dynamics, Scenario};
+use rafsmc::core::reference::Tracking;
+use rafsmc::core::{Arm, Controller, ControllerConfig, Dynamics, Reference, Scenario, State};
+use rafsmc::reproduce::run_all;
+
+const LAWS: [&str; 7] = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc"];
 
 fn model(c: &mut Criterion) {
     let arm = Arm::paper();
@@ -14,6 +19,7 @@ fn model(c: &mut Criterion) {
     let mut g = c.benchmark_group("model");
     g.bench_function("mass_matrix", |b| b.iter(|| arm.mass_matrix(black_box(&q))));
     g.bench_function("bias", |b| b.iter(|| arm.bias(black_box(&q), black_box(&qd))));
+    g.bench_function("coriolis_matrix", |b| b.iter(|| arm.coriolis_matrix(black_box(&q), black_box(&qd))));
     g.bench_function("forward_dynamics", |b| {
         b.iter(|| arm.forward_dynamics(black_box(&q), black_box(&qd), black_box(&tau)))
     });
@@ -28,12 +34,65 @@ fn fuzzy(c: &mut Criterion) {
     g.finish();
 }
 
+fn control(c: &mut Criterion) {
+    let mut g = c.benchmark_group("control");
+    let x = State { q: Vector3::new(0.31, 0.29, 0.33), qd: Vector3::new(1.0, 0.9, 1.1) };
+    let r = Tracking.sample(0.2);
+    for id in LAWS {
+        let mut law = ControllerConfig::paper(rafsmc::core::Experiment::Tracking, id)
+            .and_then(|cfg| cfg.build(Arm::paper(), 2e-5))
+            .expect("paper law");
+        g.bench_function(id, |b| b.iter(|| law.control(black_box(0.2), black_box(&x), black_box(&r))));
+    }
+    g.finish();
+}
+
 fn sim(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim");
-    let mut sc = Scenario::paper("tracking", "ctc").expect("paper scenario");
-    sc.sim.duration = 1e9 * sc.sim.dt; // never runs out inside a bench
-    let mut sim = sc.build().expect("valid scenario");
-    g.bench_function("closed_loop_step/ctc", |b| b.iter(|| black_box(sim.step().expect("running"))));
+    for id in LAWS {
+        let mut sc = Scenario::paper("tracking", id).expect("paper scenario");
+        sc.sim.duration = 1e9 * sc.sim.dt; // never runs out inside a bench
+        let mut sim = sc.build().expect("valid scenario");
+        // Past the onset: disturbance and the changed link 3 are active.
+        for _ in 0..110_000 {
+            sim.step().expect("running");
+        }
+        g.bench_function(format!("closed_loop_step/{id}"), |b| {
+            b.iter(|| black_box(sim.step().expect("running")))
+        });
+    }
+    g.finish();
+}
+
+fn experiment(c: &mut Criterion) {
+    let mut g = c.benchmark_group("experiment");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    let sc = Scenario::paper("tracking", "rafsmc-k-lambda").expect("paper scenario");
+    g.bench_function("tracking_4s/rafsmc-k-lambda", |b| {
+        b.iter(|| {
+            let mut sim = sc.build().expect("valid");
+            sim.run_observed(|_| ())
+        })
+    });
+    g.finish();
+}
+
+fn rollouts(c: &mut Criterion) {
+    let mut g = c.benchmark_group("rollouts");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    let scenarios: Vec<Scenario> = (0..16)
+        .map(|i| {
+            let mut s = Scenario::paper("tracking", LAWS[i % 6]).expect("paper scenario");
+            s.sim.duration = 0.25;
+            s
+        })
+        .collect();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        g.bench_function(format!("16x0.25s/threads={threads}"), |b| {
+            b.iter(|| pool.install(|| run_all(&scenarios, false, None, &|_, _| ()).expect("runs")))
+        });
+    }
     g.finish();
 }
 
@@ -52,5 +111,5 @@ fn log(c: &mut Criterion) {
     let _ = std::fs::remove_file(&path);
 }
 
-criterion_group!(benches, model, fuzzy, sim, log);
+criterion_group!(benches, model, fuzzy, control, sim, experiment, rollouts, log);
 criterion_main!(benches);

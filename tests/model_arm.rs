@@ -324,3 +324,38 @@ fn forward_dynamics_rejects_nan_and_names_the_argument() {
     assert_eq!(arm.forward_dynamics(&ok, &nan, &ok).unwrap_err().field(), Some("qd"));
     assert_eq!(arm.forward_dynamics(&ok, &ok, &nan).unwrap_err().field(), Some("tau"));
 }
+
+#[test]
+fn fast_bias_equals_the_christoffel_form() {
+    let mut rng = SmallRng::seed_from_u64(17);
+    for arm in both_arms() {
+        for _ in 0..500 {
+            let (q, qd, _) = random_state(&mut rng);
+            let (b, n) = arm.dynamics_terms(&q, &qd);
+            let reference = arm.coriolis_matrix(&q, &qd) * qd + arm.gravity(&q);
+            assert!(
+                (n - reference).abs().max() <= 1e-12 * reference.abs().max().max(1.0),
+                "{n} vs {reference}"
+            );
+            assert_eq!(b, arm.mass_matrix(&q));
+        }
+    }
+}
+
+#[test]
+fn ldlt_solve_matches_cholesky_and_rejects_non_spd() {
+    use rafsmc::core::model::arm::solve_spd3;
+    let mut rng = SmallRng::seed_from_u64(18);
+    let arm = Arm::paper();
+    for _ in 0..500 {
+        let (q, _, r) = random_state(&mut rng);
+        let b = arm.mass_matrix(&q);
+        let x = solve_spd3(&b, &r).unwrap();
+        let y = b.cholesky().unwrap().solve(&r);
+        assert!((x - y).abs().max() <= 1e-12 * y.abs().max().max(1.0));
+        assert!((b * x - r).abs().max() <= 1e-10 * r.abs().max().max(1.0));
+    }
+    let not_spd = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+    assert!(solve_spd3(&not_spd, &Vector3::new(1.0, 1.0, 1.0)).is_none());
+    assert!(solve_spd3(&(Matrix3::identity() * f64::NAN), &Vector3::new(1.0, 1.0, 1.0)).is_none());
+}

@@ -100,3 +100,25 @@ fn bad_uncertainty_names_the_field() {
     u.onset.time = f64::NAN;
     assert_eq!(Plant::new(ArmParams::paper(), u).unwrap_err().field(), Some("uncertainty.onset.time"));
 }
+
+#[test]
+fn the_loop_disturbance_table_equals_direct_evaluation() {
+    // The loop evaluates τd per RK4 step by angle sums from sin_cos(ω t0); it must equal τd(t) at
+    // the stage times t0, t0 + h/2, t0 + h.
+    for mode in [OnsetMode::Event, OnsetMode::Step] {
+        let p = paper_plant(mode);
+        let h = 2e-5;
+        let table = p.wave_table(h);
+        for k in (0..600_000).step_by(997) {
+            let t0 = k as f64 * h;
+            for active in [false, true] {
+                let got = table.stage_disturbances(&p, t0, active);
+                for (stage, dt) in [0.0, 0.5 * h, h].into_iter().enumerate() {
+                    let want = p.disturbance(t0 + dt, active);
+                    let err = (got[stage] - want).abs().max();
+                    assert!(err <= 1e-10, "{mode:?} t0 = {t0}, stage {stage}: {err:e}");
+                }
+            }
+        }
+    }
+}

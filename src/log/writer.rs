@@ -151,6 +151,8 @@ impl<W: Write + Seek> McapLogger<W> {
         let opts = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_threads(0)
+            // zstd level 1: about twice as fast as the default 3 on these JSON records, ~10 % larger.
+            .compression_level(1)
             .profile("")
             .library(concat!("rafsmc ", env!("CARGO_PKG_VERSION")));
         let mut writer = opts.create(w).map_err(&e)?;

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 
 use crate::control::{AnyController, ControlOutput, Controller};
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::model::plant::Plant;
+use crate::model::plant::{Plant, WaveTable};
 use crate::model::State;
 use crate::reference::{RefSample, Reference, ReferenceConfig};
 use crate::scenario::SimConfig;
@@ -62,6 +62,7 @@ pub struct Simulation<C = AnyController, R = ReferenceConfig> {
     state: State<3>,
     metrics: MetricsAccumulator,
     outcome: Outcome,
+    waves: WaveTable,
 }
 
 impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
@@ -87,6 +88,7 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
             state: initial,
             metrics: MetricsAccumulator::new(cfg.dt),
             outcome: Outcome::Running,
+            waves: plant.wave_table(cfg.dt / cfg.substeps as f64),
         };
         sim.reset();
         Ok(sim)
@@ -203,7 +205,9 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         let hs = h / m as f64;
         let mut x = self.state;
         for j in 0..m {
-            x = rk4(&self.plant, t + j as f64 * hs, hs, &x, &control.u, active);
+            let t0 = t + j as f64 * hs;
+            let tau_d = self.plant.stage_disturbances(&self.waves, t0, active);
+            x = rk4(&self.plant, hs, &x, &control.u, &tau_d, active);
         }
         self.k += 1;
         self.state = x;
@@ -230,18 +234,26 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
     }
 }
 
-/// One classical RK4 step of the true plant with the torque `u` held.
+/// One classical RK4 step of the true plant with the torque `u` held; `tau_d` is τd at the stage
+/// times `t0`, `t0 + h/2`, `t0 + h`.
 #[inline]
-fn rk4(plant: &Plant, t: f64, h: f64, x: &State<3>, u: &Vector3<f64>, active: bool) -> State<3> {
-    let f = |t: f64, s: &State<3>| (s.qd, plant.acceleration(t, s, u, active));
+fn rk4(
+    plant: &Plant,
+    h: f64,
+    x: &State<3>,
+    u: &Vector3<f64>,
+    tau_d: &[Vector3<f64>; 3],
+    active: bool,
+) -> State<3> {
+    let f = |s: &State<3>, stage: usize| (s.qd, plant.acceleration_net(s, &(u - tau_d[stage]), active));
     let half = 0.5 * h;
-    let (k1q, k1v) = f(t, x);
+    let (k1q, k1v) = f(x, 0);
     let x2 = State { q: x.q + k1q * half, qd: x.qd + k1v * half };
-    let (k2q, k2v) = f(t + half, &x2);
+    let (k2q, k2v) = f(&x2, 1);
     let x3 = State { q: x.q + k2q * half, qd: x.qd + k2v * half };
-    let (k3q, k3v) = f(t + half, &x3);
+    let (k3q, k3v) = f(&x3, 1);
     let x4 = State { q: x.q + k3q * h, qd: x.qd + k3v * h };
-    let (k4q, k4v) = f(t + h, &x4);
+    let (k4q, k4v) = f(&x4, 2);
     let h6 = h / 6.0;
     State { q: x.q + (k1q + (k2q + k3q) * 2.0 + k4q) * h6, qd: x.qd + (k1v + (k2v + k3v) * 2.0 + k4v) * h6 }
 }

@@ -2,7 +2,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::model::arm::Arm;
-use crate::model::{Dynamics, State};
+use crate::model::State;
 use crate::reference::RefSample;
 
 /// The terms every sliding-mode law starts from, computed once per sample.
@@ -27,8 +27,8 @@ impl SurfaceTerms {
         let e = x.q - r.q;
         let ed = x.qd - r.qd;
         let s = ed + lam.component_mul(&e);
-        let b = nominal.mass_matrix(&x.q);
-        let ueq = b * (r.qdd - lam.component_mul(&ed)) + nominal.bias(&x.q, &x.qd);
+        let (b, n) = nominal.dynamics_terms(&x.q, &x.qd);
+        let ueq = b * (r.qdd - lam.component_mul(&ed)) + n;
         SurfaceTerms { e, ed, s, b, ueq }
     }
 }

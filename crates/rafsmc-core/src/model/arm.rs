@@ -210,21 +210,52 @@ impl Arm {
         &self.params
     }
 
-    /// `∂B/∂q2` and `∂B/∂q3` (B does not depend on q1) from `sin q2, sin q3, sin(q2+q3)`.
+    /// `∂B/∂q2` and `∂B/∂q3` (B does not depend on q1).
     #[inline]
-    fn mass_matrix_partials(&self, q: &Vector3<f64>) -> [Matrix3<f64>; 2] {
-        let s2 = math::sin(q[1]);
-        let s3 = math::sin(q[2]);
-        let s23 = math::sin(q[1] + q[2]);
-        let a = self.p12 * s2 + self.p13 * s23;
-        let d2 = Matrix3::new(-2.0 * a, -a, -self.p13 * s23, -a, 0.0, 0.0, -self.p13 * s23, 0.0, 0.0);
-        let b11 = -2.0 * (self.p13 * s23 + self.p23 * s3);
-        let b12 = -(self.p13 * s23 + 2.0 * self.p23 * s3);
-        let b13 = -(self.p13 * s23 + self.p23 * s3);
-        let b22 = -2.0 * self.p23 * s3;
-        let b23 = -self.p23 * s3;
+    fn mass_matrix_partials(&self, t: &Trig) -> [Matrix3<f64>; 2] {
+        let a = self.p12 * t.s2 + self.p13 * t.s23;
+        let d2 = Matrix3::new(-2.0 * a, -a, -self.p13 * t.s23, -a, 0.0, 0.0, -self.p13 * t.s23, 0.0, 0.0);
+        let b11 = -2.0 * (self.p13 * t.s23 + self.p23 * t.s3);
+        let b12 = -(self.p13 * t.s23 + 2.0 * self.p23 * t.s3);
+        let b13 = -(self.p13 * t.s23 + self.p23 * t.s3);
+        let b22 = -2.0 * self.p23 * t.s3;
+        let b23 = -self.p23 * t.s3;
         let d3 = Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, 0.0);
         [d2, d3]
+    }
+
+    #[inline]
+    fn mass_matrix_trig(&self, t: &Trig) -> Matrix3<f64> {
+        let b11 = self.b11c + 2.0 * (self.p12 * t.c2 + self.p13 * t.c23 + self.p23 * t.c3);
+        let b12 = self.b12c + self.p12 * t.c2 + self.p13 * t.c23 + 2.0 * self.p23 * t.c3;
+        let b13 = self.b13c + self.p13 * t.c23 + self.p23 * t.c3;
+        let b22 = self.b22c + 2.0 * self.p23 * t.c3;
+        let b23 = self.b23c + self.p23 * t.c3;
+        Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, self.b33c)
+    }
+
+    #[inline]
+    fn gravity_trig(&self, t: &Trig) -> Vector3<f64> {
+        let g3 = self.gq3 * t.c123;
+        let g2 = self.gq2 * t.c12 + g3;
+        Vector3::new(self.gq1 * t.c1 + g2, g2, g3)
+    }
+
+    /// `B(q)` and `n(q, q̇) = C q̇ + g` from one evaluation of the joint angles' sines and cosines —
+    /// the hot path of the simulation and the controllers.
+    ///
+    /// `C q̇` is evaluated as `Ḃ q̇ − ½ ∂(q̇ᵀ B q̇)/∂q` with `Ḃ = Σ_k ∂B/∂q_k q̇_k`, which equals the
+    /// Christoffel form `Σ_jk Γ_ijk q̇_j q̇_k` of [`Dynamics::coriolis_matrix`] (tested).
+    #[inline]
+    pub fn dynamics_terms(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+        let t = Trig::new(q);
+        let b = self.mass_matrix_trig(&t);
+        let [d2, d3] = self.mass_matrix_partials(&t);
+        let d2v = d2 * qd;
+        let d3v = d3 * qd;
+        let bdot_qd = d2v * qd[1] + d3v * qd[2];
+        let half_grad = Vector3::new(0.0, 0.5 * qd.dot(&d2v), 0.5 * qd.dot(&d3v));
+        (b, bdot_qd - half_grad + self.gravity_trig(&t))
     }
 
     /// Kinetic energy `½ q̇ᵀ B q̇` `[J]`.
@@ -241,24 +272,76 @@ impl Arm {
     }
 }
 
+/// Sines and cosines of the joint angles and their partial sums, from three `sin_cos` calls and the
+/// angle-sum identities (`cos(a + b) = cos a cos b − sin a sin b`, …).
+#[derive(Debug, Clone, Copy)]
+struct Trig {
+    c1: f64,
+    s2: f64,
+    c2: f64,
+    s3: f64,
+    c3: f64,
+    s23: f64,
+    c23: f64,
+    c12: f64,
+    c123: f64,
+}
+
+impl Trig {
+    #[inline]
+    fn new(q: &Vector3<f64>) -> Self {
+        let (s1, c1) = math::sin_cos(q[0]);
+        let (s2, c2) = math::sin_cos(q[1]);
+        let (s3, c3) = math::sin_cos(q[2]);
+        // q2 + q3, q1 + q2, q1 + q2 + q3.
+        let s23 = s2 * c3 + c2 * s3;
+        let c23 = c2 * c3 - s2 * s3;
+        let s12 = s1 * c2 + c1 * s2;
+        let c12 = c1 * c2 - s1 * s2;
+        let c123 = c12 * c3 - s12 * s3;
+        Trig { c1, s2, c2, s3, c3, s23, c23, c12, c123 }
+    }
+}
+
+/// Solves `B x = r` for a symmetric positive-definite 3×3 `B` by `LDLᵀ` (no square roots, no
+/// inverse). `None` if a pivot is not positive (B not SPD, or non-finite).
+#[inline]
+pub fn solve_spd3(b: &Matrix3<f64>, r: &Vector3<f64>) -> Option<Vector3<f64>> {
+    // A pivot must be > 0; NaN fails this too.
+    let positive = |d: f64| d > 0.0;
+    let d1 = b[(0, 0)];
+    if !positive(d1) {
+        return None;
+    }
+    let l21 = b[(1, 0)] / d1;
+    let l31 = b[(2, 0)] / d1;
+    let d2 = b[(1, 1)] - l21 * l21 * d1;
+    if !positive(d2) {
+        return None;
+    }
+    let l32 = (b[(2, 1)] - l31 * l21 * d1) / d2;
+    let d3 = b[(2, 2)] - l31 * l31 * d1 - l32 * l32 * d2;
+    if !positive(d3) {
+        return None;
+    }
+    // L y = r, D z = y, Lᵀ x = z.
+    let y2 = r[1] - l21 * r[0];
+    let y3 = r[2] - l31 * r[0] - l32 * y2;
+    let x3 = y3 / d3;
+    let x2 = y2 / d2 - l32 * x3;
+    let x1 = r[0] / d1 - l21 * x2 - l31 * x3;
+    Some(Vector3::new(x1, x2, x3))
+}
+
 impl Dynamics<3> for Arm {
     #[inline]
     fn mass_matrix(&self, q: &Vector3<f64>) -> Matrix3<f64> {
-        let c2 = math::cos(q[1]);
-        let c3 = math::cos(q[2]);
-        let c23 = math::cos(q[1] + q[2]);
-        let b11 = self.b11c + 2.0 * (self.p12 * c2 + self.p13 * c23 + self.p23 * c3);
-        let b12 = self.b12c + self.p12 * c2 + self.p13 * c23 + 2.0 * self.p23 * c3;
-        let b13 = self.b13c + self.p13 * c23 + self.p23 * c3;
-        let b22 = self.b22c + 2.0 * self.p23 * c3;
-        let b23 = self.b23c + self.p23 * c3;
-        let b33 = self.b33c;
-        Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, b33)
+        self.mass_matrix_trig(&Trig::new(q))
     }
 
     /// `c_ij = Σ_k ½ (∂b_ij/∂q_k + ∂b_ik/∂q_j − ∂b_jk/∂q_i) q̇_k` (Christoffel symbols of the first kind).
     fn coriolis_matrix(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> Matrix3<f64> {
-        let [d2, d3] = self.mass_matrix_partials(q);
+        let [d2, d3] = self.mass_matrix_partials(&Trig::new(q));
         let zero = Matrix3::zeros();
         let d = [&zero, &d2, &d3];
         Matrix3::from_fn(|i, j| {
@@ -268,11 +351,31 @@ impl Dynamics<3> for Arm {
 
     #[inline]
     fn gravity(&self, q: &Vector3<f64>) -> Vector3<f64> {
-        let c1 = math::cos(q[0]);
-        let c12 = math::cos(q[0] + q[1]);
-        let c123 = math::cos(q[0] + q[1] + q[2]);
-        let g3 = self.gq3 * c123;
-        let g2 = self.gq2 * c12 + g3;
-        Vector3::new(self.gq1 * c1 + g2, g2, g3)
+        self.gravity_trig(&Trig::new(q))
+    }
+
+    #[inline]
+    fn bias(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> Vector3<f64> {
+        self.dynamics_terms(q, qd).1
+    }
+
+    #[inline]
+    fn inverse_dynamics(&self, q: &Vector3<f64>, qd: &Vector3<f64>, qdd: &Vector3<f64>) -> Vector3<f64> {
+        let (b, n) = self.dynamics_terms(q, qd);
+        b * qdd + n
+    }
+
+    #[inline]
+    fn forward_dynamics(
+        &self,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        tau: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, Error> {
+        check::all_finite("q", q.as_slice())?;
+        check::all_finite("qd", qd.as_slice())?;
+        check::all_finite("tau", tau.as_slice())?;
+        let (b, n) = self.dynamics_terms(q, qd);
+        solve_spd3(&b, &(tau - n)).ok_or(Error::NotPositiveDefinite)
     }
 }

@@ -5,8 +5,8 @@ use nalgebra::Vector3;
 
 use crate::error::check;
 use crate::math;
-use crate::model::arm::{Arm, ArmParams, Link3Values};
-use crate::model::{Dynamics, State};
+use crate::model::arm::{solve_spd3, Arm, ArmParams, Link3Values};
+use crate::model::State;
 use crate::Error;
 
 /// `1/√2`, the frequency read from the paper's lost glyphs "( t) / 2".
@@ -279,11 +279,111 @@ impl Plant {
     /// A singular or non-finite configuration yields NaN, which the simulation reports as divergence.
     #[inline]
     pub fn acceleration(&self, t: f64, x: &State<3>, tau: &Vector3<f64>, active: bool) -> Vector3<f64> {
-        let arm = self.arm(active);
-        let rhs = tau - arm.bias(&x.q, &x.qd) - self.friction(&x.qd) - self.disturbance(t, active);
-        match arm.mass_matrix(&x.q).cholesky() {
-            Some(ch) => ch.solve(&rhs),
-            None => Vector3::repeat(f64::NAN),
+        self.acceleration_net(x, &(tau - self.disturbance(t, active)), active)
+    }
+
+    /// `q̈` for a torque from which τd has already been subtracted (the loop evaluates τd once per
+    /// stage time with [`WaveTable`]).
+    #[inline]
+    pub(crate) fn acceleration_net(
+        &self,
+        x: &State<3>,
+        tau_net: &Vector3<f64>,
+        active: bool,
+    ) -> Vector3<f64> {
+        let (b, n) = self.arm(active).dynamics_terms(&x.q, &x.qd);
+        let rhs = tau_net - n - self.friction(&x.qd);
+        solve_spd3(&b, &rhs).unwrap_or(Vector3::repeat(f64::NAN))
+    }
+
+    /// The disturbance's waves prepared for RK4 steps of length `h` `[s]`.
+    pub fn wave_table(&self, h: f64) -> WaveTable {
+        WaveTable::new(&self.cfg.disturbance, h)
+    }
+
+    /// τd at the three RK4 stage times `t0`, `t0 + h/2`, `t0 + h` of one step `[N·m]`.
+    #[inline]
+    pub fn stage_disturbances(&self, table: &WaveTable, t0: f64, active: bool) -> [Vector3<f64>; 3] {
+        let d = &self.cfg.disturbance;
+        // Same cases as `disturbance`: nothing before an event onset; waves only before a step onset.
+        let waves_on = active || self.cfg.onset.mode == OnsetMode::Step;
+        if !d.enabled || !waves_on {
+            return [Vector3::zeros(); 3];
         }
+        let offset = if active { Vector3::from(d.offset) } else { Vector3::zeros() };
+        let w = table.waves(t0);
+        [offset + w[0], offset + w[1], offset + w[2]]
+    }
+}
+
+/// Largest number of distinct wave frequencies (4 waves × 3 joints).
+const MAX_OMEGAS: usize = 12;
+
+/// The disturbance's waves evaluated for one RK4 step: `sin_cos(ω t0)` once per distinct `ω`, then
+/// `t0 + h/2` and `t0 + h` by the angle-sum identity with `sin_cos(ω h/2)`, `sin_cos(ω h)` computed
+/// here once (4 trigonometric calls per step instead of 36 for the paper's τd).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveTable {
+    omegas: [f64; MAX_OMEGAS],
+    n: usize,
+    /// `(sin, cos)` of `ω h/2` and `ω h` per distinct ω.
+    rot: [[(f64, f64); 2]; MAX_OMEGAS],
+    /// Per joint and wave: index of its ω and whether it is a cosine.
+    map: [[(usize, bool); 4]; 3],
+    amplitude: [f64; 3],
+}
+
+impl WaveTable {
+    /// τd at `t0`, `t0 + h/2`, `t0 + h` for `plant` (see [`Plant::stage_disturbances`]).
+    pub fn stage_disturbances(&self, plant: &Plant, t0: f64, active: bool) -> [Vector3<f64>; 3] {
+        plant.stage_disturbances(self, t0, active)
+    }
+
+    fn new(d: &DisturbanceConfig, h: f64) -> Self {
+        let mut t = WaveTable {
+            omegas: [0.0; MAX_OMEGAS],
+            n: 0,
+            rot: [[(0.0, 1.0); 2]; MAX_OMEGAS],
+            map: [[(0, false); 4]; 3],
+            amplitude: d.amplitude,
+        };
+        for (j, joint) in d.waves.iter().enumerate() {
+            for (k, w) in joint.iter().enumerate() {
+                let idx = match t.omegas[..t.n].iter().position(|&o| o == w.omega) {
+                    Some(i) => i,
+                    None => {
+                        t.omegas[t.n] = w.omega;
+                        t.rot[t.n] = [math::sin_cos(w.omega * 0.5 * h), math::sin_cos(w.omega * h)];
+                        t.n += 1;
+                        t.n - 1
+                    }
+                };
+                t.map[j][k] = (idx, w.kind == WaveKind::Cos);
+            }
+        }
+        t
+    }
+
+    /// `amplitude_i Σ waves` at `t0`, `t0 + h/2`, `t0 + h`.
+    #[inline]
+    fn waves(&self, t0: f64) -> [Vector3<f64>; 3] {
+        let mut sc = [[(0.0, 0.0); 3]; MAX_OMEGAS];
+        for i in 0..self.n {
+            let (s, c) = math::sin_cos(self.omegas[i] * t0);
+            sc[i][0] = (s, c);
+            for (r, &(sr, cr)) in self.rot[i].iter().enumerate() {
+                // sin(a + b) = sin a cos b + cos a sin b; cos(a + b) = cos a cos b − sin a sin b.
+                sc[i][r + 1] = (s * cr + c * sr, c * cr - s * sr);
+            }
+        }
+        core::array::from_fn(|stage| {
+            Vector3::from_fn(|j, _| {
+                let sum: f64 = self.map[j]
+                    .iter()
+                    .map(|&(i, cos)| if cos { sc[i][stage].1 } else { sc[i][stage].0 })
+                    .sum();
+                self.amplitude[j] * sum
+            })
+        })
     }
 }
