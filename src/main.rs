@@ -103,8 +103,8 @@ impl Overrides {
             offset: self.offset,
             initial: match self.initial.as_deref() {
                 None => None,
-                Some("reference") => Some(InitialState::Reference),
-                Some("zero") => Some(InitialState::Zero),
+                Some("reference") => Some(InitialState::Reference {}),
+                Some("zero") => Some(InitialState::Zero {}),
                 Some(o) => return Err(CoreError::unknown("initial", o, "reference|zero").into()),
             },
         };
@@ -148,6 +148,9 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 )?,
             };
             overrides.apply(&mut sc)?;
+            if let Some(w) = sc.stability_warning() {
+                eprintln!("warning: {w}");
+            }
             let run = match &log {
                 Some(path) => {
                     let t0 = std::time::Instant::now();

@@ -1,25 +1,104 @@
 //! Reading and writing [`Scenario`]s as TOML and JSON. Unknown fields are errors; every scenario
-//! read is validated.
+//! read is validated; every error names the field path (`controller.gain_range: …`).
 use std::path::Path;
 
-use rafsmc_core::Scenario;
+use rafsmc_core::{ControllerConfig, InitialState, ReferenceConfig, Scenario};
+use serde::de::DeserializeOwned;
 
 use crate::Error;
 
-/// Parses a TOML scenario and validates it.
-pub fn from_toml(text: &str) -> Result<Scenario, Error> {
-    let s: Scenario =
-        toml::from_str(text).map_err(|e| Error::Parse { format: "toml", message: e.to_string() })?;
+/// The sections stored as internally tagged enums (`kind = "…"`). serde buffers such a section
+/// before it knows its variant, so an error inside it carries no field path; [`culprit`] finds it.
+const TAGGED: [&str; 3] = ["controller", "reference", "initial"];
+
+/// A parsed document (TOML or JSON value) that can be taken apart and deserialised again.
+trait Doc: Clone + Sized + serde::de::IntoDeserializer<'static, Self::Error> {
+    type Error: serde::de::Error + std::fmt::Display;
+    fn entries(&self, key: &str) -> Option<Vec<(String, Self)>>;
+    fn table(entries: Vec<(String, Self)>) -> Self;
+}
+
+impl Doc for serde_json::Value {
+    type Error = serde_json::Error;
+    fn entries(&self, key: &str) -> Option<Vec<(String, Self)>> {
+        self.get(key)?.as_object().map(|m| m.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+    }
+    fn table(entries: Vec<(String, Self)>) -> Self {
+        serde_json::Value::Object(entries.into_iter().collect())
+    }
+}
+
+impl Doc for toml::Value {
+    type Error = toml::de::Error;
+    fn entries(&self, key: &str) -> Option<Vec<(String, Self)>> {
+        self.get(key)?.as_table().map(|m| m.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+    }
+    fn table(entries: Vec<(String, Self)>) -> Self {
+        toml::Value::Table(entries.into_iter().collect())
+    }
+}
+
+fn check_section<T: DeserializeOwned, D: Doc>(v: D) -> Result<(), String> {
+    T::deserialize(v.into_deserializer()).map(|_| ()).map_err(|e| e.to_string())
+}
+
+/// Re-reads each key of a tagged section alone (with its `kind`) to name the key that fails.
+/// Every variant field has a default or is reported missing, so a lone key fails only for itself.
+fn culprit<D: Doc>(doc: &D, section: &str) -> Option<String> {
+    let entries = doc.entries(section)?;
+    let tag: Vec<(String, D)> = entries.iter().filter(|(k, _)| k == "kind").cloned().collect();
+    for (key, value) in entries.iter().filter(|(k, _)| k != "kind") {
+        let mut one = tag.clone();
+        one.push((key.clone(), value.clone()));
+        let t = D::table(one);
+        let r = match section {
+            "controller" => check_section::<ControllerConfig, D>(t),
+            "reference" => check_section::<ReferenceConfig, D>(t),
+            _ => check_section::<InitialState, D>(t),
+        };
+        if let Err(msg) = r {
+            if !msg.starts_with("missing field") {
+                return Some(format!("{section}.{key}: {msg}"));
+            }
+        }
+    }
+    None
+}
+
+fn from_doc<D: Doc>(doc: D, format: &'static str) -> Result<Scenario, Error> {
+    let s: Scenario = serde_path_to_error::deserialize(doc.clone().into_deserializer()).map_err(|e| {
+        let path = e.path().to_string();
+        let message =
+            TAGGED.iter().find(|s| path == **s).and_then(|s| culprit(&doc, s)).unwrap_or_else(|| {
+                if path == "." {
+                    e.inner().to_string()
+                } else {
+                    format!("{path}: {}", e.inner())
+                }
+            });
+        Error::Parse { format, message }
+    })?;
     s.validate()?;
     Ok(s)
 }
 
+/// Parses a TOML scenario and validates it.
+pub fn from_toml(text: &str) -> Result<Scenario, Error> {
+    let table: toml::Table =
+        text.parse().map_err(|e: toml::de::Error| Error::Parse { format: "toml", message: e.to_string() })?;
+    from_doc(toml::Value::Table(table), "toml")
+}
+
 /// Parses a JSON scenario and validates it.
 pub fn from_json(text: &str) -> Result<Scenario, Error> {
-    let s: Scenario =
+    let v: serde_json::Value =
         serde_json::from_str(text).map_err(|e| Error::Parse { format: "json", message: e.to_string() })?;
-    s.validate()?;
-    Ok(s)
+    from_doc(v, "json")
+}
+
+/// Deserialises a scenario from any JSON value (used by the Python binding for error paths).
+pub fn from_json_value(v: serde_json::Value) -> Result<Scenario, Error> {
+    from_doc(v, "json")
 }
 
 /// Reads a scenario file; `.json` is JSON, anything else TOML.

@@ -9,7 +9,7 @@ fn paper_tracking_scenario_has_the_spec_values() {
     assert_eq!(s.sim.dt, 2e-5);
     assert_eq!(s.uncertainty.onset.time, 2.0);
     assert_eq!(s.uncertainty.onset.mode, OnsetMode::Event);
-    assert_eq!(s.reference, ReferenceConfig::Tracking);
+    assert_eq!(s.reference, ReferenceConfig::Tracking {});
     let p = Scenario::paper("pick-and-place", "ctc").unwrap();
     assert_eq!((p.sim.duration, p.uncertainty.onset.time), (12.0, 4.0));
     assert_eq!(Experiment::from_name("pick-and-place").unwrap().slope(), 5.0);

@@ -160,6 +160,8 @@ def test_divergence_is_flagged_and_padded():
     bad["controller"]["gain"] = [50000.0] * 3
     bad["controller"]["slope"] = [5.0] * 3
     bad["sim"]["dt"] = 4.2e-5
-    run = rafsmc_rs.Simulation(bad).run()
+    with pytest.warns(RuntimeWarning, match="stability bound"):
+        sim = rafsmc_rs.Simulation(bad)
+    run = sim.run()
     assert run.outcome["status"] == "diverged" and 0.0 < run.outcome["t"] < 0.5
     assert np.isfinite(run.q).all()

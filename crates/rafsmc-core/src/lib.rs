@@ -46,7 +46,7 @@ pub use model::plant::{
 };
 pub use model::{Dynamics, State};
 pub use reference::{RefSample, Reference, ReferenceConfig};
-pub use scenario::{Experiment, InitialState, Scenario, SimConfig};
+pub use scenario::{Experiment, InitialState, Scenario, SimConfig, StabilityWarning};
 pub use sim::{Outcome, Sample, Simulation};
 
 /// Number of joints of the paper's arm.

@@ -123,13 +123,12 @@ impl Reference<3> for Sinusoids {
 
 /// The serde description of a reference; itself a [`Reference`].
 // The sinusoid table is stored inline (no allocator in the core); a scenario is built once per run.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum ReferenceConfig {
-    /// [`Tracking`].
-    #[default]
-    Tracking,
+    /// [`Tracking`]. (An empty struct variant, so unknown keys beside `kind` are rejected.)
+    Tracking {},
     /// [`PickAndPlace`].
     PickAndPlace {
         /// See [`PickAndPlace::offset`] `[rad]`.
@@ -145,11 +144,17 @@ pub enum ReferenceConfig {
     Sinusoids(Sinusoids),
 }
 
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        ReferenceConfig::Tracking {}
+    }
+}
+
 impl ReferenceConfig {
     /// Checks every numeric field is finite.
     pub fn validate(&self) -> Result<(), Error> {
         match self {
-            ReferenceConfig::Tracking => Ok(()),
+            ReferenceConfig::Tracking {} => Ok(()),
             ReferenceConfig::PickAndPlace { offset } => check::finite("reference.offset", *offset),
             ReferenceConfig::Constant { q } => check::all_finite("reference.q", q),
             ReferenceConfig::Sinusoids(Sinusoids { offset, terms }) => {
@@ -169,7 +174,7 @@ impl Reference<3> for ReferenceConfig {
     #[inline]
     fn sample(&self, t: f64) -> RefSample<3> {
         match self {
-            ReferenceConfig::Tracking => Tracking.sample(t),
+            ReferenceConfig::Tracking {} => Tracking.sample(t),
             ReferenceConfig::PickAndPlace { offset } => PickAndPlace { offset: *offset }.sample(t),
             ReferenceConfig::Constant { q } => Constant(*q).sample(t),
             ReferenceConfig::Sinusoids(s) => s.sample(t),

@@ -70,16 +70,41 @@ impl SimConfig {
     }
 }
 
+/// The control period is at or above the sampled loop's stability bound (see
+/// [`Scenario::stability_warning`]); the run is still allowed (it is how the bound is demonstrated).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StabilityWarning {
+    /// `sim.dt` `[s]`.
+    pub dt: f64,
+    /// `2 / (K + λ)` `[s]`.
+    pub bound: f64,
+    /// The largest K used `[1/s]`.
+    pub gain: f64,
+    /// The largest λ used `[1/s]`.
+    pub slope: f64,
+}
+
+impl core::fmt::Display for StabilityWarning {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "sim.dt = {} s is at or above the sampled-loop stability bound 2/(K + λ) = {:.4e} s \
+             (K = {}, λ = {}): the run is expected to diverge",
+            self.dt, self.bound, self.gain, self.slope
+        )
+    }
+}
+
 /// The state at `t = 0`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum InitialState {
-    /// `q(0) = qd(0)`, `q̇(0) = q̇d(0)` (SPEC A6 default).
-    #[default]
-    Reference,
+    /// `q(0) = qd(0)`, `q̇(0) = q̇d(0)` (SPEC A6 default). (Empty struct variants, so unknown keys
+    /// beside `kind` are rejected.)
+    Reference {},
     /// `q(0) = 0`, `q̇(0) = 0`.
-    Zero,
+    Zero {},
     /// Given values.
     Given {
         /// `[rad]`.
@@ -90,15 +115,21 @@ pub enum InitialState {
     },
 }
 
+impl Default for InitialState {
+    fn default() -> Self {
+        InitialState::Reference {}
+    }
+}
+
 impl InitialState {
     /// The state this resolves to for `reference`.
     pub fn resolve(&self, reference: &impl Reference<3>) -> State<3> {
         match *self {
-            InitialState::Reference => {
+            InitialState::Reference {} => {
                 let r = reference.sample(0.0);
                 State { q: r.q, qd: r.qd }
             }
-            InitialState::Zero => State::at_rest(Vector3::zeros()),
+            InitialState::Zero {} => State::at_rest(Vector3::zeros()),
             InitialState::Given { q, qd } => State { q: q.into(), qd: qd.into() },
         }
     }
@@ -165,7 +196,7 @@ impl Experiment {
     /// The reference trajectory.
     pub fn reference(&self) -> ReferenceConfig {
         match self {
-            Experiment::Tracking => ReferenceConfig::Tracking,
+            Experiment::Tracking => ReferenceConfig::Tracking {},
             Experiment::PickAndPlace => ReferenceConfig::PickAndPlace { offset: 0.0 },
         }
     }
@@ -206,14 +237,14 @@ impl Scenario {
             reference: exp.reference(),
             controller,
             sim: SimConfig { duration: exp.duration(), ..SimConfig::default() },
-            initial: InitialState::Reference,
+            initial: InitialState::Reference {},
         }
     }
 
     /// A short name of the reference: `tracking`, `pick-and-place`, `constant`, `sinusoids`.
     pub fn reference_name(&self) -> &'static str {
         match self.reference {
-            ReferenceConfig::Tracking => "tracking",
+            ReferenceConfig::Tracking {} => "tracking",
             ReferenceConfig::PickAndPlace { .. } => "pick-and-place",
             ReferenceConfig::Constant { .. } => "constant",
             ReferenceConfig::Sinusoids(_) => "sinusoids",
@@ -232,6 +263,24 @@ impl Scenario {
             check::all_finite("initial.qd", qd)?;
         }
         Ok(())
+    }
+
+    /// Settings that are valid but likely wrong: today, a control period at or above the sampled
+    /// RASMC loop's stability bound `h < 2 / (K + λ)` (SPEC A6), with `K`, `λ` the largest gain and
+    /// slope the law can use. `None` when nothing is suspicious.
+    pub fn stability_warning(&self) -> Option<StabilityWarning> {
+        let max3 = |v: &[f64; 3]| v.iter().cloned().fold(f64::MIN, f64::max);
+        let (k, lam) = match &self.controller {
+            ControllerConfig::Rasmc { gain, slope, .. } => (max3(gain), max3(slope)),
+            ControllerConfig::RafsmcK { gain_range, slope, .. } => (gain_range[1], max3(slope)),
+            ControllerConfig::RafsmcLambda { gain, slope_range, .. } => (max3(gain), slope_range[1]),
+            ControllerConfig::RafsmcKLambda { gain_range, slope_range, .. } => {
+                (gain_range[1], slope_range[1])
+            }
+            _ => return None,
+        };
+        let bound = 2.0 / (k + lam);
+        (self.sim.dt >= bound).then_some(StabilityWarning { dt: self.sim.dt, bound, gain: k, slope: lam })
     }
 
     /// Builds the simulation this scenario describes.

@@ -290,8 +290,9 @@ mod recorded {
     }
 
     impl Trajectory {
-        /// Reserves room for `n` samples.
+        /// Reserves room for `n` samples (at most 2²⁰ up front; longer runs grow as they go).
         pub fn with_capacity(n: usize) -> Self {
+            let n = n.min(1 << 20);
             let v = || Vec::with_capacity(n);
             Trajectory {
                 t: Vec::with_capacity(n),

@@ -38,7 +38,7 @@ fn paper_arm(py: Python<'_>, link3_changed: bool) -> PyResult<Bound<'_, PyAny>> 
 fn rollouts<'py>(
     py: Python<'py>,
     scenarios: &Bound<'py, PyAny>,
-    threads: Option<i64>,
+    threads: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
     let list = scenarios
         .cast::<PyList>()
@@ -50,6 +50,13 @@ fn rollouts<'py>(
                 .map_err(|e| PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(py))))?,
         );
     }
+    let threads = match threads {
+        None => None,
+        Some(t) if t.is_none() => None,
+        Some(t) => Some(t.extract::<i64>().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!("threads must be an int or None, got {t}"))
+        })?),
+    };
     let n_threads = match threads {
         None => 0,
         Some(t) if t >= 1 => t as usize,

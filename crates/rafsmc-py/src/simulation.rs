@@ -58,6 +58,11 @@ impl PySimulation {
     #[new]
     fn new(scenario_dict: &Bound<'_, PyAny>) -> PyResult<Self> {
         let scenario = scenario(scenario_dict)?;
+        if let Some(w) = scenario.stability_warning() {
+            let py = scenario_dict.py();
+            let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+            PyErr::warn(py, &category, &std::ffi::CString::new(w.to_string()).unwrap_or_default(), 1)?;
+        }
         let sim = scenario.build().map_err(BindingError::from)?;
         Ok(PySimulation { scenario, sim })
     }

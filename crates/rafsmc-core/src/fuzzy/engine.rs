@@ -14,6 +14,9 @@ use crate::fuzzy::rules::{RuleBase, RuleTable};
 use crate::fuzzy::variable::Variable;
 use crate::Error;
 
+/// Largest accepted centroid resolution (bounds the cost of one evaluation).
+pub const MAX_RESOLUTION: u32 = 1_000_000;
+
 /// The AND operator (and the implication for [`Defuzzifier::Centroid`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -84,8 +87,12 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         rules.validate(NO)?;
         check::finite("fuzzy.default", default)?;
         if let Defuzzifier::Centroid { resolution } = defuzzifier {
-            if resolution == 0 {
-                return Err(Error::invalid("fuzzy.defuzzifier.resolution", 0.0, "must be >= 1"));
+            if !(1..=MAX_RESOLUTION).contains(&resolution) {
+                return Err(Error::invalid(
+                    "fuzzy.defuzzifier.resolution",
+                    resolution as f64,
+                    "must be in 1..=1000000",
+                ));
             }
         }
         let fast = input1.is_uniform()
