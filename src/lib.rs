@@ -5,6 +5,7 @@
 pub use rafsmc_core as core;
 
 pub mod error;
+pub mod figures;
 pub mod log;
 pub mod paper;
 pub mod readings;

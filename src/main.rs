@@ -48,7 +48,7 @@ enum Command {
     /// Run the paper's twelve runs, print Tables 2 and 3 beside the paper's, and rank the six laws
     /// under every combination of the readings that matter.
     Reproduce {
-        /// Directory for one MCAP log per run.
+        /// Directory for one MCAP log per run and the paper's figures (SVG).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Write the whole report as JSON to this file.
@@ -213,7 +213,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 std::fs::create_dir_all(dir)
                     .map_err(|source| Error::Io { path: dir.display().to_string(), source })?;
             }
-            let opts = reproduce::Options { no_study, record: false, log_dir: out.clone() };
+            let opts = reproduce::Options { no_study, record: out.is_some(), log_dir: out.clone() };
             let progress = |k: usize, n: usize| {
                 if k == n || k.is_multiple_of(4) {
                     eprint!("\rreproduce: {k}/{n} runs");
@@ -223,7 +223,13 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             eprintln!();
             print!("{}", reproduce::format_report(&report));
             if let Some(dir) = out {
-                eprintln!("wrote {} MCAP logs to {}", report.runs.len(), dir.display());
+                let figures = rafsmc::figures::write_all(&dir, &report.runs)?;
+                eprintln!(
+                    "wrote {} MCAP logs and {} SVG figures to {}",
+                    report.runs.len(),
+                    figures.len(),
+                    dir.display()
+                );
             }
             if let Some(path) = json {
                 let text =
