@@ -62,20 +62,7 @@ fn rollouts<'py>(
         Some(t) if t >= 1 => t as usize,
         Some(t) => return Err(PyValueError::new_err(format!("threads = {t}: must be >= 1 or None"))),
     };
-    let runs = py
-        .detach(|| {
-            let pool =
-                rayon::ThreadPoolBuilder::new().num_threads(n_threads).build().map_err(|e| e.to_string())?;
-            pool.install(|| {
-                use rayon::prelude::*;
-                parsed
-                    .par_iter()
-                    .map(|s| s.build().map(|mut sim| sim.run()).map_err(|e| e.to_string()))
-                    .collect::<Result<Vec<_>, String>>()
-            })
-        })
-        .map_err(PyValueError::new_err)?;
-    simulation::stack(py, &runs)
+    simulation::rollouts_into_arrays(py, &parsed, n_threads)
 }
 
 /// Reads an MCAP log written by this library back into a `Run` (its `scenario` from the metadata).

@@ -1,10 +1,10 @@
 //! `rafsmc_rs.Simulation` (reset/step/run) and `rafsmc_rs.Run` (numpy arrays and metrics).
 use nalgebra::Vector3;
-use numpy::ndarray::{Array2, Array3};
+use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rafsmc_core::sim::{RunResult, Trajectory};
+use rafsmc_core::sim::RunResult;
 use rafsmc_core::{Outcome, Scenario, Simulation};
 
 use crate::convert::{scenario, to_py, vec3};
@@ -35,20 +35,20 @@ impl PySimulation {
         let x = self.sim.state();
         let r = self.sim.reference_now();
         let z = Vector3::zeros();
-        d.set_item("t", self.sim.time())?;
-        d.set_item("q", arr(py, &x.q))?;
-        d.set_item("qd", arr(py, &x.qd))?;
-        d.set_item("q_ref", arr(py, &r.q))?;
-        d.set_item("qd_ref", arr(py, &r.qd))?;
-        d.set_item("qdd_ref", arr(py, &r.qdd))?;
-        d.set_item("e", arr(py, &(x.q - r.q)))?;
-        d.set_item("u", arr(py, last.map_or(&z, |c| &c.u)))?;
-        d.set_item("s", arr(py, last.map_or(&z, |c| &c.s)))?;
-        d.set_item("k", arr(py, last.map_or(&z, |c| &c.k)))?;
-        d.set_item("lam", arr(py, last.map_or(&z, |c| &c.lam)))?;
-        d.set_item("d_est", arr(py, last.map_or(&z, |c| &c.d_est)))?;
-        d.set_item("done", self.sim.is_done())?;
-        d.set_item("diverged", matches!(self.sim.outcome(), Outcome::Diverged { .. }))?;
+        d.set_item(pyo3::intern!(py, "t"), self.sim.time())?;
+        d.set_item(pyo3::intern!(py, "q"), arr(py, &x.q))?;
+        d.set_item(pyo3::intern!(py, "qd"), arr(py, &x.qd))?;
+        d.set_item(pyo3::intern!(py, "q_ref"), arr(py, &r.q))?;
+        d.set_item(pyo3::intern!(py, "qd_ref"), arr(py, &r.qd))?;
+        d.set_item(pyo3::intern!(py, "qdd_ref"), arr(py, &r.qdd))?;
+        d.set_item(pyo3::intern!(py, "e"), arr(py, &(x.q - r.q)))?;
+        d.set_item(pyo3::intern!(py, "u"), arr(py, last.map_or(&z, |c| &c.u)))?;
+        d.set_item(pyo3::intern!(py, "s"), arr(py, last.map_or(&z, |c| &c.s)))?;
+        d.set_item(pyo3::intern!(py, "k"), arr(py, last.map_or(&z, |c| &c.k)))?;
+        d.set_item(pyo3::intern!(py, "lam"), arr(py, last.map_or(&z, |c| &c.lam)))?;
+        d.set_item(pyo3::intern!(py, "d_est"), arr(py, last.map_or(&z, |c| &c.d_est)))?;
+        d.set_item(pyo3::intern!(py, "done"), self.sim.is_done())?;
+        d.set_item(pyo3::intern!(py, "diverged"), matches!(self.sim.outcome(), Outcome::Diverged { .. }))?;
         Ok(d)
     }
 }
@@ -159,22 +159,6 @@ pub struct PyRun {
     scenario: Py<PyAny>,
 }
 
-/// The named (T, 3) columns of a trajectory, in a fixed order.
-pub fn columns(tr: &Trajectory) -> [(&'static str, &Vec<[f64; 3]>); 10] {
-    [
-        ("q", &tr.q),
-        ("qd", &tr.qd),
-        ("q_ref", &tr.q_ref),
-        ("qd_ref", &tr.qd_ref),
-        ("e", &tr.e),
-        ("s", &tr.s),
-        ("u", &tr.u),
-        ("k", &tr.k),
-        ("lam", &tr.lam),
-        ("d_est", &tr.d_est),
-    ]
-}
-
 fn table<'py>(py: Python<'py>, rows: &[[f64; 3]]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     Array2::from_shape_vec((rows.len(), 3), flat).expect("rows of 3").into_pyarray(py)
@@ -214,42 +198,103 @@ impl PyRun {
     }
 }
 
-/// Stacks equally shaped runs into (B, T, 3) arrays, padding shorter (diverged) runs with NaN.
-pub fn stack<'py>(py: Python<'py>, runs: &[RunResult]) -> PyResult<Bound<'py, PyDict>> {
-    let b = runs.len();
-    let t_max = runs.iter().map(|r| r.trajectory.len()).max().unwrap_or(0);
+/// Per-scenario output slices of the batch arrays: `t` (T) and ten (T × 3) fields.
+struct Slot<'a> {
+    t: &'a mut [f64],
+    fields: [&'a mut [f64]; 10],
+}
+
+/// The field order of [`Slot::fields`] and of the returned dict.
+const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"];
+
+/// Runs `scenarios` in parallel on `threads` (0 = rayon's default) with the GIL released, each
+/// writing its logged samples straight into its rows of preallocated numpy arrays (B, T, 3); rows
+/// past a diverged run's end stay NaN. Peak memory is the output arrays plus one simulation per
+/// worker. Bit-identical whatever the thread count: each run is independent and sequential.
+pub fn rollouts_into_arrays<'py>(
+    py: Python<'py>,
+    scenarios: &[Scenario],
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    use numpy::PyArrayMethods;
+    use rayon::prelude::*;
+    let b = scenarios.len();
+    let per_run = |s: &Scenario| s.sim.n_steps().div_ceil(s.sim.log_every as usize);
+    let t_max = scenarios.iter().map(per_run).max().unwrap_or(0);
+    let t_arr = PyArray2::<f64>::zeros(py, [b, t_max], false);
+    let arrays: Vec<Bound<'py, PyArray3<f64>>> =
+        (0..10).map(|_| PyArray3::<f64>::zeros(py, [b, t_max, 3], false)).collect();
+    let mut sims = Vec::with_capacity(b);
+    for s in scenarios {
+        sims.push(s.build().map_err(BindingError::from)?);
+    }
+    let outcomes = {
+        let mut t_rw = t_arr.readwrite();
+        let mut rws: Vec<_> = arrays.iter().map(|a| a.readwrite()).collect();
+        let t_all =
+            t_rw.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        t_all.fill(f64::NAN);
+        let mut field_chunks: Vec<std::slice::ChunksMut<'_, f64>> = Vec::with_capacity(10);
+        for rw in rws.iter_mut() {
+            let all =
+                rw.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+            all.fill(f64::NAN);
+            field_chunks.push(all.chunks_mut((t_max * 3).max(1)));
+        }
+        let mut slots: Vec<Slot<'_>> = Vec::with_capacity(b);
+        for t in t_all.chunks_mut(t_max.max(1)).take(b) {
+            let fields: [&mut [f64]; 10] =
+                core::array::from_fn(|f| field_chunks[f].next().unwrap_or(&mut []));
+            slots.push(Slot { t, fields });
+        }
+        let work: Vec<(Simulation, Slot<'_>)> = sims.into_iter().zip(slots).collect();
+        py.detach(|| {
+            let pool =
+                rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+            Ok::<_, String>(pool.install(|| {
+                work.into_par_iter()
+                    .map(|(mut sim, mut slot)| {
+                        let every = sim.config().log_every as usize;
+                        let mut written = 0;
+                        let outcome = sim.run_observed(|smp| {
+                            let row = smp.k / every;
+                            written = row + 1;
+                            slot.t[row] = smp.t;
+                            let c = &smp.control;
+                            let values = [
+                                &smp.state.q,
+                                &smp.state.qd,
+                                &smp.reference.q,
+                                &smp.reference.qd,
+                                &smp.e,
+                                &c.s,
+                                &c.u,
+                                &c.k,
+                                &c.lam,
+                                &c.d_est,
+                            ];
+                            for (dst, v) in slot.fields.iter_mut().zip(values) {
+                                dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
+                            }
+                        });
+                        (outcome, sim.metrics(), written)
+                    })
+                    .collect::<Vec<_>>()
+            }))
+        })
+        .map_err(pyo3::exceptions::PyValueError::new_err)?
+    };
     let d = PyDict::new(py);
-    let mut t = Array2::from_elem((b, t_max), f64::NAN);
-    for (i, r) in runs.iter().enumerate() {
-        for (j, &v) in r.trajectory.t.iter().enumerate() {
-            t[(i, j)] = v;
-        }
+    d.set_item("t", &t_arr)?;
+    for (name, a) in FIELDS.iter().zip(&arrays) {
+        d.set_item(*name, a)?;
     }
-    d.set_item("t", t.into_pyarray(py))?;
-    for name_idx in 0..10 {
-        let mut a = Array3::from_elem((b, t_max, 3), f64::NAN);
-        let mut name = "";
-        for (i, r) in runs.iter().enumerate() {
-            let (n, rows) = columns(&r.trajectory)[name_idx];
-            name = n;
-            for (j, row) in rows.iter().enumerate() {
-                for c in 0..3 {
-                    a[(i, j, c)] = row[c];
-                }
-            }
-        }
-        if b == 0 {
-            name = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"][name_idx];
-        }
-        let arr: Bound<'py, PyArray3<f64>> = a.into_pyarray(py);
-        d.set_item(name, arr)?;
-    }
-    let n: Vec<i64> = runs.iter().map(|r| r.trajectory.len() as i64).collect();
+    let n: Vec<i64> = outcomes.iter().map(|(_, _, written)| *written as i64).collect();
     d.set_item("n_samples", n.to_pyarray(py))?;
-    let diverged: Vec<bool> = runs.iter().map(|r| matches!(r.outcome, Outcome::Diverged { .. })).collect();
+    let diverged: Vec<bool> = outcomes.iter().map(|(o, ..)| matches!(o, Outcome::Diverged { .. })).collect();
     d.set_item("diverged", diverged.to_pyarray(py))?;
     let metrics = PyDict::new(py);
-    let fields: [(&str, fn(&rafsmc_core::Metrics) -> [f64; 3]); 8] = [
+    let pick: [(&str, fn(&rafsmc_core::Metrics) -> [f64; 3]); 8] = [
         ("iae", |m| m.iae),
         ("itae", |m| m.itae),
         ("iae_sum", |m| m.iae_sum),
@@ -259,8 +304,8 @@ pub fn stack<'py>(py: Python<'py>, runs: &[RunResult]) -> PyResult<Bound<'py, Py
         ("rms_u", |m| m.rms_u),
         ("chattering", |m| m.chattering),
     ];
-    for (name, f) in fields {
-        let rows: Vec<[f64; 3]> = runs.iter().map(|r| f(&r.metrics)).collect();
+    for (name, f) in pick {
+        let rows: Vec<[f64; 3]> = outcomes.iter().map(|(_, m, ..)| f(m)).collect();
         metrics.set_item(name, table(py, &rows))?;
     }
     d.set_item("metrics", metrics)?;

@@ -1,0 +1,283 @@
+#!/usr/bin/env python3
+"""rafsmc against the peers a user would pick instead, measured in one process; writes benches/RESULTS.md.
+
+Setup and run (the peers are optional: `pip install 'rafsmc_rs[bench]'`, or as below):
+
+    ./scripts/python-env && cargo bench --bench rafsmc -- 'model|fuzzy|sim'
+    python3 -m venv /tmp/bench && /tmp/bench/bin/pip install numpy pin mujoco pyfuzzylite target/wheels/*.whl
+    /tmp/bench/bin/python python/benchmarks/compare_peers.py
+
+Every figure is a median of repeated timings; ratios are taken between numbers of the same run.
+How each peer is timed:
+- Pinocchio `aba` is timed through its Python binding in a loop; the call overhead is estimated as
+  the time of `aba` on a one-joint model and subtracted. Our native figure comes from criterion
+  (`target/criterion/model/forward_dynamics`); our Python-level call is also reported.
+- fuzzylite is timed vectorised (numpy inputs) on the same 7x7 Table-1 system, per evaluated point;
+  ours through `FuzzySystem.evaluate_many` (Python, per point) and natively (criterion).
+- MuJoCo integrates the same arm (MJCF written here, RK4, h = 2e-5) with `mujoco.rollout` in C, one
+  thread, open loop; rafsmc runs the closed loop of `rafsmc-k-lambda` (`rollouts`, one thread).
+"""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+import rafsmc_rs
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+REPEAT = 7
+
+
+def median_time(fn, repeat=REPEAT):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), min(times), max(times)
+
+
+def criterion_ns(group, name):
+    """Median [ns] of a criterion bench, if `cargo bench` has been run."""
+    path = ROOT / "target" / "criterion" / group / name / "new" / "estimates.json"
+    if not path.exists():
+        return None
+    return json.loads(path.read_text())["median"]["point_estimate"]
+
+
+def pinocchio_arm(n=3):
+    """The paper's arm in Pinocchio: revolute z joints, links along x, rotors folded into the links."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.gravity.linear = np.array([0.0, -9.81, 0.0])
+    parent = 0
+    for i in range(n):
+        placement = pin.SE3(np.eye(3), np.array([1.0 if i > 0 else 0.0, 0.0, 0.0]))
+        jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"j{i + 1}")
+        # Link: 10 kg, COM 0.5 m along x, Izz = 1 kg·m² about the COM (Ixx, Iyy do not act in the plane).
+        link = pin.Inertia(10.0, np.array([0.5, 0.0, 0.0]), np.diag([1e-3, 1e-3, 1.0]))
+        # Rotor i (kr = 1): its 0.01 kg·m² spins with link i; its 1 kg mass sits on joint i (rotor 1 on the base).
+        rotor = pin.Inertia(1.0 if i > 0 else 0.0, np.zeros(3), np.diag([0.0, 0.0, 0.01]))
+        model.appendBodyToJoint(jid, link + rotor, pin.SE3.Identity())
+        parent = jid
+    return model
+
+
+def bench_forward_dynamics(rows):
+    q, qd, tau = np.array([0.3, -0.7, 1.1]), np.array([0.5, -1.0, 2.0]), np.array([100.0, -20.0, 5.0])
+    arm = rafsmc_rs.Arm()
+    n = 20000
+    ours_py, _, _ = median_time(lambda: [arm.forward_dynamics(q, qd, tau) for _ in range(n)])
+    ours_py /= n
+    ours_native = criterion_ns("model", "forward_dynamics")
+    try:
+        import pinocchio as pin
+    except ImportError:
+        rows.append(("forward_dynamics", "Pinocchio not installed", "", ""))
+        return
+    model, model1 = pinocchio_arm(3), pinocchio_arm(1)
+    data, data1 = model.createData(), model1.createData()
+    ref = pin.aba(model, data, q, qd, tau)
+    ours = arm.forward_dynamics(q, qd, tau)
+    agree = float(np.max(np.abs(ref - ours)))
+    t3, _, _ = median_time(lambda: [pin.aba(model, data, q, qd, tau) for _ in range(n)])
+    q1, v1, t1_ = np.array([0.3]), np.array([0.5]), np.array([1.0])
+    t1, _, _ = median_time(lambda: [pin.aba(model1, data1, q1, v1, t1_) for _ in range(n)])
+    pin_net = max((t3 - t1) / n, 1e-12)
+    rows.append(("forward_dynamics: Pinocchio aba, per call (Python loop)", f"{t3 / n * 1e9:.0f} ns", "", ""))
+    rows.append(("forward_dynamics: Pinocchio aba minus 1-joint call overhead", f"{pin_net * 1e9:.0f} ns", "", ""))
+    rows.append(("forward_dynamics: rafsmc, per call (Python loop)", f"{ours_py * 1e9:.0f} ns", "", ""))
+    if ours_native:
+        rows.append(("forward_dynamics: rafsmc native (criterion)", f"{ours_native:.1f} ns", "≤ 60 ns",
+                     f"{pin_net * 1e9 / ours_native:.1f}× faster than aba (target ≥ 10×)"))
+    rows.append(("forward_dynamics: |rafsmc − Pinocchio|", f"{agree:.1e} rad/s²", "", "same arm, same answer"))
+
+
+def fuzzylite_fsmc():
+    import fuzzylite as fl
+
+    names = ["T0", "T1", "T2", "T3", "T4", "T5", "T6"]
+    c = [-1.0 + i / 3.0 for i in range(7)]
+    c[3], c[6] = 0.0, 1.0
+
+    def terms():
+        return [fl.Ramp(names[0], c[1], c[0])] + [fl.Triangle(names[i], c[i - 1], c[i], c[i + 1]) for i in range(1, 6)] + [fl.Ramp(names[6], c[5], c[6])]
+
+    table = [[min(max(i + j - 3, 0), 6) for i in range(7)] for j in range(7)]
+    rules = [fl.Rule.create(f"if s is {names[i]} and sd is {names[j]} then u is {names[table[j][i]]}") for j in range(7) for i in range(7)]
+    return fl.Engine(
+        input_variables=[fl.InputVariable("s", minimum=-1, maximum=1, terms=terms()), fl.InputVariable("sd", minimum=-1, maximum=1, terms=terms())],
+        output_variables=[fl.OutputVariable("u", minimum=-1, maximum=1, terms=[fl.Constant(names[i], c[i]) for i in range(7)],
+                                            defuzzifier=fl.WeightedAverage(), aggregation=None)],
+        rule_blocks=[fl.RuleBlock(conjunction=fl.Minimum(), implication=None, activation=fl.General(), rules=rules)],
+    )
+
+
+def bench_fuzzy(rows):
+    rng = np.random.default_rng(0)
+    n = 20000
+    x1, x2 = rng.uniform(-1.2, 1.2, n), rng.uniform(-1.2, 1.2, n)
+    ours = rafsmc_rs.FuzzySystem.fsmc()
+    t_ours, _, _ = median_time(lambda: ours.evaluate_many(x1, x2))
+    native = criterion_ns("fuzzy", "fsmc_7x7/fast")
+    try:
+        eng = fuzzylite_fsmc()
+    except ImportError:
+        rows.append(("fuzzy", "pyfuzzylite not installed", "", ""))
+        return
+    def run_fl():
+        eng.input_variable("s").value = x1
+        eng.input_variable("sd").value = x2
+        eng.process()
+        return np.asarray(eng.output_variable("u").value)
+    y = run_fl()
+    agree = float(np.max(np.abs(y - ours.evaluate_many(x1, x2))))
+    t_fl, _, _ = median_time(run_fl, repeat=3)
+    rows.append(("7×7 inference: fuzzylite vectorised, per point", f"{t_fl / n * 1e9:.0f} ns", "", ""))
+    rows.append(("7×7 inference: rafsmc evaluate_many, per point", f"{t_ours / n * 1e9:.1f} ns", "",
+                 f"{t_fl / t_ours:.0f}× faster than fuzzylite (target ≥ 50×)"))
+    if native:
+        rows.append(("7×7 inference: rafsmc fast path native (criterion)", f"{native:.1f} ns", "≤ 30 ns",
+                     f"{t_fl / n * 1e9 / native:.0f}× faster than fuzzylite"))
+    rows.append(("7×7 inference: |rafsmc − fuzzylite|", f"{agree:.1e}", "", "same system, same answer"))
+
+
+MJCF = """
+<mujoco model="rafsmc-3r">
+  <option timestep="2e-5" integrator="RK4" gravity="0 -9.81 0"><flag contact="disable"/></option>
+  <worldbody>
+    <body name="l1"><joint name="j1" type="hinge" axis="0 0 1" damping="0"/>
+      <inertial pos="0.5 0 0" mass="10" diaginertia="0.01 1.01 1.01"/>
+      <geom type="capsule" fromto="0 0 0 1 0 0" size="0.04" mass="0"/>
+      <body name="l2" pos="1 0 0"><joint name="j2" type="hinge" axis="0 0 1"/>
+        <inertial pos="0.4545454545 0 0" mass="11" diaginertia="0.3 1.24 1.2372727273"/>
+        <geom type="capsule" fromto="0 0 0 1 0 0" size="0.04" mass="0"/>
+        <body name="l3" pos="1 0 0"><joint name="j3" type="hinge" axis="0 0 1"/>
+          <inertial pos="0.4545454545 0 0" mass="11" diaginertia="0.3 1.24 1.2372727273"/>
+          <geom type="capsule" fromto="0 0 0 1 0 0" size="0.04" mass="0"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="j1"/><motor joint="j2"/><motor joint="j3"/></actuator>
+</mujoco>
+"""
+
+
+def bench_mujoco(rows):
+    steps = 200_000
+    s = rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda")
+    t_ours, _, _ = median_time(lambda: rafsmc_rs.rollouts([s], threads=1), repeat=5)
+    ours_rate = steps / t_ours
+    rows.append(("closed-loop rafsmc-k-lambda, 1 RK4 substep, one thread", f"{ours_rate / 1e6:.2f} M steps/s",
+                 "≥ 4 M steps/s", f"{t_ours / steps * 1e9:.0f} ns/step (target ≤ 250 ns)"))
+    try:
+        import mujoco
+        import mujoco.rollout as rollout
+    except ImportError:
+        rows.append(("MuJoCo", "not installed", "", ""))
+        return ours_rate
+    model = mujoco.MjModel.from_xml_string(MJCF)
+    data = mujoco.MjData(model)
+    state = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    nstep = 50_000
+    ctrl = np.zeros((1, nstep, model.nu))
+    t_mj, _, _ = median_time(lambda: rollout.rollout(model, data, state[None, :], ctrl, nstep=nstep), repeat=3)
+    mj_rate = nstep / t_mj
+    rows.append(("MuJoCo, same arm, RK4, open loop, one thread (mujoco.rollout)", f"{mj_rate / 1e6:.3f} M steps/s", "",
+                 f"rafsmc {ours_rate / mj_rate:.0f}× faster, with the control law (target ≥ 30×)"))
+    return ours_rate
+
+
+def bench_python(rows):
+    s = rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda")
+    s["sim"]["duration"] = 1.0
+    sim = rafsmc_rs.Simulation(s)
+    n = 20000
+
+    def go():
+        sim.reset()
+        for _ in range(n):
+            sim.step()
+    t, _, _ = median_time(go)
+    rows.append(("Python Simulation.step() per call", f"{t / n * 1e6:.2f} µs", "≤ 1 µs", ""))
+    batch = []
+    for i in range(64):
+        b = rafsmc_rs.paper_scenario("tracking", rafsmc_rs.CONTROLLERS[i % 6])
+        b["sim"]["duration"] = 0.25
+        batch.append(b)
+    t1, _, _ = median_time(lambda: rafsmc_rs.rollouts(batch, threads=1), repeat=3)
+    t2, _, _ = median_time(lambda: rafsmc_rs.rollouts(batch, threads=2), repeat=3)
+    rows.append(("rollouts 64 scenarios, 2 threads vs 1", f"{t1 / t2:.2f}×", "≥ 1.9×", f"{t1:.2f} s → {t2:.2f} s"))
+
+
+MEMORY_CHILD = """
+import resource, sys, numpy as np, rafsmc_rs
+batch = []
+for i in range(64):
+    b = rafsmc_rs.paper_scenario("pick-and-place", rafsmc_rs.CONTROLLERS[i % 6])
+    batch.append(b)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+out = rafsmc_rs.rollouts(batch, threads=2)
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+arrays = sum(v.nbytes for v in out.values() if hasattr(v, "nbytes")) + sum(v.nbytes for v in out["metrics"].values())
+print(before * 1024, after * 1024, arrays)
+"""
+
+
+def bench_memory(rows):
+    out = subprocess.run([sys.executable, "-c", MEMORY_CHILD], capture_output=True, text=True, check=True).stdout.split()
+    before, after, arrays = (int(x) for x in out)
+    extra = after - before - arrays
+    rows.append(("rollouts 64 × pick-and-place: peak RSS growth − output arrays", f"{extra / 2**20:.1f} MB", "≤ 20 MB",
+                 f"arrays {arrays / 2**20:.0f} MB, RSS +{(after - before) / 2**20:.0f} MB"))
+
+
+def versions():
+    v = {"rafsmc_rs": rafsmc_rs.__version__, "numpy": np.__version__, "python": platform.python_version()}
+    for mod, name in [("pinocchio", "pin"), ("mujoco", "mujoco"), ("fuzzylite", "pyfuzzylite")]:
+        try:
+            v[name] = __import__(mod).__version__
+        except ImportError:
+            v[name] = "not installed"
+    return v
+
+
+def main():
+    rows = []
+    bench_forward_dynamics(rows)
+    bench_fuzzy(rows)
+    bench_mujoco(rows)
+    bench_python(rows)
+    bench_memory(rows)
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+    lines = [
+        "# Benchmarks against peers",
+        "",
+        f"Machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}. Versions: "
+        + ", ".join(f"{k} {v}" for k, v in versions().items()) + ".",
+        "",
+        "Command: `python python/benchmarks/compare_peers.py` (after `cargo bench --bench rafsmc` for the native "
+        "figures). Medians of repeated timings in one process on a shared, noisy machine: read the ratios.",
+        "",
+        "| what | measured | target | note |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    text = "\n".join(lines) + "\n"
+    (ROOT / "benches" / "RESULTS.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
