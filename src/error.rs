@@ -21,6 +21,13 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A figure could not be drawn.
+    Figure {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// Reading or writing a file failed.
     Io {
         /// The path.
@@ -36,6 +43,7 @@ impl fmt::Display for Error {
             Error::Core(e) => e.fmt(f),
             Error::Parse { format, message } => write!(f, "invalid {format} scenario: {message}"),
             Error::Log { path, message } => write!(f, "{path}: MCAP log: {message}"),
+            Error::Figure { path, message } => write!(f, "{path}: figure: {message}"),
             Error::Io { path, source } => write!(f, "{path}: {source}"),
         }
     }
@@ -46,7 +54,7 @@ impl std::error::Error for Error {
         match self {
             Error::Core(e) => Some(e),
             Error::Io { source, .. } => Some(source),
-            Error::Parse { .. } | Error::Log { .. } => None,
+            Error::Parse { .. } | Error::Log { .. } | Error::Figure { .. } => None,
         }
     }
 }

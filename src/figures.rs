@@ -41,7 +41,7 @@ const MAX_POINTS: usize = 3000;
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 fn plot_err(path: &Path) -> impl Fn(String) -> Error + '_ {
-    move |message| Error::Log { path: path.display().to_string(), message: format!("figure: {message}") }
+    move |message| Error::Figure { path: path.display().to_string(), message }
 }
 
 /// Range of all values with a 5 % margin (and a minimum width).
@@ -120,8 +120,28 @@ fn panel(area: &Area, title: &str, x_desc: &str, y_desc: &str, series: &[Series]
     Ok(())
 }
 
+/// One series per law in `laws` (indices into the experiment's six runs) of `value(trajectory, sample)`.
+fn law_series(
+    runs: &[RunReport],
+    laws: &[usize],
+    value: impl Fn(&Trajectory, usize) -> f64,
+) -> Result<Vec<Series>, String> {
+    laws.iter()
+        .map(|&c| {
+            let tr = traj(&runs[c]).map_err(|e| e.to_string())?;
+            Ok(Series {
+                label: LABELS[c].into(),
+                color: LAW_COLORS[c],
+                points: decimated(&tr.t, |i| value(tr, i)),
+            })
+        })
+        .collect()
+}
+
+const ALL_LAWS: [usize; 6] = [0, 1, 2, 3, 4, 5];
+
 fn traj(run: &RunReport) -> Result<&Trajectory, Error> {
-    run.trajectory.as_ref().ok_or_else(|| Error::Log {
+    run.trajectory.as_ref().ok_or_else(|| Error::Figure {
         path: "figures".into(),
         message: "figures need the runs' trajectories (record them)".into(),
     })
@@ -145,7 +165,7 @@ where
 /// controllers in paper order, trajectories recorded). Returns the files written.
 pub fn write_all(dir: &Path, runs: &[RunReport]) -> Result<Vec<PathBuf>, Error> {
     if runs.len() != 12 {
-        return Err(Error::Log {
+        return Err(Error::Figure {
             path: dir.display().to_string(),
             message: format!("figures need the 12 paper runs, got {}", runs.len()),
         });
@@ -181,14 +201,7 @@ pub fn write_all(dir: &Path, runs: &[RunReport]) -> Result<Vec<PathBuf>, Error> 
                 color: RGBColor(128, 128, 128),
                 points: decimated(&r.t, |i| r.q_ref[i][j]),
             }];
-            for (c, run) in runs.iter().enumerate() {
-                let tr = traj(run).map_err(|e| e.to_string())?;
-                series.push(Series {
-                    label: LABELS[c].into(),
-                    color: LAW_COLORS[c],
-                    points: decimated(&tr.t, |i| tr.q[i][j]),
-                });
-            }
+            series.extend(law_series(runs, &ALL_LAWS, |tr, i| tr.q[i][j])?);
             panel(
                 area,
                 &format!("Pick-and-place, joint {} position", j + 1),
@@ -206,15 +219,7 @@ pub fn write_all(dir: &Path, runs: &[RunReport]) -> Result<Vec<PathBuf>, Error> 
         // Tracking error of each joint, all six laws (Figs. 21–23).
         files.push(svg(dir, &format!("tracking_error_{name}.svg"), (1000, 900), |root| {
             for (j, area) in root.split_evenly((3, 1)).iter().enumerate() {
-                let mut series = Vec::new();
-                for (c, run) in runs.iter().enumerate() {
-                    let tr = traj(run).map_err(|e| e.to_string())?;
-                    series.push(Series {
-                        label: LABELS[c].into(),
-                        color: LAW_COLORS[c],
-                        points: decimated(&tr.t, |i| tr.e[i][j]),
-                    });
-                }
+                let series = law_series(runs, &ALL_LAWS, |tr, i| tr.e[i][j])?;
                 panel(
                     area,
                     &format!("{name}: tracking error, joint {}", j + 1),
@@ -228,15 +233,7 @@ pub fn write_all(dir: &Path, runs: &[RunReport]) -> Result<Vec<PathBuf>, Error> 
         // Torques: the chattering of SMC and FSMC against RAFSMC-Kλ.
         files.push(svg(dir, &format!("torques_{name}.svg"), (1000, 900), |root| {
             for (j, area) in root.split_evenly((3, 1)).iter().enumerate() {
-                let mut series = Vec::new();
-                for c in [0, 1, 5] {
-                    let tr = traj(&runs[c]).map_err(|e| e.to_string())?;
-                    series.push(Series {
-                        label: LABELS[c].into(),
-                        color: LAW_COLORS[c],
-                        points: decimated(&tr.t, |i| tr.u[i][j]),
-                    });
-                }
+                let series = law_series(runs, &[0, 1, 5], |tr, i| tr.u[i][j])?;
                 panel(
                     area,
                     &format!("{name}: control torque, joint {}", j + 1),
@@ -253,16 +250,8 @@ pub fn write_all(dir: &Path, runs: &[RunReport]) -> Result<Vec<PathBuf>, Error> 
             for (j, area) in areas.iter().enumerate() {
                 let (joint, gain) = (j % 3, j < 3);
                 let laws: [usize; 2] = if gain { [3, 5] } else { [4, 5] };
-                let mut series = Vec::new();
-                for c in laws {
-                    let tr = traj(&runs[c]).map_err(|e| e.to_string())?;
-                    let v = |i: usize| if gain { tr.k[i][joint] } else { tr.lam[i][joint] };
-                    series.push(Series {
-                        label: LABELS[c].into(),
-                        color: LAW_COLORS[c],
-                        points: decimated(&tr.t, v),
-                    });
-                }
+                let series =
+                    law_series(runs, &laws, |tr, i| if gain { tr.k[i][joint] } else { tr.lam[i][joint] })?;
                 let (what, unit) = if gain { ("K", "K [1/s]") } else { ("Λ", "λ [1/s]") };
                 panel(area, &format!("{name}: {what}(t), joint {}", joint + 1), "t [s]", unit, &series)?;
             }

@@ -2,6 +2,21 @@
 //!
 //! The std face of rafsmc: scenario files (TOML, JSON), the paper's experiments, and the CLI's
 //! building blocks. The mathematics lives in [`rafsmc_core`], re-exported here as [`core`].
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rafsmc::core::{Arm, Dynamics, Scenario};
+//!
+//! let arm = Arm::paper();
+//! let b = arm.mass_matrix(&Vector3::new(0.1, 0.2, 0.3)); // B(q) [kg·m²]
+//! assert!(b[(0, 0)] > 0.0);
+//! let mut scenario = Scenario::paper("tracking", "rafsmc-k-lambda")?;
+//! scenario.sim.duration = 0.05; // [s]
+//! let run = scenario.build()?.run();
+//! assert_eq!(run.trajectory.len(), 50); // logged every 1 ms
+//! assert!(run.metrics.iae.iter().all(|&v| v < 1e-3)); // ∫|e| dt [rad·s]
+//! # Ok::<(), rafsmc::core::Error>(())
+//! ```
 pub use rafsmc_core as core;
 
 pub mod error;
