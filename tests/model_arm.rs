@@ -359,3 +359,29 @@ fn ldlt_solve_matches_cholesky_and_rejects_non_spd() {
     assert!(solve_spd3(&not_spd, &Vector3::new(1.0, 1.0, 1.0)).is_none());
     assert!(solve_spd3(&(Matrix3::identity() * f64::NAN), &Vector3::new(1.0, 1.0, 1.0)).is_none());
 }
+
+#[test]
+fn agrees_with_pinocchio_aba() {
+    // tests/data/pinocchio_aba.json: Pinocchio's articulated-body algorithm on the same arm
+    // (scripts/pinocchio_reference.py), 25 random states for each link-3 parameter set.
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/pinocchio_aba.json"))
+        .unwrap();
+    let data: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v3 = |v: &serde_json::Value| {
+        Vector3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+    };
+    let mut n = 0;
+    for c in data["cases"].as_array().unwrap() {
+        let p = if c["link3_changed"].as_bool().unwrap() {
+            ArmParams::paper_link3_changed()
+        } else {
+            ArmParams::paper()
+        };
+        let arm = Arm::new(p).unwrap();
+        let qdd = arm.forward_dynamics(&v3(&c["q"]), &v3(&c["qd"]), &v3(&c["tau"])).unwrap();
+        let want = v3(&c["qdd"]);
+        assert!((qdd - want).abs().max() <= 1e-10 * want.abs().max().max(1.0), "{qdd} vs Pinocchio {want}");
+        n += 1;
+    }
+    assert_eq!(n, 50);
+}
