@@ -11,7 +11,7 @@
 //! let b = arm.mass_matrix(&Vector3::new(0.1, 0.2, 0.3)); // B(q) [kg·m²]
 //! assert!(b[(0, 0)] > 0.0);
 //! let mut scenario = Scenario::paper("tracking", "rafsmc-k-lambda")?;
-//! scenario.sim.duration = 0.05; // [s]
+//! scenario.sim.duration = 0.05; // `[s]`
 //! let run = scenario.build()?.run();
 //! assert_eq!(run.trajectory.len(), 50); // logged every 1 ms
 //! assert!(run.metrics.iae.iter().all(|&v| v < 1e-3)); // ∫|e| dt [rad·s]

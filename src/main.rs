@@ -78,13 +78,13 @@ struct Overrides {
     /// Initial state: reference | zero.
     #[arg(long)]
     initial: Option<String>,
-    /// Control period [s].
+    /// Control period `[s]`.
     #[arg(long, allow_hyphen_values = true)]
     dt: Option<f64>,
     /// RK4 substeps per control period.
     #[arg(long)]
     substeps: Option<u32>,
-    /// Run length [s].
+    /// Run length `[s]`.
     #[arg(long, allow_hyphen_values = true)]
     duration: Option<f64>,
 }

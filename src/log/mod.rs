@@ -16,10 +16,10 @@ pub use reader::{read_log, LoggedRun};
 pub use replay::{replay, Mismatch, ReplayReport};
 pub use writer::{run_logged, McapLogger};
 
-/// Fixed epoch offset of `log_time` [ns]: 2020-01-01T00:00:00Z, so no message sits at time 0.
+/// Fixed epoch offset of `log_time` `[ns]`: 2020-01-01T00:00:00Z, so no message sits at time 0.
 pub const EPOCH_NS: u64 = 1_577_836_800_000_000_000;
 
-/// `log_time` of simulated time `t` [s].
+/// `log_time` of simulated time `t` `[s]`.
 pub fn log_time(t: f64) -> u64 {
     EPOCH_NS + (t * 1e9).round() as u64
 }

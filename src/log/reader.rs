@@ -17,7 +17,7 @@ pub struct LoggedRun {
     pub version: String,
     /// Every `/arm/state` sample, in order.
     pub trajectory: Trajectory,
-    /// `log_time` of each `/arm/state` sample [ns].
+    /// `log_time` of each `/arm/state` sample `[ns]`.
     pub log_times: Vec<u64>,
     /// `/arm/metrics`, if the run finished.
     pub metrics: Option<Metrics>,

@@ -13,7 +13,7 @@ use crate::Error;
 pub struct Mismatch {
     /// Topic of the differing message.
     pub topic: &'static str,
-    /// Simulated time of the sample [s].
+    /// Simulated time of the sample `[s]`.
     pub t: f64,
     /// Field (with joint index) that differs.
     pub field: String,

@@ -253,7 +253,7 @@ impl<W: Write + Seek> McapLogger<W> {
         Ok(())
     }
 
-    /// Logs an event on `/events` at simulated time `t` [s]; `level` 2 = info, 3 = warning.
+    /// Logs an event on `/events` at simulated time `t` `[s]`; `level` 2 = info, 3 = warning.
     pub fn event(&mut self, t: f64, level: u8, message: &str) -> Result<(), Error> {
         let ns = log_time(t).max(self.last_ns);
         let v = json!({"timestamp": stamp(ns), "level": level, "message": message, "name": "rafsmc", "file": "", "line": 0});

@@ -114,7 +114,7 @@ impl PySimulation {
         PyRun::from_result(py, res, &self.scenario)
     }
 
-    /// Current time [s].
+    /// Current time `[s]`.
     #[getter]
     fn t(&self) -> f64 {
         self.sim.time()
