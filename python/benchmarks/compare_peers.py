@@ -243,6 +243,32 @@ def bench_memory(rows):
                  f"arrays {arrays / 2**20:.0f} MB, RSS +{(after - before) / 2**20:.0f} MB"))
 
 
+def bench_reproduce(rows):
+    exe = ROOT / "target" / "release" / "rafsmc"
+    if not exe.exists():
+        rows.append(("rafsmc reproduce", "target/release/rafsmc not built", "", ""))
+        return
+    for args, target, what in [(["--no-study"], "≤ 2 s", "the twelve runs"), ([], "≤ 10 s", "whole report with the readings study (56 runs)")]:
+        t, lo, hi = median_time(lambda: subprocess.run([str(exe), "reproduce", *args], capture_output=True, check=True), repeat=3)
+        rows.append((f"rafsmc reproduce: {what}, wall", f"{t:.2f} s", target, f"min {lo:.2f}, max {hi:.2f}"))
+
+
+def criterion_table():
+    """Every criterion median under target/criterion, as markdown rows."""
+    out = []
+    base = ROOT / "target" / "criterion"
+    for est in sorted(base.glob("**/new/estimates.json")):
+        name = str(est.parent.parent.relative_to(base))
+        if name.startswith("report") or "/report" in name:
+            continue
+        m = json.loads(est.read_text())["median"]
+        ns = m["point_estimate"]
+        lo, hi = m["confidence_interval"]["lower_bound"], m["confidence_interval"]["upper_bound"]
+        fmt = (lambda v: f"{v / 1e6:.2f} ms") if ns > 1e6 else (lambda v: f"{v:.1f} ns")
+        out.append(f"| {name} | {fmt(ns)} | {fmt(lo)} – {fmt(hi)} |")
+    return out
+
+
 def versions():
     v = {"rafsmc_rs": rafsmc_rs.__version__, "numpy": np.__version__, "python": platform.python_version()}
     for mod, name in [("pinocchio", "pin"), ("mujoco", "mujoco"), ("fuzzylite", "pyfuzzylite")]:
@@ -255,11 +281,14 @@ def versions():
 
 def main():
     rows = []
+    # Memory first, in a fresh child, before this process has grown (a large parent under memory
+    # pressure gets the child's pages reclaimed and understates its peak RSS).
+    bench_memory(rows)
     bench_forward_dynamics(rows)
     bench_fuzzy(rows)
     bench_mujoco(rows)
     bench_python(rows)
-    bench_memory(rows)
+    bench_reproduce(rows)
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
     lines = [
         "# Benchmarks against peers",
@@ -274,6 +303,10 @@ def main():
         "|---|---|---|---|",
     ]
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    crit = criterion_table()
+    if crit:
+        lines += ["", "## Rust (criterion medians, `cargo bench --bench rafsmc`)", "",
+                  "| bench | median | 95 % interval |", "|---|---|---|"] + crit
     text = "\n".join(lines) + "\n"
     (ROOT / "benches" / "RESULTS.md").write_text(text)
     print(text)
