@@ -140,6 +140,47 @@ fn law_series(
 
 const ALL_LAWS: [usize; 6] = [0, 1, 2, 3, 4, 5];
 
+/// Half-width of the torque window around the onset `[s]`.
+const ZOOM: f64 = 0.02;
+
+/// Re-runs `laws` of an experiment up to `ZOOM` past the onset, logging every control period, and
+/// keeps the samples within `ZOOM` of the onset.
+fn zoom_runs(runs: &[RunReport], laws: &[usize]) -> Result<Vec<RunReport>, Error> {
+    let mut out = Vec::with_capacity(laws.len());
+    for &c in laws {
+        let mut s = runs[c].scenario.clone();
+        let onset = s.uncertainty.onset.time;
+        s.sim.log_every = 1;
+        s.sim.duration = (onset + ZOOM).min(s.sim.duration).max(s.sim.dt);
+        let r = s.build()?.run();
+        let mut tr = Trajectory::default();
+        let keep: Vec<usize> =
+            (0..r.trajectory.len()).filter(|&i| r.trajectory.t[i] >= onset - ZOOM).collect();
+        for &i in &keep {
+            let t = &r.trajectory;
+            tr.t.push(t.t[i]);
+            tr.q.push(t.q[i]);
+            tr.qd.push(t.qd[i]);
+            tr.q_ref.push(t.q_ref[i]);
+            tr.qd_ref.push(t.qd_ref[i]);
+            tr.e.push(t.e[i]);
+            tr.s.push(t.s[i]);
+            tr.u.push(t.u[i]);
+            tr.k.push(t.k[i]);
+            tr.lam.push(t.lam[i]);
+            tr.d_est.push(t.d_est[i]);
+        }
+        out.push(RunReport {
+            scenario: s,
+            metrics: r.metrics,
+            outcome: r.outcome,
+            wall_s: 0.0,
+            trajectory: Some(tr),
+        });
+    }
+    Ok(out)
+}
+
 fn traj(run: &RunReport) -> Result<&Trajectory, Error> {
     run.trajectory.as_ref().ok_or_else(|| Error::Figure {
         path: "figures".into(),
@@ -230,13 +271,28 @@ pub fn write_all(dir: &Path, runs: &[RunReport]) -> Result<Vec<PathBuf>, Error> 
             }
             Ok(())
         })?);
-        // Torques: the chattering of SMC and FSMC against RAFSMC-Kλ.
+        // Torques: the chattering of SMC and FSMC against RAFSMC-Kλ. Chattering lives at the
+        // control rate (every 20 µs), so a 1 ms log would alias it: these three laws are re-run to
+        // just past the onset and drawn at every control period in a window around it.
+        let zoom = zoom_runs(runs, &[0, 1, 5])?;
         files.push(svg(dir, &format!("torques_{name}.svg"), (1000, 900), |root| {
             for (j, area) in root.split_evenly((3, 1)).iter().enumerate() {
-                let series = law_series(runs, &[0, 1, 5], |tr, i| tr.u[i][j])?;
+                let series = law_series(&zoom, &[0, 1, 2], |tr, i| tr.u[i][j])?;
+                let series: Vec<Series> = series
+                    .into_iter()
+                    .zip([0, 1, 5])
+                    .map(|(mut s, c)| {
+                        s.label = LABELS[c].into();
+                        s.color = LAW_COLORS[c];
+                        s
+                    })
+                    .collect();
                 panel(
                     area,
-                    &format!("{name}: control torque, joint {}", j + 1),
+                    &format!(
+                        "{name}: control torque, joint {}, every control period around the onset",
+                        j + 1
+                    ),
                     "t [s]",
                     &format!("u{} [N·m]", j + 1),
                     &series,
