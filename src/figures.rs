@@ -12,6 +12,7 @@
 //! | `iae_ratios.svg` | Tables 2–3 as IAE ratios to SMC, ours beside the paper's |
 use std::path::{Path, PathBuf};
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rafsmc_core::fuzzy::{PaperSystem, SlopeRule};
@@ -82,6 +83,20 @@ fn decimated(t: &[f64], v: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
     (0..t.len()).step_by(step).map(|i| (t[i], v(i))).collect()
 }
 
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The legend box every panel uses (upper right).
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT, 11))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
 /// Draws line series on one panel with labelled axes and a legend.
 fn panel(area: &Area, title: &str, x_desc: &str, y_desc: &str, series: &[Series]) -> Result<(), String> {
     let (x0, x1) = span(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
@@ -109,15 +124,7 @@ fn panel(area: &Area, title: &str, x_desc: &str, y_desc: &str, series: &[Series]
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 11))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    Ok(())
+    legend(&mut chart)
 }
 
 /// One series per law in `laws` (indices into the experiment's six runs) of `value(trajectory, sample)`.
@@ -486,13 +493,5 @@ fn bars(area: &Area, title: &str, ours: &[f64], theirs: &[f64]) -> Result<(), St
         .map_err(|e| e.to_string())?
         .label("paper (Tables 2–3)")
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], paper_color.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 11))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    Ok(())
+    legend(&mut chart)
 }

@@ -24,26 +24,15 @@ import os
 import pathlib
 import platform
 import resource
-import statistics
 import subprocess
 import sys
-import time
 
 import numpy as np
 
 import rafsmc_rs
+from bench_step import median_time  # the same timing helper as the step benchmark
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-REPEAT = 7
-
-
-def median_time(fn, repeat=REPEAT):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), min(times), max(times)
 
 
 def criterion_ns(group, name):
