@@ -103,16 +103,18 @@ fn bad_uncertainty_names_the_field() {
 
 #[test]
 fn the_loop_disturbance_table_equals_direct_evaluation() {
-    // The loop evaluates τd per RK4 step by angle sums from sin_cos(ω t0); it must equal τd(t) at
-    // the stage times t0, t0 + h/2, t0 + h.
+    // The loop evaluates τd per RK4 step by angle sums from sin_cos(ω t0) (itself rotated from an
+    // anchor); it must equal τd(t) at the stage times t0, t0 + h/2, t0 + h, and depend on t0 only
+    // (a fresh table, which anchors anew, gives the same bits).
     for mode in [OnsetMode::Event, OnsetMode::Step] {
         let p = paper_plant(mode);
         let h = 2e-5;
-        let table = p.wave_table(h);
+        let mut table = p.wave_table(h);
         for k in (0..600_000).step_by(997) {
             let t0 = k as f64 * h;
             for active in [false, true] {
                 let got = table.stage_disturbances(&p, t0, active);
+                assert_eq!(got, p.wave_table(h).stage_disturbances(&p, t0, active), "history-free at {t0}");
                 for (stage, dt) in [0.0, 0.5 * h, h].into_iter().enumerate() {
                     let want = p.disturbance(t0 + dt, active);
                     let err = (got[stage] - want).abs().max();

@@ -1,9 +1,11 @@
 //! Scalar math routed through `num_traits::Float`, so the same code uses std's or libm's functions.
+//! `sin_cos`, the hot path's one transcendental, is libm's in every build: sine and cosine share
+//! one argument reduction, and results do not depend on the platform's libc.
 use num_traits::Float;
 
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    Float::sin_cos(x)
+    libm::sincos(x)
 }
 
 #[inline(always)]
@@ -29,6 +31,11 @@ pub(crate) fn sqrt(x: f64) -> f64 {
 #[inline(always)]
 pub(crate) fn exp(x: f64) -> f64 {
     Float::exp(x)
+}
+
+#[inline(always)]
+pub(crate) fn floor(x: f64) -> f64 {
+    Float::floor(x)
 }
 
 #[inline(always)]

@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 use crate::control::{AnyController, ControlOutput, Controller};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::model::plant::{Plant, WaveTable};
+use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::{RefSample, Reference, ReferenceConfig};
 use crate::scenario::SimConfig;
@@ -186,8 +187,10 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         let h = self.cfg.dt;
         let t = self.time();
         let r = self.reference.sample(t);
+        // sin/cos of q_k: shared by the controller and the first RK4 stage.
+        let trig = JointTrig::new(&self.state.q);
         let control = match tau {
-            None => self.controller.control(t, &self.state, &r),
+            None => self.controller.control_with_trig(t, &self.state, &r, &trig),
             Some(u) => ControlOutput::from_torque(u),
         };
         let e = self.state.q - r.q;
@@ -206,8 +209,9 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         let mut x = self.state;
         for j in 0..m {
             let t0 = t + j as f64 * hs;
-            let tau_d = self.plant.stage_disturbances(&self.waves, t0, active);
-            x = rk4(&self.plant, hs, &x, &control.u, &tau_d, active);
+            let tau_d = self.plant.stage_disturbances(&mut self.waves, t0, active);
+            let tr = if j == 0 { trig } else { JointTrig::new(&x.q) };
+            x = rk4(&self.plant, hs, &x, &tr, &control.u, &tau_d, active);
         }
         self.k += 1;
         self.state = x;
@@ -235,25 +239,36 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
 }
 
 /// One classical RK4 step of the true plant with the torque `u` held; `tau_d` is τd at the stage
-/// times `t0`, `t0 + h/2`, `t0 + h`.
+/// times `t0`, `t0 + h/2`, `t0 + h`, and `trig` the sines and cosines of `x.q`. The stage states
+/// `x + δ` get theirs by rotating `trig` by `δ` ([`JointTrig::advanced`]), not from `sin_cos`.
 #[inline]
 fn rk4(
     plant: &Plant,
     h: f64,
     x: &State<3>,
+    trig: &JointTrig<3>,
     u: &Vector3<f64>,
     tau_d: &[Vector3<f64>; 3],
     active: bool,
 ) -> State<3> {
-    let f = |s: &State<3>, stage: usize| (s.qd, plant.acceleration_net(s, &(u - tau_d[stage]), active));
+    let f = |s: &State<3>, tr: &JointTrig<3>, stage: usize| {
+        plant.acceleration_net_trig(s, tr, &(u - tau_d[stage]), active)
+    };
     let half = 0.5 * h;
-    let (k1q, k1v) = f(x, 0);
-    let x2 = State { q: x.q + k1q * half, qd: x.qd + k1v * half };
-    let (k2q, k2v) = f(&x2, 1);
-    let x3 = State { q: x.q + k2q * half, qd: x.qd + k2v * half };
-    let (k3q, k3v) = f(&x3, 1);
-    let x4 = State { q: x.q + k3q * h, qd: x.qd + k3v * h };
-    let (k4q, k4v) = f(&x4, 2);
+    let k1v = f(x, trig, 0);
+    let k1q = x.qd;
+    let dq2 = k1q * half;
+    let x2 = State { q: x.q + dq2, qd: x.qd + k1v * half };
+    let k2v = f(&x2, &trig.advanced(&x2.q, &dq2), 1);
+    let k2q = x2.qd;
+    let dq3 = k2q * half;
+    let x3 = State { q: x.q + dq3, qd: x.qd + k2v * half };
+    let k3v = f(&x3, &trig.advanced(&x3.q, &dq3), 1);
+    let k3q = x3.qd;
+    let dq4 = k3q * h;
+    let x4 = State { q: x.q + dq4, qd: x.qd + k3v * h };
+    let k4v = f(&x4, &trig.advanced(&x4.q, &dq4), 2);
+    let k4q = x4.qd;
     let h6 = h / 6.0;
     State { q: x.q + (k1q + (k2q + k3q) * 2.0 + k4q) * h6, qd: x.qd + (k1v + (k2v + k3v) * 2.0 + k4v) * h6 }
 }

@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use crate::control::surface::SurfaceTerms;
 use crate::control::{ControlOutput, Controller};
 use crate::model::arm::Arm;
+use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
 
@@ -27,8 +28,19 @@ impl Ctc {
 
 impl Controller<3> for Ctc {
     #[inline]
-    fn control(&mut self, _t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
-        let st = SurfaceTerms::new(&self.nominal, x, r, &self.lam);
+    fn control(&mut self, t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
+        self.control_with_trig(t, x, r, &JointTrig::new(&x.q))
+    }
+
+    #[inline]
+    fn control_with_trig(
+        &mut self,
+        _t: f64,
+        x: &State<3>,
+        r: &RefSample<3>,
+        trig: &JointTrig<3>,
+    ) -> ControlOutput<3> {
+        let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
         let reach = -(st.b * self.k.component_mul(&st.s));
         ControlOutput {
             u: st.ueq + reach,

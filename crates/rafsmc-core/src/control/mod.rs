@@ -2,6 +2,7 @@
 use nalgebra::SVector;
 
 use crate::model::arm::Arm;
+use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
 use crate::Error;
@@ -54,6 +55,23 @@ impl<const N: usize> ControlOutput<N> {
 pub trait Controller<const N: usize> {
     /// The control at time `t` `[s]` from the measured `state` and the `reference`.
     fn control(&mut self, t: f64, state: &State<N>, reference: &RefSample<N>) -> ControlOutput<N>;
+
+    /// [`control`](Self::control) with the sines and cosines of `state.q` already evaluated: the
+    /// simulation computes them once per sample and shares them with its first RK4 stage. A law
+    /// that uses a model overrides this and must return exactly what `control` returns; the
+    /// default ignores `trig`.
+    #[inline]
+    fn control_with_trig(
+        &mut self,
+        t: f64,
+        state: &State<N>,
+        reference: &RefSample<N>,
+        trig: &JointTrig<N>,
+    ) -> ControlOutput<N> {
+        let _ = trig;
+        self.control(t, state, reference)
+    }
+
     /// Clears all internal state (configuration is kept).
     fn reset(&mut self);
 }
@@ -393,6 +411,22 @@ impl Controller<3> for AnyController {
             AnyController::Fsmc(c) => c.control(t, state, reference),
             AnyController::Rasmc(c) => c.control(t, state, reference),
             AnyController::Ctc(c) => c.control(t, state, reference),
+        }
+    }
+
+    #[inline]
+    fn control_with_trig(
+        &mut self,
+        t: f64,
+        state: &State<3>,
+        reference: &RefSample<3>,
+        trig: &JointTrig<3>,
+    ) -> ControlOutput<3> {
+        match self {
+            AnyController::Smc(c) => c.control_with_trig(t, state, reference, trig),
+            AnyController::Fsmc(c) => c.control_with_trig(t, state, reference, trig),
+            AnyController::Rasmc(c) => c.control_with_trig(t, state, reference, trig),
+            AnyController::Ctc(c) => c.control_with_trig(t, state, reference, trig),
         }
     }
 

@@ -11,6 +11,7 @@ use crate::control::surface::SurfaceTerms;
 use crate::control::{ControlOutput, Controller};
 use crate::fuzzy::PaperSystem;
 use crate::model::arm::Arm;
+use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
 
@@ -75,6 +76,8 @@ pub struct Rasmc {
     nominal: Arm,
     gain: Tuned,
     slope: Tuned,
+    /// Both supervisors fire identically (same inputs), so each joint's firing is located once.
+    shared_firing: bool,
     /// `h Γ` per joint.
     h_gamma: Vector3<f64>,
     d_est: Vector3<f64>,
@@ -83,7 +86,18 @@ pub struct Rasmc {
 impl Rasmc {
     /// `gain` = K `[1/s]`, `slope` = Λ `[1/s]`, `gamma` = Γ per joint, control period `dt` `[s]`.
     pub fn new(nominal: Arm, gain: Tuned, slope: Tuned, gamma: [f64; 3], dt: f64) -> Self {
-        Rasmc { nominal, gain, slope, h_gamma: Vector3::from(gamma) * dt, d_est: Vector3::zeros() }
+        let shared_firing = match (&gain, &slope) {
+            (Tuned::Fuzzy(g), Tuned::Fuzzy(l)) => g.shares_firing_with(l),
+            _ => false,
+        };
+        Rasmc {
+            nominal,
+            gain,
+            slope,
+            shared_firing,
+            h_gamma: Vector3::from(gamma) * dt,
+            d_est: Vector3::zeros(),
+        }
     }
 
     /// The current estimate `Dest` `[rad/s²]`.
@@ -94,12 +108,32 @@ impl Rasmc {
 
 impl Controller<3> for Rasmc {
     #[inline]
-    fn control(&mut self, _t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
+    fn control(&mut self, t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
+        self.control_with_trig(t, x, r, &JointTrig::new(&x.q))
+    }
+
+    #[inline]
+    fn control_with_trig(
+        &mut self,
+        _t: f64,
+        x: &State<3>,
+        r: &RefSample<3>,
+        trig: &JointTrig<3>,
+    ) -> ControlOutput<3> {
         let e = x.q - r.q;
         let ed = x.qd - r.qd;
-        let lam = self.slope.at(&e, &ed);
-        let k = self.gain.at(&e, &ed);
-        let st = SurfaceTerms::new(&self.nominal, x, r, &lam);
+        let (k, lam) = match (&self.gain, &self.slope) {
+            (Tuned::Fuzzy(g), Tuned::Fuzzy(l)) => {
+                let mut k = Vector3::zeros();
+                let mut lam = Vector3::zeros();
+                for i in 0..3 {
+                    (k[i], lam[i]) = g.evaluate_pair_with(l, self.shared_firing, e[i], ed[i]);
+                }
+                (k, lam)
+            }
+            (gain, slope) => (gain.at(&e, &ed), slope.at(&e, &ed)),
+        };
+        let st = SurfaceTerms::with_trig(&self.nominal, x, r, &lam, trig);
         let d_est = self.d_est;
         let reach = -(st.b * (k.component_mul(&st.s) + d_est));
         self.d_est += self.h_gamma.component_mul(&st.s);

@@ -5,6 +5,7 @@ use crate::control::surface::SurfaceTerms;
 use crate::control::{ControlOutput, Controller};
 use crate::math;
 use crate::model::arm::Arm;
+use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
 
@@ -25,8 +26,19 @@ impl Smc {
 
 impl Controller<3> for Smc {
     #[inline]
-    fn control(&mut self, _t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
-        let st = SurfaceTerms::new(&self.nominal, x, r, &self.lam);
+    fn control(&mut self, t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
+        self.control_with_trig(t, x, r, &JointTrig::new(&x.q))
+    }
+
+    #[inline]
+    fn control_with_trig(
+        &mut self,
+        _t: f64,
+        x: &State<3>,
+        r: &RefSample<3>,
+        trig: &JointTrig<3>,
+    ) -> ControlOutput<3> {
+        let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
         let reach = -self.kr.component_mul(&st.s.map(math::sign));
         ControlOutput {
             u: st.ueq + reach,

@@ -2,6 +2,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::model::arm::Arm;
+use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
 
@@ -24,10 +25,22 @@ impl SurfaceTerms {
     /// Evaluates the surface with slope `lam` `[1/s]` and the equivalent control on `nominal`.
     #[inline]
     pub fn new(nominal: &Arm, x: &State<3>, r: &RefSample<3>, lam: &Vector3<f64>) -> Self {
+        Self::with_trig(nominal, x, r, lam, &JointTrig::new(&x.q))
+    }
+
+    /// [`new`](Self::new) with the sines and cosines of `x.q` already at hand.
+    #[inline]
+    pub fn with_trig(
+        nominal: &Arm,
+        x: &State<3>,
+        r: &RefSample<3>,
+        lam: &Vector3<f64>,
+        trig: &JointTrig<3>,
+    ) -> Self {
         let e = x.q - r.q;
         let ed = x.qd - r.qd;
         let s = ed + lam.component_mul(&e);
-        let (b, n) = nominal.dynamics_terms(&x.q, &x.qd);
+        let (b, n) = nominal.dynamics_terms_trig(trig, &x.qd);
         let ueq = b * (r.qdd - lam.component_mul(&ed)) + n;
         SurfaceTerms { e, ed, s, b, ueq }
     }

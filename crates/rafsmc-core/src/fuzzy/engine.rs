@@ -60,6 +60,15 @@ pub enum Defuzzifier {
     },
 }
 
+/// The fast path's firing rules: the cell `(i, j)` of a uniform grid and the strengths of its rules
+/// `(i, j)`, `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`.
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    i: usize,
+    j: usize,
+    w: [f64; 4],
+}
+
 /// A two-input, one-output fuzzy system with `N1`, `N2` input terms and `NO` output terms.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FuzzySystem<const N1: usize, const N2: usize, const NO: usize> {
@@ -70,7 +79,9 @@ pub struct FuzzySystem<const N1: usize, const N2: usize, const NO: usize> {
     tnorm: TNorm,
     defuzzifier: Defuzzifier,
     default: f64,
-    fast: bool,
+    /// The fast path's rule table with each rule's output centre looked up (`None` when the
+    /// system does not allow the fast path).
+    fast: Option<[[f64; N1]; N2]>,
 }
 
 impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> {
@@ -95,10 +106,17 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
                 ));
             }
         }
-        let fast = input1.is_uniform()
-            && input2.is_uniform()
-            && matches!(rules, RuleBase::Table(_))
-            && defuzzifier == Defuzzifier::CenterAverage;
+        let fast = match &rules {
+            RuleBase::Table(t)
+                if input1.is_uniform()
+                    && input2.is_uniform()
+                    && defuzzifier == Defuzzifier::CenterAverage =>
+            {
+                let c = output.centres();
+                Some(t.rows.map(|row| row.map(|o| c[o as usize])))
+            }
+            _ => None,
+        };
         Ok(FuzzySystem { input1, input2, output, rules, tnorm, defuzzifier, default, fast })
     }
 
@@ -132,7 +150,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     }
     /// True when [`evaluate`](Self::evaluate) takes the ≤ 2×2-rule fast path.
     pub fn has_fast_path(&self) -> bool {
-        self.fast
+        self.fast.is_some()
     }
 
     /// The crisp output at `(x1, x2)`; the configured default for a NaN input. Uses the fast path
@@ -142,10 +160,8 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         if x1.is_nan() || x2.is_nan() {
             return self.default;
         }
-        if self.fast {
-            if let RuleBase::Table(t) = &self.rules {
-                return self.fast_center_average(t, x1, x2);
-            }
+        if let Some(t) = &self.fast {
+            return Self::fast_output(t, self.default, &self.fast_cell(x1, x2));
         }
         self.evaluate_full(x1, x2)
     }
@@ -230,23 +246,26 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         }
     }
 
-    /// Center-average over the ≤ 2×2 rules that can fire on uniform partitions, summed in the same
-    /// order as the full evaluation (the skipped rules contribute exact zeros there).
+    /// The cell `(i, j)` of the ≤ 2×2 rules that can fire at `(x1, x2)` and their strengths.
     #[inline]
-    fn fast_center_average(&self, t: &RuleTable<N1, N2>, x1: f64, x2: f64) -> f64 {
+    fn fast_cell(&self, x1: f64, x2: f64) -> Cell {
         let (i, a0, a1) = self.input1.active_pair(x1);
         let (j, b0, b1) = self.input2.active_pair(x2);
-        let c = self.output.centres();
-        let (r0, r1) = (&t.rows[j], &t.rows[j + 1]);
-        let w00 = self.tnorm.apply(a0, b0);
-        let w10 = self.tnorm.apply(a1, b0);
-        let w01 = self.tnorm.apply(a0, b1);
-        let w11 = self.tnorm.apply(a1, b1);
+        let tn = self.tnorm;
+        Cell { i, j, w: [tn.apply(a0, b0), tn.apply(a1, b0), tn.apply(a0, b1), tn.apply(a1, b1)] }
+    }
+
+    /// Center-average over the ≤ 2×2 rules of `cell` (`t`: each rule's output centre), summed in
+    /// the same order as the full evaluation (the skipped rules contribute exact zeros there).
+    #[inline]
+    fn fast_output(t: &[[f64; N1]; N2], default: f64, cell: &Cell) -> f64 {
+        let Cell { i, j, w: [w00, w10, w01, w11] } = *cell;
+        let (r0, r1) = (&t[j][i..i + 2], &t[j + 1][i..i + 2]);
         let mut num = 0.0;
-        num += w00 * c[r0[i] as usize];
-        num += w10 * c[r0[i + 1] as usize];
-        num += w01 * c[r1[i] as usize];
-        num += w11 * c[r1[i + 1] as usize];
+        num += w00 * r0[0];
+        num += w10 * r0[1];
+        num += w01 * r1[0];
+        num += w11 * r1[1];
         let mut den = 0.0;
         den += w00;
         den += w10;
@@ -255,8 +274,52 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         if den > 0.0 {
             num / den
         } else {
-            self.default
+            default
         }
+    }
+
+    /// True when `self` and `other` fire their rules identically at every input: both on the fast
+    /// path with equal input variables and t-norm (the paper's K and Λ supervisors, which read the
+    /// same `(e_i, ė_i)`).
+    pub fn shares_firing_with<const M: usize>(&self, other: &FuzzySystem<N1, N2, M>) -> bool {
+        self.fast.is_some()
+            && other.fast.is_some()
+            && self.input1 == other.input1
+            && self.input2 == other.input2
+            && self.tnorm == other.tnorm
+    }
+
+    /// `(self.evaluate(x1, x2), other.evaluate(x1, x2))`, bit for bit, locating the firing rules
+    /// once when [`shares_firing_with`](Self::shares_firing_with) holds.
+    pub fn evaluate_pair<const M: usize>(
+        &self,
+        other: &FuzzySystem<N1, N2, M>,
+        x1: f64,
+        x2: f64,
+    ) -> (f64, f64) {
+        self.evaluate_pair_with(other, self.shares_firing_with(other), x1, x2)
+    }
+
+    /// [`evaluate_pair`](Self::evaluate_pair) with `shared = self.shares_firing_with(other)`
+    /// established by the caller once (the comparison costs more than an evaluation).
+    #[inline]
+    pub(crate) fn evaluate_pair_with<const M: usize>(
+        &self,
+        other: &FuzzySystem<N1, N2, M>,
+        shared: bool,
+        x1: f64,
+        x2: f64,
+    ) -> (f64, f64) {
+        if shared && !(x1.is_nan() || x2.is_nan()) {
+            if let (Some(ta), Some(tb)) = (&self.fast, &other.fast) {
+                let cell = self.fast_cell(x1, x2);
+                return (
+                    Self::fast_output(ta, self.default, &cell),
+                    FuzzySystem::<N1, N2, M>::fast_output(tb, other.default, &cell),
+                );
+            }
+        }
+        (self.evaluate(x1, x2), other.evaluate(x1, x2))
     }
 
     /// The `k`-th of `n` evenly spaced points of `[min, max]` (both ends included).

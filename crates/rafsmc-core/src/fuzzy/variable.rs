@@ -15,6 +15,8 @@ pub struct Variable<const N: usize> {
     terms: [Membership; N],
     centres: [f64; N],
     uniform: bool,
+    // (N − 1) / (max − min): locates an input's cell by a multiply (uniform partitions).
+    inv_step: f64,
 }
 
 impl<const N: usize> Variable<N> {
@@ -36,7 +38,7 @@ impl<const N: usize> Variable<N> {
                 Membership::Triangle { a: centres[i - 1], b: centres[i], c: centres[i + 1] }
             }
         });
-        Ok(Variable { min, max, terms, centres, uniform: true })
+        Ok(Variable { min, max, terms, centres, uniform: true, inv_step: n / (max - min) })
     }
 
     /// A variable with the given terms (validated). Evaluated by the full engine.
@@ -49,7 +51,7 @@ impl<const N: usize> Variable<N> {
             t.validate("fuzzy.variable.terms")?;
         }
         let centres = core::array::from_fn(|i| terms[i].centre());
-        Ok(Variable { min, max, terms, centres, uniform: false })
+        Ok(Variable { min, max, terms, centres, uniform: false, inv_step: (N - 1) as f64 / (max - min) })
     }
 
     fn check_range(min: f64, max: f64) -> Result<(), Error> {
@@ -108,8 +110,8 @@ impl<const N: usize> Variable<N> {
         if x >= c[N - 1] {
             return (N - 2, 0.0, 1.0);
         }
-        let step = (self.max - self.min) / (N - 1) as f64;
-        let mut i = (((x - self.min) / step) as usize).min(N - 2);
+        // A first guess only: the loops below settle the cell against the stored centres.
+        let mut i = (((x - self.min) * self.inv_step) as usize).min(N - 2);
         // Rounding can put the guess one cell off the stored centres.
         while i > 0 && x < c[i] {
             i -= 1;

@@ -20,6 +20,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::check;
 use crate::math;
+use crate::model::trig::JointTrig;
 use crate::model::Dynamics;
 use crate::Error;
 
@@ -243,19 +244,40 @@ impl Arm {
 
     /// `B(q)` and `n(q, q̇) = C q̇ + g` from one evaluation of the joint angles' sines and cosines —
     /// the hot path of the simulation and the controllers.
-    ///
-    /// `C q̇` is evaluated as `Ḃ q̇ − ½ ∂(q̇ᵀ B q̇)/∂q` with `Ḃ = Σ_k ∂B/∂q_k q̇_k`, which equals the
-    /// Christoffel form `Σ_jk Γ_ijk q̇_j q̇_k` of [`Dynamics::coriolis_matrix`] (tested).
     #[inline]
     pub fn dynamics_terms(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
-        let t = Trig::new(q);
+        self.dynamics_terms_trig(&JointTrig::new(q), qd)
+    }
+
+    /// [`dynamics_terms`](Self::dynamics_terms) from the sines and cosines of `q` already at hand.
+    ///
+    /// `C q̇` in closed form: in the absolute link angles `φ_k` (rates `ω_k = q̇_1 + … + q̇_k`) the
+    /// kinetic energy is `½ Σ P_kn cos(φ_k − φ_n) ω_k ω_n` plus constant-inertia terms, whose Lagrange
+    /// equations give the velocity torque `h_k = Σ_n P_kn sin(φ_k − φ_n) ω_n²`; joint `i` feels
+    /// `Σ_{k≥i} h_k`. This equals the Christoffel form `Σ_jk Γ_ijk q̇_j q̇_k` of
+    /// [`Dynamics::coriolis_matrix`] (tested), in a third of the flops.
+    #[inline]
+    pub fn dynamics_terms_trig(
+        &self,
+        trig: &JointTrig<3>,
+        qd: &Vector3<f64>,
+    ) -> (Matrix3<f64>, Vector3<f64>) {
+        let t = Trig::new(trig);
         let b = self.mass_matrix_trig(&t);
-        let [d2, d3] = self.mass_matrix_partials(&t);
-        let d2v = d2 * qd;
-        let d3v = d3 * qd;
-        let bdot_qd = d2v * qd[1] + d3v * qd[2];
-        let half_grad = Vector3::new(0.0, 0.5 * qd.dot(&d2v), 0.5 * qd.dot(&d3v));
-        (b, bdot_qd - half_grad + self.gravity_trig(&t))
+        let w1 = qd[0];
+        let w2 = w1 + qd[1];
+        let w3 = w2 + qd[2];
+        let (w1s, w2s, w3s) = (w1 * w1, w2 * w2, w3 * w3);
+        // P_kn sin(φ_k − φ_n) for k < n: φ1 − φ2 = −q2, φ1 − φ3 = −(q2 + q3), φ2 − φ3 = −q3.
+        let a12 = self.p12 * t.s2;
+        let a13 = self.p13 * t.s23;
+        let a23 = self.p23 * t.s3;
+        let h1 = -(a12 * w2s + a13 * w3s);
+        let h2 = a12 * w1s - a23 * w3s;
+        let h3 = a13 * w1s + a23 * w2s;
+        let g = self.gravity_trig(&t);
+        let h23 = h2 + h3;
+        (b, Vector3::new(h1 + h23 + g[0], h23 + g[1], h3 + g[2]))
     }
 
     /// Kinetic energy `½ q̇ᵀ B q̇` `[J]`.
@@ -272,8 +294,9 @@ impl Arm {
     }
 }
 
-/// Sines and cosines of the joint angles and their partial sums, from three `sin_cos` calls and the
-/// angle-sum identities (`cos(a + b) = cos a cos b − sin a sin b`, …).
+/// The sines and cosines the model uses: of `q2`, `q3` and of the partial sums `q2 + q3`, `q1 + q2`,
+/// `q1 + q2 + q3`, from the joints' by the angle-sum identities
+/// (`cos(a + b) = cos a cos b − sin a sin b`, `sin(a + b) = sin a cos b + cos a sin b`).
 #[derive(Debug, Clone, Copy)]
 struct Trig {
     c1: f64,
@@ -289,11 +312,9 @@ struct Trig {
 
 impl Trig {
     #[inline]
-    fn new(q: &Vector3<f64>) -> Self {
-        let (s1, c1) = math::sin_cos(q[0]);
-        let (s2, c2) = math::sin_cos(q[1]);
-        let (s3, c3) = math::sin_cos(q[2]);
-        // q2 + q3, q1 + q2, q1 + q2 + q3.
+    fn new(j: &JointTrig<3>) -> Self {
+        let [s1, s2, s3] = j.sin;
+        let [c1, c2, c3] = j.cos;
         let s23 = s2 * c3 + c2 * s3;
         let c23 = c2 * c3 - s2 * s3;
         let s12 = s1 * c2 + c1 * s2;
@@ -301,47 +322,58 @@ impl Trig {
         let c123 = c12 * c3 - s12 * s3;
         Trig { c1, s2, c2, s3, c3, s23, c23, c12, c123 }
     }
+
+    #[inline]
+    fn of(q: &Vector3<f64>) -> Self {
+        Self::new(&JointTrig::new(q))
+    }
 }
 
 /// Solves `B x = r` for a symmetric positive-definite 3×3 `B` by `LDLᵀ` (no square roots, no
-/// inverse). `None` if a pivot is not positive (B not SPD, or non-finite).
+/// inverse; the three pivots are inverted once and multiplied). `None` if a pivot is not positive
+/// (B not SPD, or non-finite).
 #[inline]
 pub fn solve_spd3(b: &Matrix3<f64>, r: &Vector3<f64>) -> Option<Vector3<f64>> {
     // A pivot must be > 0; NaN fails this too.
     let positive = |d: f64| d > 0.0;
-    let d1 = b[(0, 0)];
-    if !positive(d1) {
+    let (b11, b21, b31) = (b[(0, 0)], b[(1, 0)], b[(2, 0)]);
+    let (b22, b32, b33) = (b[(1, 1)], b[(2, 1)], b[(2, 2)]);
+    if !positive(b11) {
         return None;
     }
-    let l21 = b[(1, 0)] / d1;
-    let l31 = b[(2, 0)] / d1;
-    let d2 = b[(1, 1)] - l21 * l21 * d1;
+    let i1 = 1.0 / b11;
+    let l21 = b21 * i1;
+    let l31 = b31 * i1;
+    // d2 = b22 − l21² d1, with l21 d1 = b21.
+    let d2 = b22 - l21 * b21;
     if !positive(d2) {
         return None;
     }
-    let l32 = (b[(2, 1)] - l31 * l21 * d1) / d2;
-    let d3 = b[(2, 2)] - l31 * l31 * d1 - l32 * l32 * d2;
+    let i2 = 1.0 / d2;
+    let m32 = b32 - l31 * b21; // l32 d2
+    let l32 = m32 * i2;
+    let d3 = b33 - l31 * b31 - l32 * m32;
     if !positive(d3) {
         return None;
     }
     // L y = r, D z = y, Lᵀ x = z.
     let y2 = r[1] - l21 * r[0];
     let y3 = r[2] - l31 * r[0] - l32 * y2;
-    let x3 = y3 / d3;
-    let x2 = y2 / d2 - l32 * x3;
-    let x1 = r[0] / d1 - l21 * x2 - l31 * x3;
+    let x3 = y3 * (1.0 / d3);
+    let x2 = y2 * i2 - l32 * x3;
+    let x1 = r[0] * i1 - l21 * x2 - l31 * x3;
     Some(Vector3::new(x1, x2, x3))
 }
 
 impl Dynamics<3> for Arm {
     #[inline]
     fn mass_matrix(&self, q: &Vector3<f64>) -> Matrix3<f64> {
-        self.mass_matrix_trig(&Trig::new(q))
+        self.mass_matrix_trig(&Trig::of(q))
     }
 
     /// `c_ij = Σ_k ½ (∂b_ij/∂q_k + ∂b_ik/∂q_j − ∂b_jk/∂q_i) q̇_k` (Christoffel symbols of the first kind).
     fn coriolis_matrix(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> Matrix3<f64> {
-        let [d2, d3] = self.mass_matrix_partials(&Trig::new(q));
+        let [d2, d3] = self.mass_matrix_partials(&Trig::of(q));
         let zero = Matrix3::zeros();
         let d = [&zero, &d2, &d3];
         Matrix3::from_fn(|i, j| {
@@ -351,7 +383,7 @@ impl Dynamics<3> for Arm {
 
     #[inline]
     fn gravity(&self, q: &Vector3<f64>) -> Vector3<f64> {
-        self.gravity_trig(&Trig::new(q))
+        self.gravity_trig(&Trig::of(q))
     }
 
     #[inline]

@@ -6,6 +6,7 @@ use crate::Error;
 
 pub mod arm;
 pub mod plant;
+pub mod trig;
 
 /// Joint-space vector of an `N`-DOF arm.
 pub type Vector<const N: usize> = SVector<f64, N>;

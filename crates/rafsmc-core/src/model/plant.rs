@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 use crate::error::check;
 use crate::math;
 use crate::model::arm::{solve_spd3, Arm, ArmParams, Link3Values};
+use crate::model::trig::{sin_cos_small, JointTrig, SMALL_ANGLE};
 use crate::model::State;
 use crate::Error;
 
@@ -291,7 +292,19 @@ impl Plant {
         tau_net: &Vector3<f64>,
         active: bool,
     ) -> Vector3<f64> {
-        let (b, n) = self.arm(active).dynamics_terms(&x.q, &x.qd);
+        self.acceleration_net_trig(x, &JointTrig::new(&x.q), tau_net, active)
+    }
+
+    /// [`acceleration_net`](Self::acceleration_net) with the sines and cosines of `x.q` at hand.
+    #[inline]
+    pub(crate) fn acceleration_net_trig(
+        &self,
+        x: &State<3>,
+        trig: &JointTrig<3>,
+        tau_net: &Vector3<f64>,
+        active: bool,
+    ) -> Vector3<f64> {
+        let (b, n) = self.arm(active).dynamics_terms_trig(trig, &x.qd);
         let rhs = tau_net - n - self.friction(&x.qd);
         solve_spd3(&b, &rhs).unwrap_or(Vector3::repeat(f64::NAN))
     }
@@ -303,7 +316,7 @@ impl Plant {
 
     /// τd at the three RK4 stage times `t0`, `t0 + h/2`, `t0 + h` of one step `[N·m]`.
     #[inline]
-    pub fn stage_disturbances(&self, table: &WaveTable, t0: f64, active: bool) -> [Vector3<f64>; 3] {
+    pub fn stage_disturbances(&self, table: &mut WaveTable, t0: f64, active: bool) -> [Vector3<f64>; 3] {
         let d = &self.cfg.disturbance;
         // Same cases as `disturbance`: nothing before an event onset; waves only before a step onset.
         let waves_on = active || self.cfg.onset.mode == OnsetMode::Step;
@@ -319,9 +332,14 @@ impl Plant {
 /// Largest number of distinct wave frequencies (4 waves × 3 joints).
 const MAX_OMEGAS: usize = 12;
 
-/// The disturbance's waves evaluated for one RK4 step: `sin_cos(ω t0)` once per distinct `ω`, then
-/// `t0 + h/2` and `t0 + h` by the angle-sum identity with `sin_cos(ω h/2)`, `sin_cos(ω h)` computed
-/// here once (4 trigonometric calls per step instead of 36 for the paper's τd).
+/// The disturbance's waves evaluated for one RK4 step without a `sin_cos` call in the common case.
+///
+/// `sin_cos(ω t0)` comes from an *anchor* `sin_cos(ω t_a)` at the grid time `t_a = ⌊t0 / T⌋ T`
+/// (`T` a power of two with `ω T ≤ SMALL_ANGLE / 2`, so `t_a` is exact) rotated by
+/// `δ = ω t0 − ω t_a` ([`JointTrig::advanced`]'s series); the anchor is recomputed when `t_a`
+/// changes, about every `T / h` steps. The values depend only on `t0` (never on the history), and
+/// lie within about one unit in the last place of `sin_cos(ω t0)`. Then `t0 + h/2` and `t0 + h` by
+/// the angle-sum identity with `sin_cos(ω h/2)`, `sin_cos(ω h)` computed here once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WaveTable {
     omegas: [f64; MAX_OMEGAS],
@@ -331,11 +349,17 @@ pub struct WaveTable {
     /// Per joint and wave: index of its ω and whether it is a cosine.
     map: [[(usize, bool); 4]; 3],
     amplitude: [f64; 3],
+    /// Anchor spacing `T` `[s]` (a power of two).
+    period: f64,
+    /// The anchor in use: `t_a` (NaN before the first), `ω t_a` and `sin_cos(ω t_a)` per ω.
+    anchor_t: f64,
+    anchor_arg: [f64; MAX_OMEGAS],
+    anchor_sc: [(f64, f64); MAX_OMEGAS],
 }
 
 impl WaveTable {
     /// τd at `t0`, `t0 + h/2`, `t0 + h` for `plant` (see [`Plant::stage_disturbances`]).
-    pub fn stage_disturbances(&self, plant: &Plant, t0: f64, active: bool) -> [Vector3<f64>; 3] {
+    pub fn stage_disturbances(&mut self, plant: &Plant, t0: f64, active: bool) -> [Vector3<f64>; 3] {
         plant.stage_disturbances(self, t0, active)
     }
 
@@ -346,6 +370,10 @@ impl WaveTable {
             rot: [[(0.0, 1.0); 2]; MAX_OMEGAS],
             map: [[(0, false); 4]; 3],
             amplitude: d.amplitude,
+            period: 1.0,
+            anchor_t: f64::NAN,
+            anchor_arg: [0.0; MAX_OMEGAS],
+            anchor_sc: [(0.0, 1.0); MAX_OMEGAS],
         };
         for (j, joint) in d.waves.iter().enumerate() {
             for (k, w) in joint.iter().enumerate() {
@@ -361,21 +389,56 @@ impl WaveTable {
                 t.map[j][k] = (idx, w.kind == WaveKind::Cos);
             }
         }
+        let w_max = t.omegas[..t.n].iter().fold(0.0_f64, |m, w| m.max(w.abs()));
+        // Largest power of two T with w_max T ≤ SMALL_ANGLE / 2 (bounded for tiny ω).
+        while t.period > 1.0 / 1024.0 && w_max * t.period > 0.5 * SMALL_ANGLE {
+            t.period *= 0.5;
+        }
+        while t.period < 1024.0 && w_max * 2.0 * t.period <= 0.5 * SMALL_ANGLE {
+            t.period *= 2.0;
+        }
         t
+    }
+
+    /// `sin_cos(ω t0)` for every distinct ω.
+    #[inline]
+    fn phases(&mut self, t0: f64) -> [(f64, f64); MAX_OMEGAS] {
+        // T is a power of two: t0 / T is exact as a product.
+        let ta = math::floor(t0 * (1.0 / self.period)) * self.period;
+        if ta != self.anchor_t {
+            self.anchor_t = ta;
+            for i in 0..self.n {
+                self.anchor_arg[i] = self.omegas[i] * ta;
+                self.anchor_sc[i] = math::sin_cos(self.anchor_arg[i]);
+            }
+        }
+        core::array::from_fn(|i| {
+            if i >= self.n {
+                return (0.0, 1.0);
+            }
+            let arg = self.omegas[i] * t0;
+            let d = arg - self.anchor_arg[i];
+            if d.abs() <= SMALL_ANGLE {
+                let (sd, cm1) = sin_cos_small(d);
+                let (s, c) = self.anchor_sc[i];
+                (s + (s * cm1 + c * sd), c + (c * cm1 - s * sd))
+            } else {
+                // Far from any anchor (ω t0 beyond f64's resolution of T, or non-finite).
+                math::sin_cos(arg)
+            }
+        })
     }
 
     /// `amplitude_i Σ waves` at `t0`, `t0 + h/2`, `t0 + h`.
     #[inline]
-    fn waves(&self, t0: f64) -> [Vector3<f64>; 3] {
-        let mut sc = [[(0.0, 0.0); 3]; MAX_OMEGAS];
-        for i in 0..self.n {
-            let (s, c) = math::sin_cos(self.omegas[i] * t0);
-            sc[i][0] = (s, c);
-            for (r, &(sr, cr)) in self.rot[i].iter().enumerate() {
-                // sin(a + b) = sin a cos b + cos a sin b; cos(a + b) = cos a cos b − sin a sin b.
-                sc[i][r + 1] = (s * cr + c * sr, c * cr - s * sr);
-            }
-        }
+    fn waves(&mut self, t0: f64) -> [Vector3<f64>; 3] {
+        let p = self.phases(t0);
+        let sc: [[(f64, f64); 3]; MAX_OMEGAS] = core::array::from_fn(|i| {
+            let (s, c) = p[i];
+            let [(sh, ch), (sf, cf)] = self.rot[i];
+            // sin(a + b) = sin a cos b + cos a sin b; cos(a + b) = cos a cos b − sin a sin b.
+            [(s, c), (s * ch + c * sh, c * ch - s * sh), (s * cf + c * sf, c * cf - s * sf)]
+        });
         core::array::from_fn(|stage| {
             Vector3::from_fn(|j, _| {
                 let sum: f64 = self.map[j]
