@@ -181,7 +181,8 @@ pub enum ControllerConfig {
     },
 }
 
-/// Default gains: the tracking experiment's (SPEC A5, A6).
+/// Default gains: the tracking experiment's (SPEC A5, A6). Some serve only serde's field defaults.
+#[cfg_attr(not(feature = "serde"), allow(dead_code))]
 mod defaults {
     pub(super) fn slope() -> [f64; 3] {
         [2.5; 3]

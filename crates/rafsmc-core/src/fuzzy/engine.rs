@@ -10,7 +10,7 @@
 //!
 //! When no rule fires, or an input is NaN, the output is the configured `default`.
 use crate::error::check;
-use crate::fuzzy::rules::{RuleBase, RuleTable};
+use crate::fuzzy::rules::RuleBase;
 use crate::fuzzy::variable::Variable;
 use crate::Error;
 
@@ -459,7 +459,7 @@ mod spec {
                             });
                         }
                     }
-                    RuleBase::Table(RuleTable::from_fn(|i, j| table[j][i]))
+                    RuleBase::Table(crate::fuzzy::rules::RuleTable::from_fn(|i, j| table[j][i]))
                 }
                 (None, Some(list)) => RuleBase::List(list),
                 (None, None) => {
