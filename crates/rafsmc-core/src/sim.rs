@@ -194,12 +194,12 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
             Some(u) => ControlOutput::from_torque(u),
         };
         let e = self.state.q - r.q;
-        let sample = Sample { k, t, state: self.state, reference: r, e, control };
+        let x0 = self.state;
         self.metrics.push_error(k, t, &e);
 
         if let Some(j) = control.u.iter().position(|u| !u.is_finite()) {
             self.outcome = Outcome::Diverged { t, joint: j };
-            return Ok(sample);
+            return Ok(Sample { k, t, state: x0, reference: r, e, control });
         }
         self.metrics.push_torque(&control.u);
 
@@ -223,7 +223,8 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
             self.metrics.push_error(self.k, t1, &e1);
             self.outcome = Outcome::Completed;
         }
-        Ok(sample)
+        // Built last, straight into the return slot (ControlOutput is 168 bytes).
+        Ok(Sample { k, t, state: x0, reference: r, e, control })
     }
 
     /// Runs to the end, calling `observe` on every `log_every`-th sample (k = 0, L, 2L, …).
@@ -251,23 +252,33 @@ fn rk4(
     tau_d: &[Vector3<f64>; 3],
     active: bool,
 ) -> State<3> {
-    let f = |s: &State<3>, tr: &JointTrig<3>, stage: usize| {
-        plant.acceleration_net_trig(s, tr, &(u - tau_d[stage]), active)
-    };
+    // Inlined four times so the stages' position-only work (trig, B, its factors) can overlap.
+    #[inline(always)]
+    fn accel(
+        p: &Plant,
+        s: &State<3>,
+        tr: &JointTrig<3>,
+        tau_net: &Vector3<f64>,
+        active: bool,
+    ) -> Vector3<f64> {
+        p.acceleration_net_trig(s, tr, tau_net, active)
+    }
+    let [d1, d23, d4] = tau_d;
+    let (u1, u23, u4) = (u - d1, u - d23, u - d4);
     let half = 0.5 * h;
-    let k1v = f(x, trig, 0);
+    let k1v = accel(plant, x, trig, &u1, active);
     let k1q = x.qd;
     let dq2 = k1q * half;
     let x2 = State { q: x.q + dq2, qd: x.qd + k1v * half };
-    let k2v = f(&x2, &trig.advanced(&x2.q, &dq2), 1);
+    let k2v = accel(plant, &x2, &trig.advanced(&x2.q, &dq2), &u23, active);
     let k2q = x2.qd;
     let dq3 = k2q * half;
     let x3 = State { q: x.q + dq3, qd: x.qd + k2v * half };
-    let k3v = f(&x3, &trig.advanced(&x3.q, &dq3), 1);
+    let k3v = accel(plant, &x3, &trig.advanced(&x3.q, &dq3), &u23, active);
     let k3q = x3.qd;
     let dq4 = k3q * h;
     let x4 = State { q: x.q + dq4, qd: x.qd + k3v * h };
-    let k4v = f(&x4, &trig.advanced(&x4.q, &dq4), 2);
+    let k4v = accel(plant, &x4, &trig.advanced(&x4.q, &dq4), &u4, active);
     let k4q = x4.qd;
     let h6 = h / 6.0;
     State { q: x.q + (k1q + (k2q + k3q) * 2.0 + k4q) * h6, qd: x.qd + (k1v + (k2v + k3v) * 2.0 + k4v) * h6 }

@@ -247,7 +247,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     }
 
     /// The cell `(i, j)` of the ≤ 2×2 rules that can fire at `(x1, x2)` and their strengths.
-    #[inline]
+    #[inline(always)]
     fn fast_cell(&self, x1: f64, x2: f64) -> Cell {
         let (i, a0, a1) = self.input1.active_pair(x1);
         let (j, b0, b1) = self.input2.active_pair(x2);

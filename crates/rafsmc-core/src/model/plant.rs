@@ -296,7 +296,7 @@ impl Plant {
     }
 
     /// [`acceleration_net`](Self::acceleration_net) with the sines and cosines of `x.q` at hand.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn acceleration_net_trig(
         &self,
         x: &State<3>,
@@ -338,17 +338,16 @@ const MAX_OMEGAS: usize = 12;
 /// (`T` a power of two with `ω T ≤ SMALL_ANGLE / 2`, so `t_a` is exact) rotated by
 /// `δ = ω t0 − ω t_a` ([`JointTrig::advanced`]'s series); the anchor is recomputed when `t_a`
 /// changes, about every `T / h` steps. The values depend only on `t0` (never on the history), and
-/// lie within about one unit in the last place of `sin_cos(ω t0)`. Then `t0 + h/2` and `t0 + h` by
-/// the angle-sum identity with `sin_cos(ω h/2)`, `sin_cos(ω h)` computed here once.
+/// lie within about one unit in the last place of `sin_cos(ω t0)`. Each joint's τd at `t0 + b`
+/// (`b = 0, h/2, h`) is then a fixed linear combination of those sines and cosines (angle-sum
+/// identities, with `sin_cos(ω b)` and the amplitude folded into the coefficients here once).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WaveTable {
     omegas: [f64; MAX_OMEGAS],
     n: usize,
-    /// `(sin, cos)` of `ω h/2` and `ω h` per distinct ω.
-    rot: [[(f64, f64); 2]; MAX_OMEGAS],
-    /// Per joint and wave: index of its ω and whether it is a cosine.
-    map: [[(usize, bool); 4]; 3],
-    amplitude: [f64; 3],
+    /// Per joint and wave: the index of its ω and, per stage, `(α, β)` with
+    /// `amplitude · wave(t0 + b) = α sin ω t0 + β cos ω t0` (`b = 0, h/2, h`).
+    slots: [[(usize, [(f64, f64); 3]); 4]; 3],
     /// Anchor spacing `T` `[s]` (a power of two).
     period: f64,
     /// The anchor in use: `t_a` (NaN before the first), `ω t_a` and `sin_cos(ω t_a)` per ω.
@@ -367,26 +366,33 @@ impl WaveTable {
         let mut t = WaveTable {
             omegas: [0.0; MAX_OMEGAS],
             n: 0,
-            rot: [[(0.0, 1.0); 2]; MAX_OMEGAS],
-            map: [[(0, false); 4]; 3],
-            amplitude: d.amplitude,
+            slots: [[(0, [(0.0, 0.0); 3]); 4]; 3],
             period: 1.0,
             anchor_t: f64::NAN,
             anchor_arg: [0.0; MAX_OMEGAS],
             anchor_sc: [(0.0, 1.0); MAX_OMEGAS],
         };
         for (j, joint) in d.waves.iter().enumerate() {
+            let a = d.amplitude[j];
             for (k, w) in joint.iter().enumerate() {
                 let idx = match t.omegas[..t.n].iter().position(|&o| o == w.omega) {
                     Some(i) => i,
                     None => {
                         t.omegas[t.n] = w.omega;
-                        t.rot[t.n] = [math::sin_cos(w.omega * 0.5 * h), math::sin_cos(w.omega * h)];
                         t.n += 1;
                         t.n - 1
                     }
                 };
-                t.map[j][k] = (idx, w.kind == WaveKind::Cos);
+                let stage = |b: f64| {
+                    let (sb, cb) = if b == 0.0 { (0.0, 1.0) } else { math::sin_cos(w.omega * b) };
+                    match w.kind {
+                        // sin(a + b) = sin a cos b + cos a sin b.
+                        WaveKind::Sin => (a * cb, a * sb),
+                        // cos(a + b) = cos a cos b − sin a sin b.
+                        WaveKind::Cos => (-a * sb, a * cb),
+                    }
+                };
+                t.slots[j][k] = (idx, [stage(0.0), stage(0.5 * h), stage(h)]);
             }
         }
         let w_max = t.omegas[..t.n].iter().fold(0.0_f64, |m, w| m.max(w.abs()));
@@ -412,41 +418,35 @@ impl WaveTable {
                 self.anchor_sc[i] = math::sin_cos(self.anchor_arg[i]);
             }
         }
-        core::array::from_fn(|i| {
-            if i >= self.n {
-                return (0.0, 1.0);
-            }
+        let mut p = [(0.0, 1.0); MAX_OMEGAS];
+        for (i, out) in p.iter_mut().enumerate().take(self.n) {
             let arg = self.omegas[i] * t0;
             let d = arg - self.anchor_arg[i];
-            if d.abs() <= SMALL_ANGLE {
+            *out = if d.abs() <= SMALL_ANGLE {
                 let (sd, cm1) = sin_cos_small(d);
                 let (s, c) = self.anchor_sc[i];
                 (s + (s * cm1 + c * sd), c + (c * cm1 - s * sd))
             } else {
                 // Far from any anchor (ω t0 beyond f64's resolution of T, or non-finite).
                 math::sin_cos(arg)
-            }
-        })
+            };
+        }
+        p
     }
 
     /// `amplitude_i Σ waves` at `t0`, `t0 + h/2`, `t0 + h`.
     #[inline]
     fn waves(&mut self, t0: f64) -> [Vector3<f64>; 3] {
         let p = self.phases(t0);
-        let sc: [[(f64, f64); 3]; MAX_OMEGAS] = core::array::from_fn(|i| {
-            let (s, c) = p[i];
-            let [(sh, ch), (sf, cf)] = self.rot[i];
-            // sin(a + b) = sin a cos b + cos a sin b; cos(a + b) = cos a cos b − sin a sin b.
-            [(s, c), (s * ch + c * sh, c * ch - s * sh), (s * cf + c * sf, c * cf - s * sf)]
-        });
-        core::array::from_fn(|stage| {
-            Vector3::from_fn(|j, _| {
-                let sum: f64 = self.map[j]
-                    .iter()
-                    .map(|&(i, cos)| if cos { sc[i][stage].1 } else { sc[i][stage].0 })
-                    .sum();
-                self.amplitude[j] * sum
-            })
-        })
+        let mut out = [Vector3::zeros(); 3];
+        for (j, joint) in self.slots.iter().enumerate() {
+            for &(i, ab) in joint {
+                let (s, c) = p[i];
+                for (o, (a, b)) in out.iter_mut().zip(ab) {
+                    o[j] += a * s + b * c;
+                }
+            }
+        }
+        out
     }
 }

@@ -48,22 +48,28 @@ impl<const N: usize> JointTrig<N> {
     /// `cos(q + δ) = cos q + (cos q (cos δ − 1) − sin q sin δ)`, with `sin δ` and `cos δ − 1` from
     /// their Taylor series. A joint with `|δ| > SMALL_ANGLE` (or a non-finite `δ`) is evaluated at
     /// `q_new` directly. The result is within about one unit in the last place of `sin_cos(q_new)`.
-    #[inline]
+    #[inline(always)]
     pub fn advanced(&self, q_new: &Vector<N>, dq: &Vector<N>) -> Self {
-        let mut t = *self;
+        let mut t = JointTrig { sin: [0.0; N], cos: [0.0; N] };
         for i in 0..N {
             let d = dq[i];
-            if d.abs() <= SMALL_ANGLE {
+            (t.sin[i], t.cos[i]) = if d.abs() <= SMALL_ANGLE {
                 let (sd, cm1) = sin_cos_small(d);
                 let (s, c) = (self.sin[i], self.cos[i]);
-                t.sin[i] = s + (s * cm1 + c * sd);
-                t.cos[i] = c + (c * cm1 - s * sd);
+                (s + (s * cm1 + c * sd), c + (c * cm1 - s * sd))
             } else {
-                (t.sin[i], t.cos[i]) = math::sin_cos(q_new[i]);
-            }
+                direct(q_new[i])
+            };
         }
         t
     }
+}
+
+/// The rare large (or non-finite) move, kept out of the hot loop.
+#[cold]
+#[inline(never)]
+fn direct(q: f64) -> (f64, f64) {
+    math::sin_cos(q)
 }
 
 /// `(sin δ, cos δ − 1)` for `|δ| ≤ SMALL_ANGLE` by the Taylor series to `δ⁵` and `δ⁶` (Horner form).
