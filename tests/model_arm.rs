@@ -371,6 +371,7 @@ fn agrees_with_pinocchio_aba() {
         Vector3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
     };
     let mut n = 0;
+    let mut worst: f64 = 0.0;
     for c in data["cases"].as_array().unwrap() {
         let p = if c["link3_changed"].as_bool().unwrap() {
             ArmParams::paper_link3_changed()
@@ -380,8 +381,12 @@ fn agrees_with_pinocchio_aba() {
         let arm = Arm::new(p).unwrap();
         let qdd = arm.forward_dynamics(&v3(&c["q"]), &v3(&c["qd"]), &v3(&c["tau"])).unwrap();
         let want = v3(&c["qdd"]);
-        assert!((qdd - want).abs().max() <= 1e-10 * want.abs().max().max(1.0), "{qdd} vs Pinocchio {want}");
+        let err = (qdd - want).abs().max() / want.abs().max().max(1.0);
+        // Seen: 2.4e-14 (adjugate solve), 9.8e-15 with LDLᵀ.
+        assert!(err <= 1e-12, "{qdd} vs Pinocchio {want}");
+        worst = worst.max(err);
         n += 1;
     }
     assert_eq!(n, 50);
+    eprintln!("worst relative difference to Pinocchio: {worst:e}");
 }

@@ -255,10 +255,21 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         Cell { i, j, w: [tn.apply(a0, b0), tn.apply(a1, b0), tn.apply(a0, b1), tn.apply(a1, b1)] }
     }
 
-    /// Center-average over the ≤ 2×2 rules of `cell` (`t`: each rule's output centre), summed in
-    /// the same order as the full evaluation (the skipped rules contribute exact zeros there).
+    /// Center-average over the ≤ 2×2 rules of `cell` (`t`: each rule's output centre).
     #[inline]
     fn fast_output(t: &[[f64; N1]; N2], default: f64, cell: &Cell) -> f64 {
+        let (num, den) = Self::fast_sums(t, cell);
+        if den > 0.0 {
+            num / den
+        } else {
+            default
+        }
+    }
+
+    /// `(Σ w·centre, Σ w)` over the rules of `cell`, summed in the same order as the full
+    /// evaluation (the skipped rules contribute exact zeros there).
+    #[inline(always)]
+    fn fast_sums(t: &[[f64; N1]; N2], cell: &Cell) -> (f64, f64) {
         let Cell { i, j, w: [w00, w10, w01, w11] } = *cell;
         let (r0, r1) = (&t[j][i..i + 2], &t[j + 1][i..i + 2]);
         let mut num = 0.0;
@@ -271,11 +282,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         den += w10;
         den += w01;
         den += w11;
-        if den > 0.0 {
-            num / den
-        } else {
-            default
-        }
+        (num, den)
     }
 
     /// True when `self` and `other` fire their rules identically at every input: both on the fast
@@ -313,10 +320,10 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         if shared && !(x1.is_nan() || x2.is_nan()) {
             if let (Some(ta), Some(tb)) = (&self.fast, &other.fast) {
                 let cell = self.fast_cell(x1, x2);
-                return (
-                    Self::fast_output(ta, self.default, &cell),
-                    FuzzySystem::<N1, N2, M>::fast_output(tb, other.default, &cell),
-                );
+                let (num_a, den) = Self::fast_sums(ta, &cell);
+                let (num_b, _) = FuzzySystem::<N1, N2, M>::fast_sums(tb, &cell);
+                // One den for both (same firing): the two divisions pair up.
+                return if den > 0.0 { (num_a / den, num_b / den) } else { (self.default, other.default) };
             }
         }
         (self.evaluate(x1, x2), other.evaluate(x1, x2))

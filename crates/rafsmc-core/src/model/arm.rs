@@ -329,40 +329,35 @@ impl Trig {
     }
 }
 
-/// Solves `B x = r` for a symmetric positive-definite 3×3 `B` by `LDLᵀ` (no square roots, no
-/// inverse; the three pivots are inverted once and multiplied). `None` if a pivot is not positive
-/// (B not SPD, or non-finite).
+/// Solves `B x = r` for a symmetric positive-definite 3×3 `B` by its adjugate:
+/// `x = adj(B) r / det B`, with one division. The cofactors depend on `B` alone, so in the
+/// simulation they are computed while the right-hand side (which needs `q̇`) is still being formed;
+/// this shortens the dependency chain of an RK4 stage about threefold against `LDLᵀ`. `None` unless
+/// all leading principal minors `b11`, `b11 b22 − b12²`, `det B` are positive (Sylvester's criterion:
+/// `B` is not SPD, or not finite).
 #[inline]
 pub fn solve_spd3(b: &Matrix3<f64>, r: &Vector3<f64>) -> Option<Vector3<f64>> {
-    // A pivot must be > 0; NaN fails this too.
-    let positive = |d: f64| d > 0.0;
-    let (b11, b21, b31) = (b[(0, 0)], b[(1, 0)], b[(2, 0)]);
-    let (b22, b32, b33) = (b[(1, 1)], b[(2, 1)], b[(2, 2)]);
-    if !positive(b11) {
+    let (b11, b12, b13) = (b[(0, 0)], b[(0, 1)], b[(0, 2)]);
+    let (b22, b23, b33) = (b[(1, 1)], b[(1, 2)], b[(2, 2)]);
+    // Cofactors of the symmetric B (adj B is symmetric too).
+    let a11 = b22 * b33 - b23 * b23;
+    let a12 = b13 * b23 - b12 * b33;
+    let a13 = b12 * b23 - b13 * b22;
+    let a22 = b11 * b33 - b13 * b13;
+    let a23 = b12 * b13 - b11 * b23;
+    let a33 = b11 * b22 - b12 * b12;
+    let det = b11 * a11 + b12 * a12 + b13 * a13;
+    // Each minor must be > 0; NaN fails this too.
+    if !(b11 > 0.0 && a33 > 0.0 && det > 0.0) {
         return None;
     }
-    let i1 = 1.0 / b11;
-    let l21 = b21 * i1;
-    let l31 = b31 * i1;
-    // d2 = b22 − l21² d1, with l21 d1 = b21.
-    let d2 = b22 - l21 * b21;
-    if !positive(d2) {
-        return None;
-    }
-    let i2 = 1.0 / d2;
-    let m32 = b32 - l31 * b21; // l32 d2
-    let l32 = m32 * i2;
-    let d3 = b33 - l31 * b31 - l32 * m32;
-    if !positive(d3) {
-        return None;
-    }
-    // L y = r, D z = y, Lᵀ x = z.
-    let y2 = r[1] - l21 * r[0];
-    let y3 = r[2] - l31 * r[0] - l32 * y2;
-    let x3 = y3 * (1.0 / d3);
-    let x2 = y2 * i2 - l32 * x3;
-    let x1 = r[0] * i1 - l21 * x2 - l31 * x3;
-    Some(Vector3::new(x1, x2, x3))
+    let inv = 1.0 / det;
+    let (r1, r2, r3) = (r[0], r[1], r[2]);
+    Some(Vector3::new(
+        (a11 * r1 + a12 * r2 + a13 * r3) * inv,
+        (a12 * r1 + a22 * r2 + a23 * r3) * inv,
+        (a13 * r1 + a23 * r2 + a33 * r3) * inv,
+    ))
 }
 
 impl Dynamics<3> for Arm {
