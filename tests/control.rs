@@ -279,3 +279,39 @@ fn bad_gains_name_the_field() {
     };
     assert!(s.build().unwrap_err().to_string().contains("controller.g[0]"));
 }
+
+#[test]
+fn the_shared_trig_path_returns_exactly_what_control_returns() {
+    // The simulation hands each law the sines and cosines of q_k (`control_with_trig`); the result
+    // must be the law's own `control`, bit for bit, including the internal state it leaves behind.
+    use rafsmc::core::model::trig::JointTrig;
+    for id in IDS.iter().copied().chain(["ctc"]) {
+        let cfg = ControllerConfig::paper(Experiment::Tracking, id).unwrap();
+        let mut a = cfg.build(Arm::paper(), 2e-5).unwrap();
+        let mut b = a.clone();
+        for k in 0..200 {
+            let t = k as f64 * 2e-5;
+            let s = 0.01 * k as f64;
+            let x =
+                State { q: Vector3::new(0.3 + s, -1.1 * s, 2.0 - s), qd: Vector3::new(1.0, -0.5 + s, 0.2) };
+            let r = RefSample { q: x.q * 0.99, qd: x.qd * 1.01, qdd: Vector3::new(1.0, 2.0, 3.0) };
+            let want = a.control(t, &x, &r);
+            let got = b.control_with_trig(t, &x, &r, &JointTrig::new(&x.q));
+            assert_eq!(got, want, "{id} at step {k}");
+        }
+    }
+}
+
+#[test]
+fn the_simulation_applies_what_the_law_computes_on_the_state_it_saw() {
+    // Replaying the logged states through a fresh copy of the law reproduces every logged output.
+    for id in IDS {
+        let mut sc = paper("tracking", id);
+        sc.sim.duration = 0.01;
+        let mut sim = sc.build().unwrap();
+        let mut law = sc.controller.build(Arm::new(sc.arm).unwrap(), sc.sim.dt).unwrap();
+        while let Ok(smp) = sim.step() {
+            assert_eq!(law.control(smp.t, &smp.state, &smp.reference), smp.control, "{id} at k = {}", smp.k);
+        }
+    }
+}

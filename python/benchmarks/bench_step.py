@@ -4,6 +4,12 @@
 Run: .venv/bin/python python/benchmarks/bench_step.py   (after ./scripts/python-env)
 Figures are medians of repeated timings in one process; the machine is shared, so compare ratios.
 """
+import os
+
+# numpy's OpenBLAS threads spin-wait after each BLAS call and steal the second core from the
+# 2-thread rollouts; nothing measured here uses BLAS.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import json
 import platform
 import statistics

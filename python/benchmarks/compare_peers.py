@@ -19,8 +19,13 @@ How each peer is timed:
 """
 from __future__ import annotations
 
-import json
 import os
+
+# numpy's OpenBLAS threads spin-wait after each BLAS call and steal the second core from the
+# 2-thread rollouts; nothing measured here uses BLAS.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import json
 import pathlib
 import platform
 import resource

@@ -211,6 +211,21 @@ const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "l
 /// writing its logged samples straight into its rows of preallocated numpy arrays (B, T, 3); rows
 /// past a diverged run's end stay NaN. Peak memory is the output arrays plus one simulation per
 /// worker. Bit-identical whatever the thread count: each run is independent and sequential.
+/// The rayon pool with `threads` workers (0: one per CPU), built on first use and kept: spawning
+/// threads on every `rollouts` call cost ~0.15 ms, a tenth of a short batch.
+fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
+    use std::sync::{Arc, Mutex};
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().map_err(|_| "the thread-pool cache is poisoned".to_string())?;
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Ok(Arc::clone(p));
+    }
+    let pool =
+        Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?);
+    pools.push((threads, Arc::clone(&pool)));
+    Ok(pool)
+}
+
 pub fn rollouts_into_arrays<'py>(
     py: Python<'py>,
     scenarios: &[Scenario],
@@ -249,8 +264,7 @@ pub fn rollouts_into_arrays<'py>(
         }
         let work: Vec<(Simulation, Slot<'_>)> = sims.into_iter().zip(slots).collect();
         py.detach(|| {
-            let pool =
-                rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+            let pool = thread_pool(threads)?;
             Ok::<_, String>(pool.install(|| {
                 work.into_par_iter()
                     .map(|(mut sim, mut slot)| {
