@@ -15,7 +15,9 @@ How each peer is timed:
 - fuzzylite is timed vectorised (numpy inputs) on the same 7x7 Table-1 system, per evaluated point;
   ours through `FuzzySystem.evaluate_many` (Python, per point) and natively (criterion).
 - MuJoCo integrates the same arm (MJCF written here, RK4, h = 2e-5) with `mujoco.rollout` in C, one
-  thread, open loop; rafsmc runs the closed loop of `rafsmc-k-lambda` (`rollouts`, one thread).
+  thread, open loop; rafsmc runs the closed loop of `rafsmc-k-lambda` (`rollouts`, one thread). The
+  two are timed alternately and the ratio is the median over adjacent pairs (likewise 2 vs 1 threads),
+  so the machine's slow spells hit both sides of a ratio alike.
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ import json
 import pathlib
 import platform
 import resource
+import statistics
 import subprocess
 import sys
 
@@ -168,29 +171,56 @@ MJCF = """
 """
 
 
-def bench_mujoco(rows):
+def bench_mujoco(rows, pairs=9):
+    """Ours and MuJoCo timed alternately (A B A B …): the ratio is the median of adjacent pairs, so a
+    slow spell of the shared machine hits both sides of a pair alike."""
+    import time
+
     steps = 200_000
     s = rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda")
-    t_ours, _, _ = median_time(lambda: rafsmc_rs.rollouts([s], threads=1), repeat=5)
-    ours_rate = steps / t_ours
-    rows.append(("closed-loop rafsmc-k-lambda, 1 RK4 substep, one thread", f"{ours_rate / 1e6:.2f} M steps/s",
-                 "≥ 4 M steps/s", f"{t_ours / steps * 1e9:.0f} ns/step (target ≤ 250 ns)"))
+    rafsmc_rs.rollouts([s], threads=1)  # warm up (thread pool, caches)
+
+    def ours():
+        t0 = time.perf_counter()
+        rafsmc_rs.rollouts([s], threads=1)
+        return steps / (time.perf_counter() - t0)
+
     try:
         import mujoco
         import mujoco.rollout as rollout
     except ImportError:
+        rate = statistics.median(ours() for _ in range(pairs))
+        rows.append(("closed-loop rafsmc-k-lambda, 1 RK4 substep, one thread", f"{rate / 1e6:.2f} M steps/s",
+                     "≥ 4 M steps/s", f"{1e9 / rate:.0f} ns/step (target ≤ 250 ns)"))
         rows.append(("MuJoCo", "not installed", "", ""))
-        return ours_rate
+        return rate
     model = mujoco.MjModel.from_xml_string(MJCF)
     data = mujoco.MjData(model)
     state = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    nstep = 50_000
+    nstep = 10_000
     ctrl = np.zeros((1, nstep, model.nu))
-    t_mj, _, _ = median_time(lambda: rollout.rollout(model, data, state[None, :], ctrl, nstep=nstep), repeat=3)
-    mj_rate = nstep / t_mj
+    rollout.rollout(model, data, state[None, :], ctrl, nstep=nstep)  # warm up
+
+    def theirs():
+        t0 = time.perf_counter()
+        rollout.rollout(model, data, state[None, :], ctrl, nstep=nstep)
+        return nstep / (time.perf_counter() - t0)
+
+    ours_rates, mj_rates, ratios = [], [], []
+    for _ in range(pairs):
+        a, m = ours(), theirs()
+        ours_rates.append(a)
+        mj_rates.append(m)
+        ratios.append(a / m)
+    rate, mj_rate, ratio = (statistics.median(x) for x in (ours_rates, mj_rates, ratios))
+    rows.append(("closed-loop rafsmc-k-lambda, 1 RK4 substep, one thread (rollouts)", f"{rate / 1e6:.2f} M steps/s",
+                 "≥ 4 M steps/s", f"{1e9 / rate:.0f} ns/step (target ≤ 250 ns); min–max "
+                 f"{min(ours_rates) / 1e6:.2f}–{max(ours_rates) / 1e6:.2f}"))
     rows.append(("MuJoCo, same arm, RK4, open loop, one thread (mujoco.rollout)", f"{mj_rate / 1e6:.3f} M steps/s", "",
-                 f"rafsmc {ours_rate / mj_rate:.0f}× faster, with the control law (target ≥ 30×)"))
-    return ours_rate
+                 f"min–max {min(mj_rates) / 1e6:.3f}–{max(mj_rates) / 1e6:.3f}"))
+    rows.append(("rafsmc closed loop / MuJoCo open loop, median of interleaved pairs", f"{ratio:.0f}×", "≥ 30×",
+                 f"pairs {min(ratios):.0f}–{max(ratios):.0f}×"))
+    return rate
 
 
 def bench_python(rows):
@@ -210,9 +240,19 @@ def bench_python(rows):
         b = rafsmc_rs.paper_scenario("tracking", rafsmc_rs.CONTROLLERS[i % 6])
         b["sim"]["duration"] = 0.25
         batch.append(b)
-    t1, _, _ = median_time(lambda: rafsmc_rs.rollouts(batch, threads=1), repeat=3)
-    t2, _, _ = median_time(lambda: rafsmc_rs.rollouts(batch, threads=2), repeat=3)
-    rows.append(("rollouts 64 scenarios, 2 threads vs 1", f"{t1 / t2:.2f}×", "≥ 1.9×", f"{t1:.2f} s → {t2:.2f} s"))
+    import time
+
+    def timed(threads):
+        t0 = time.perf_counter()
+        rafsmc_rs.rollouts(batch, threads=threads)
+        return time.perf_counter() - t0
+
+    timed(1), timed(2)  # warm up both pools
+    pairs = [(timed(1), timed(2)) for _ in range(7)]  # interleaved, as for MuJoCo
+    ratios = [a / b for a, b in pairs]
+    t1, t2 = statistics.median(a for a, _ in pairs), statistics.median(b for _, b in pairs)
+    rows.append(("rollouts 64 scenarios, 2 threads vs 1", f"{statistics.median(ratios):.2f}×", "≥ 1.9×",
+                 f"{t1:.3f} s → {t2:.3f} s; pairs {min(ratios):.2f}–{max(ratios):.2f}×"))
 
 
 MEMORY_CHILD = """

@@ -27,10 +27,7 @@ impl Ctc {
 }
 
 impl Controller<3> for Ctc {
-    #[inline]
-    fn control(&mut self, t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
-        self.control_with_trig(t, x, r, &JointTrig::new(&x.q))
-    }
+    control_via_trig!();
 
     #[inline]
     fn control_with_trig(

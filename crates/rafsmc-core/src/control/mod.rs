@@ -7,6 +7,17 @@ use crate::model::State;
 use crate::reference::RefSample;
 use crate::Error;
 
+/// `control` for a law that implements `control_with_trig`: evaluate the joint sines and cosines,
+/// then the law (so both entry points give the same bits).
+macro_rules! control_via_trig {
+    () => {
+        #[inline]
+        fn control(&mut self, t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
+            self.control_with_trig(t, x, r, &JointTrig::new(&x.q))
+        }
+    };
+}
+
 pub mod ctc;
 pub mod fsmc;
 pub mod rasmc;

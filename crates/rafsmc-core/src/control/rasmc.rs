@@ -107,10 +107,7 @@ impl Rasmc {
 }
 
 impl Controller<3> for Rasmc {
-    #[inline]
-    fn control(&mut self, t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
-        self.control_with_trig(t, x, r, &JointTrig::new(&x.q))
-    }
+    control_via_trig!();
 
     #[inline]
     fn control_with_trig(
