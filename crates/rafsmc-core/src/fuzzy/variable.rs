@@ -110,20 +110,17 @@ impl<const N: usize> Variable<N> {
         if x >= c[N - 1] {
             return (N - 2, 0.0, 1.0);
         }
-        // A first guess only: the loops below settle the cell against the stored centres.
+        // A first guess only: the loops below settle the cell against the stored centres. Both stop
+        // inside the table because c[0] < x < c[N−1] here (a NaN fails every comparison).
         let mut i = (((x - self.min) * self.inv_step) as usize).min(N - 2);
-        // Rounding can put the guess one cell off the stored centres.
-        while i > 0 && x < c[i] {
+        while x < c[i] {
             i -= 1;
         }
-        while i < N - 2 && x >= c[i + 1] {
+        while x >= c[i + 1] {
             i += 1;
         }
         let (lo, hi) = (c[i], c[i + 1]);
-        // x == lo: term i is at its peak (degree 1 exactly), term i+1 at its foot.
-        if x == lo {
-            return (i, 1.0, 0.0);
-        }
+        // At x == lo the formulas give exactly (1, 0), as the triangle's peak does.
         (i, (hi - x) / (hi - lo), (x - lo) / (hi - lo))
     }
 }
