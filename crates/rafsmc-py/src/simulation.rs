@@ -246,14 +246,13 @@ pub fn rollouts_into_arrays<'py>(
     let outcomes = {
         let mut t_rw = t_arr.readwrite();
         let mut rws: Vec<_> = arrays.iter().map(|a| a.readwrite()).collect();
+        // Each worker NaN-fills its own rows (below), so the padding is not a serial pass.
         let t_all =
             t_rw.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-        t_all.fill(f64::NAN);
         let mut field_chunks: Vec<std::slice::ChunksMut<'_, f64>> = Vec::with_capacity(10);
         for rw in rws.iter_mut() {
             let all =
                 rw.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-            all.fill(f64::NAN);
             field_chunks.push(all.chunks_mut((t_max * 3).max(1)));
         }
         let mut slots: Vec<Slot<'_>> = Vec::with_capacity(b);
@@ -268,6 +267,10 @@ pub fn rollouts_into_arrays<'py>(
             Ok::<_, String>(pool.install(|| {
                 work.into_par_iter()
                     .map(|(mut sim, mut slot)| {
+                        slot.t.fill(f64::NAN);
+                        for f in slot.fields.iter_mut() {
+                            f.fill(f64::NAN);
+                        }
                         let every = sim.config().log_every as usize;
                         let mut written = 0;
                         let outcome = sim.run_observed(|smp| {
