@@ -106,3 +106,29 @@ fn slope_tuners() {
     }
     assert!(SlopeRule::from_name("sideways").is_err_and(|e| e.to_string().contains("shrink|grow")));
 }
+
+#[test]
+fn paired_supervisors_equal_two_evaluations_bit_for_bit() {
+    // The K and Λ supervisors read the same (e, ė), so evaluate_pair locates the firing rules once;
+    // the answer must be the two separate evaluations exactly, inside, outside and at the edges of
+    // the range, and for a NaN input.
+    let k = PaperSystem::gain_tuner(20_000.0, 50_000.0).unwrap();
+    let lam = PaperSystem::slope_tuner(10.0, 100.0, SlopeRule::Shrink).unwrap();
+    assert!(k.shares_firing_with(&lam));
+    let mut rng = SmallRng::seed_from_u64(21);
+    let mut points: Vec<(f64, f64)> =
+        (0..20_000).map(|_| (rng.random_range(-0.08..0.08), rng.random_range(-0.08..0.08))).collect();
+    let grid = [-0.06, -0.05, -0.05 / 3.0, 0.0, 0.05 / 3.0, 0.05, 0.06];
+    points.extend(grid.iter().flat_map(|&a| grid.iter().map(move |&b| (a, b))));
+    points.extend([(f64::NAN, 0.01), (0.01, f64::NAN)]);
+    for (e, ed) in points {
+        let (a, b) = k.evaluate_pair(&lam, e, ed);
+        assert_eq!(a.to_bits(), k.evaluate(e, ed).to_bits(), "K at ({e}, {ed})");
+        assert_eq!(b.to_bits(), lam.evaluate(e, ed).to_bits(), "Λ at ({e}, {ed})");
+    }
+    assert_eq!(k.evaluate_pair(&lam, f64::NAN, 0.0), (20_000.0, 10.0));
+    // Systems on different input ranges do not share, and the pair falls back to two evaluations.
+    let fsmc = PaperSystem::fsmc();
+    assert!(!k.shares_firing_with(&fsmc));
+    assert_eq!(k.evaluate_pair(&fsmc, 0.5, -0.2), (k.evaluate(0.5, -0.2), fsmc.evaluate(0.5, -0.2)));
+}

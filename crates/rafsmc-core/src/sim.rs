@@ -252,33 +252,27 @@ fn rk4(
     tau_d: &[Vector3<f64>; 3],
     active: bool,
 ) -> State<3> {
-    // Inlined four times so the stages' position-only work (trig, B, its factors) can overlap.
-    #[inline(always)]
-    fn accel(
-        p: &Plant,
-        s: &State<3>,
-        tr: &JointTrig<3>,
-        tau_net: &Vector3<f64>,
-        active: bool,
-    ) -> Vector3<f64> {
-        p.acceleration_net_trig(s, tr, tau_net, active)
-    }
+    // `acceleration_net_trig` is inlined at all four stages, so their position-only work (trig, B,
+    // its cofactors) overlaps the previous stage.
+    let accel = |s: &State<3>, tr: &JointTrig<3>, tau_net: &Vector3<f64>| {
+        plant.acceleration_net_trig(s, tr, tau_net, active)
+    };
     let [d1, d23, d4] = tau_d;
     let (u1, u23, u4) = (u - d1, u - d23, u - d4);
     let half = 0.5 * h;
-    let k1v = accel(plant, x, trig, &u1, active);
+    let k1v = accel(x, trig, &u1);
     let k1q = x.qd;
     let dq2 = k1q * half;
     let x2 = State { q: x.q + dq2, qd: x.qd + k1v * half };
-    let k2v = accel(plant, &x2, &trig.advanced(&x2.q, &dq2), &u23, active);
+    let k2v = accel(&x2, &trig.advanced(&x2.q, &dq2), &u23);
     let k2q = x2.qd;
     let dq3 = k2q * half;
     let x3 = State { q: x.q + dq3, qd: x.qd + k2v * half };
-    let k3v = accel(plant, &x3, &trig.advanced(&x3.q, &dq3), &u23, active);
+    let k3v = accel(&x3, &trig.advanced(&x3.q, &dq3), &u23);
     let k3q = x3.qd;
     let dq4 = k3q * h;
     let x4 = State { q: x.q + dq4, qd: x.qd + k3v * h };
-    let k4v = accel(plant, &x4, &trig.advanced(&x4.q, &dq4), &u4, active);
+    let k4v = accel(&x4, &trig.advanced(&x4.q, &dq4), &u4);
     let k4q = x4.qd;
     let h6 = h / 6.0;
     State { q: x.q + (k1q + (k2q + k3q) * 2.0 + k4q) * h6, qd: x.qd + (k1v + (k2v + k3v) * 2.0 + k4v) * h6 }

@@ -331,8 +331,8 @@ impl Trig {
 
 /// Solves `B x = r` for a symmetric positive-definite 3×3 `B` by its adjugate:
 /// `x = adj(B) r / det B`, with one division. The cofactors depend on `B` alone, so in the
-/// simulation they are computed while the right-hand side (which needs `q̇`) is still being formed;
-/// this shortens the dependency chain of an RK4 stage about threefold against `LDLᵀ`. `None` unless
+/// simulation they are computed while the right-hand side (which needs `q̇`) is still being formed,
+/// and only multiplies and adds stand between `q̇` and `q̈`. `None` unless
 /// all leading principal minors `b11`, `b11 b22 − b12²`, `det B` are positive (Sylvester's criterion:
 /// `B` is not SPD, or not finite).
 #[inline]

@@ -409,8 +409,8 @@ impl WaveTable {
     /// `sin_cos(ω t0)` for every distinct ω.
     #[inline]
     fn phases(&mut self, t0: f64) -> [(f64, f64); MAX_OMEGAS] {
-        // T is a power of two: t0 / T is exact as a product.
-        let ta = math::floor(t0 * (1.0 / self.period)) * self.period;
+        // T is a power of two, so t_a is exact.
+        let ta = math::floor(t0 / self.period) * self.period;
         if ta != self.anchor_t {
             self.anchor_t = ta;
             for i in 0..self.n {
