@@ -90,7 +90,7 @@ fn rollouts(c: &mut Criterion) {
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
         g.bench_function(format!("16x0.25s/threads={threads}"), |b| {
-            b.iter(|| pool.install(|| run_all(&scenarios, false, None, &|_, _| ()).expect("runs")))
+            b.iter(|| pool.install(|| run_all(&scenarios, false, None, None, &|_, _| ()).expect("runs")))
         });
     }
     g.finish();

@@ -21,6 +21,18 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// The live view could not start (a malformed address, a port in use, no `live` feature).
+    Live {
+        /// The address asked for.
+        addr: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A stop was requested (SIGINT, SIGTERM) before the work was done.
+    Interrupted {
+        /// The signal's name.
+        signal: &'static str,
+    },
     /// A figure could not be drawn.
     Figure {
         /// The file.
@@ -44,6 +56,8 @@ impl fmt::Display for Error {
             Error::Parse { format, message } => write!(f, "invalid {format} scenario: {message}"),
             Error::Log { path, message } => write!(f, "{path}: MCAP log: {message}"),
             Error::Figure { path, message } => write!(f, "{path}: figure: {message}"),
+            Error::Live { addr, message } => write!(f, "live view on {addr}: {message}"),
+            Error::Interrupted { signal } => write!(f, "interrupted by {signal}"),
             Error::Io { path, source } => write!(f, "{path}: {source}"),
         }
     }
@@ -54,7 +68,11 @@ impl std::error::Error for Error {
         match self {
             Error::Core(e) => Some(e),
             Error::Io { source, .. } => Some(source),
-            Error::Parse { .. } | Error::Log { .. } | Error::Figure { .. } => None,
+            Error::Parse { .. }
+            | Error::Log { .. }
+            | Error::Figure { .. }
+            | Error::Live { .. }
+            | Error::Interrupted { .. } => None,
         }
     }
 }

@@ -13,7 +13,8 @@
 //! let mut scenario = Scenario::paper("tracking", "rafsmc-k-lambda")?;
 //! scenario.sim.duration = 0.05; // `[s]`
 //! let run = scenario.build()?.run();
-//! assert_eq!(run.trajectory.len(), 50); // logged every 1 ms
+//! assert_eq!(run.trajectory.len(), 51); // logged every 1 ms, and at t = 0.05 s
+//! assert_eq!(*run.trajectory.t.last().unwrap(), 0.05);
 //! assert!(run.metrics.iae.iter().all(|&v| v < 1e-3)); // ∫|e| dt [rad·s]
 //! # Ok::<(), rafsmc::core::Error>(())
 //! ```
@@ -21,6 +22,7 @@ pub use rafsmc_core as core;
 
 pub mod error;
 pub mod figures;
+pub mod interrupt;
 pub mod log;
 pub mod paper;
 pub mod readings;
@@ -28,3 +30,4 @@ pub mod reproduce;
 pub mod scenario_io;
 
 pub use error::Error;
+pub use interrupt::Interrupt;

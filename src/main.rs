@@ -36,9 +36,27 @@ enum Command {
         /// Write the logged trajectory as CSV to this file.
         #[arg(long)]
         csv: Option<PathBuf>,
-        /// Log the run to this MCAP file (open it in Foxglove with foxglove/rafsmc.json).
+        /// Log the run to this MCAP file (open it in Foxglove with foxglove/rafsmc.json). Ctrl-C or
+        /// SIGTERM end the run with a complete log (exit code 130 / 143).
         #[arg(long)]
         log: Option<PathBuf>,
+        /// Simulated time per log chunk `[s]`: a crash loses at most this much of the log.
+        #[arg(long, default_value_t = rafsmc::log::DEFAULT_CHUNK_SECONDS)]
+        chunk_seconds: f64,
+        /// Serve the run live to Foxglove (WebSocket, "Open connection") on HOST:PORT while it runs.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        live: Option<String>,
+        /// Pace the run: simulated seconds per wall-clock second (default 1 = real time with
+        /// --live, unpaced otherwise; 0.1 = ten times slower than real time).
+        #[arg(long)]
+        rate: Option<f64>,
+    },
+    /// Write a valid MCAP file from a truncated or damaged log (everything up to its last whole chunk).
+    Recover {
+        /// The damaged log.
+        input: PathBuf,
+        /// The file to write.
+        output: PathBuf,
     },
     /// Re-run the Scenario stored in an MCAP log and check every logged sample is reproduced bit for bit.
     Replay {
@@ -124,8 +142,13 @@ impl Overrides {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let stop = rafsmc::Interrupt::new();
+    match run(Cli::parse(), &stop) {
         Ok(code) => code,
+        Err(Error::Interrupted { signal }) => {
+            eprintln!("interrupted by {signal}");
+            ExitCode::from(stop.exit_code().unwrap_or(130))
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
@@ -137,9 +160,20 @@ fn write_file(path: &Path, text: &str) -> Result<(), Error> {
     std::fs::write(path, text).map_err(|source| Error::Io { path: path.display().to_string(), source })
 }
 
-fn run(cli: Cli) -> Result<ExitCode, Error> {
+fn run(cli: Cli, stop: &rafsmc::Interrupt) -> Result<ExitCode, Error> {
     match cli.command {
-        Command::Run { scenario, experiment, controller, overrides, json, csv, log } => {
+        Command::Run {
+            scenario,
+            experiment,
+            controller,
+            overrides,
+            json,
+            csv,
+            log,
+            chunk_seconds,
+            live,
+            rate,
+        } => {
             let mut sc = match scenario {
                 Some(path) => scenario_io::read(&path)?,
                 None => Scenario::paper(
@@ -151,21 +185,34 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             if let Some(w) = sc.stability_warning() {
                 eprintln!("warning: {w}");
             }
-            let run = match &log {
-                Some(path) => {
-                    let t0 = std::time::Instant::now();
-                    let r = rafsmc::log::run_logged(&sc, path)?;
-                    reproduce::RunReport {
-                        scenario: sc.clone(),
-                        metrics: r.metrics,
-                        outcome: r.outcome,
-                        wall_s: t0.elapsed().as_secs_f64(),
-                        trajectory: Some(r.trajectory),
-                    }
+            let mut interrupted = None;
+            let run = if log.is_some() || live.is_some() || rate.is_some() {
+                // Signals now end the run cleanly instead of killing the process mid-chunk.
+                stop.install_signal_handlers()?;
+                let opts = rafsmc::log::RecordOptions {
+                    log: log.clone(),
+                    chunk_seconds,
+                    keep_trajectory: csv.is_some(),
+                    interrupt: Some(stop.clone()),
+                    rate,
+                    live: live.clone(),
+                };
+                if let Some(addr) = &live {
+                    eprintln!("live view on ws://{addr} (Foxglove: Open connection → Foxglove WebSocket)");
                 }
-                None => {
-                    reproduce::run_all(std::slice::from_ref(&sc), csv.is_some(), None, &|_, _| ())?.remove(0)
+                let t0 = std::time::Instant::now();
+                let r = rafsmc::log::run_recorded(&sc, &opts)?;
+                interrupted = r.interrupted;
+                reproduce::RunReport {
+                    scenario: sc.clone(),
+                    metrics: r.result.metrics,
+                    outcome: r.result.outcome,
+                    wall_s: t0.elapsed().as_secs_f64(),
+                    trajectory: Some(r.result.trajectory),
                 }
+            } else {
+                reproduce::run_all(std::slice::from_ref(&sc), csv.is_some(), None, None, &|_, _| ())?
+                    .remove(0)
             };
             let m = &run.metrics;
             println!(
@@ -202,6 +249,10 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             if let (Some(path), Some(tr)) = (csv, &run.trajectory) {
                 reproduce::write_csv(&path, tr)?;
             }
+            if let Some(i) = interrupted {
+                eprintln!("interrupted by {} at t = {} s; the log is complete up to there", i.signal, i.t);
+                return Ok(ExitCode::from(stop.exit_code().unwrap_or(130)));
+            }
             Ok(if matches!(run.outcome, Outcome::Diverged { .. }) {
                 ExitCode::from(1)
             } else {
@@ -213,7 +264,16 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 std::fs::create_dir_all(dir)
                     .map_err(|source| Error::Io { path: dir.display().to_string(), source })?;
             }
-            let opts = reproduce::Options { no_study, record: out.is_some(), log_dir: out.clone() };
+            if out.is_some() {
+                // With logs to finish, a signal stops the runs cleanly (exit code 130 / 143).
+                stop.install_signal_handlers()?;
+            }
+            let opts = reproduce::Options {
+                no_study,
+                record: out.is_some(),
+                log_dir: out.clone(),
+                interrupt: Some(stop.clone()),
+            };
             let progress = |k: usize, n: usize| {
                 if k == n || k.is_multiple_of(4) {
                     eprint!("\rreproduce: {k}/{n} runs");
@@ -238,12 +298,34 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Recover { input, output } => {
+            let r = rafsmc::log::recover(&input, &output)?;
+            match &r.problem {
+                Some(p) => eprintln!("warning: {}: {p}", input.display()),
+                None => eprintln!("{}: the log was complete", input.display()),
+            }
+            println!(
+                "{}: {} messages ({} samples, up to t = {} s) written as a valid MCAP file",
+                output.display(),
+                r.messages,
+                r.samples,
+                r.t_last
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Replay { file } => {
             let r = rafsmc::log::replay(&file)?;
+            if let (Some(total), Some(rec)) = (r.prefix_of, &r.recovery) {
+                eprintln!("warning: {}: {rec}; replaying that prefix of {total} samples", file.display());
+            }
             match r.mismatch {
                 None => {
+                    let what = match r.prefix_of {
+                        Some(total) => format!(" (the first {} of the run's {total} samples)", r.samples),
+                        None => String::new(),
+                    };
                     println!(
-                        "{}: {} samples and {} transforms reproduced bit for bit",
+                        "{}: {} samples{what} and {} transforms reproduced bit for bit",
                         file.display(),
                         r.samples,
                         r.transforms

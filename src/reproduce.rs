@@ -12,7 +12,7 @@ use serde_json::{json, Value};
 
 use crate::paper::{self, ranking};
 use crate::readings::Readings;
-use crate::{scenario_io, Error};
+use crate::{scenario_io, Error, Interrupt};
 
 /// One finished run.
 #[derive(Debug, Clone)]
@@ -37,10 +37,14 @@ pub fn log_name(i: usize, s: &Scenario) -> String {
 /// Runs every scenario (in parallel on the current rayon pool); results are in input order and do
 /// not depend on the number of threads. With `log_dir`, each run is also logged to MCAP there
 /// ([`log_name`]). `progress` is called after each run.
+///
+/// With `interrupt`, a raised stop request ends the logged runs in flight with complete logs, skips
+/// the runs not started, and returns [`Error::Interrupted`].
 pub fn run_all(
     scenarios: &[Scenario],
     record: bool,
     log_dir: Option<&Path>,
+    interrupt: Option<&Interrupt>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<RunReport>, Error> {
     for s in scenarios {
@@ -52,10 +56,25 @@ pub fn run_all(
         .par_iter()
         .enumerate()
         .map(|(i, s)| {
+            let stopped = || Error::Interrupted {
+                signal: interrupt.and_then(|x| x.signal_name()).unwrap_or("a signal"),
+            };
+            if interrupt.is_some_and(|x| x.signal().is_some()) {
+                return Err(stopped());
+            }
             let t0 = Instant::now();
             let (metrics, outcome, trajectory) = if let Some(dir) = log_dir {
-                let r = crate::log::run_logged(s, &dir.join(log_name(i, s)))?;
-                (r.metrics, r.outcome, record.then_some(r.trajectory))
+                let opts = crate::log::RecordOptions {
+                    log: Some(dir.join(log_name(i, s))),
+                    keep_trajectory: record,
+                    interrupt: interrupt.cloned(),
+                    ..Default::default()
+                };
+                let r = crate::log::run_recorded(s, &opts)?;
+                if r.interrupted.is_some() {
+                    return Err(stopped());
+                }
+                (r.result.metrics, r.result.outcome, record.then_some(r.result.trajectory))
             } else if record {
                 let r = s.build()?.run();
                 (r.metrics, r.outcome, Some(r.trajectory))
@@ -109,6 +128,8 @@ pub struct Options {
     pub record: bool,
     /// Log the twelve default runs to MCAP files in this directory.
     pub log_dir: Option<std::path::PathBuf>,
+    /// Stop request: ends the logged runs with complete logs and returns [`Error::Interrupted`].
+    pub interrupt: Option<Interrupt>,
 }
 
 /// The paper's twelve scenarios with the default readings.
@@ -143,9 +164,10 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Re
         }
     }
     // The default runs (recorded if asked) first, then the rest.
-    let mut runs = run_all(&unique[..base.len()], opts.record, opts.log_dir.as_deref(), progress)?;
+    let stop = opts.interrupt.as_ref();
+    let mut runs = run_all(&unique[..base.len()], opts.record, opts.log_dir.as_deref(), stop, progress)?;
     let offset = base.len();
-    let rest = run_all(&unique[offset..], false, None, &|k, n| progress(offset + k, offset + n))?;
+    let rest = run_all(&unique[offset..], false, None, stop, &|k, n| progress(offset + k, offset + n))?;
     runs.extend(rest);
     let mut study = Vec::new();
     for (ci, r) in combos.iter().enumerate() {

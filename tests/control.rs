@@ -20,7 +20,7 @@ fn paper(exp: &str, id: &str) -> Scenario {
 fn every_law_keeps_the_error_bounded_on_both_experiments() {
     let scenarios: Vec<Scenario> =
         ["tracking", "pick-and-place"].iter().flat_map(|e| IDS.iter().map(move |c| paper(e, c))).collect();
-    let runs = run_all(&scenarios, false, None, &|_, _| ()).unwrap();
+    let runs = run_all(&scenarios, false, None, None, &|_, _| ()).unwrap();
     for r in &runs {
         assert_eq!(r.outcome, Outcome::Completed, "{}", r.scenario.controller.id());
         let worst = r.metrics.max_abs_e.iter().cloned().fold(0.0, f64::max);
@@ -78,7 +78,7 @@ fn on_the_nominal_plant_every_law_drives_s_and_e_to_zero() {
     let mut scenarios: Vec<Scenario> = IDS[1..].iter().map(|c| nominal(c, 2e-5, 3.0)).collect();
     scenarios.push(nominal("smc", 2e-6, 1.5));
     scenarios.push(nominal("smc", 2e-5, 1.5));
-    let runs = run_all(&scenarios, true, None, &|_, _| ()).unwrap();
+    let runs = run_all(&scenarios, true, None, None, &|_, _| ()).unwrap();
     let late_max = |r: &rafsmc::reproduce::RunReport| {
         let tr = r.trajectory.as_ref().unwrap();
         let (mut we, mut ws) = (0.0_f64, 0.0_f64);
@@ -206,7 +206,7 @@ fn headline_claim_on_tracking_with_both_estimator_rates() {
                 s
             })
             .collect();
-        let runs = run_all(&scenarios, false, None, &|_, _| ()).unwrap();
+        let runs = run_all(&scenarios, false, None, None, &|_, _| ()).unwrap();
         let iae: Vec<f64> = IDS.iter().map(|c| total_iae(&runs, c)).collect();
         let best = iae.iter().cloned().fold(f64::MAX, f64::min);
         let worst = iae.iter().cloned().fold(f64::MIN, f64::max);

@@ -32,7 +32,7 @@ fn every_figure_renders_with_its_series_axes_and_legends() {
             s
         })
         .collect();
-    let runs = run_all(&scenarios, true, None, &|_, _| ()).unwrap();
+    let runs = run_all(&scenarios, true, None, None, &|_, _| ()).unwrap();
     let dir = std::env::temp_dir().join(format!("rafsmc-fig-{}", std::process::id()));
     let files = figures::write_all(&dir, &runs).unwrap();
     let expect: [(&str, usize, &[&str]); 11] = [
@@ -75,6 +75,6 @@ fn figures_need_the_twelve_recorded_runs() {
     assert!(figures::write_all(&dir, &[]).is_err());
     let mut s = Scenario::paper("tracking", "smc").unwrap();
     s.sim.duration = 0.01;
-    let runs = run_all(&vec![s; 12], false, None, &|_, _| ()).unwrap();
+    let runs = run_all(&vec![s; 12], false, None, None, &|_, _| ()).unwrap();
     assert!(figures::write_all(&dir, &runs).unwrap_err().to_string().contains("trajectories"));
 }

@@ -251,7 +251,7 @@ fn divergence_is_reported_at_the_right_time_within_one_step() {
     // In a batch, per scenario.
     let mut ok = s.clone();
     ok.sim.max_abs_q = 100.0;
-    let runs = run_all(&[ok, s], false, None, &|_, _| ()).unwrap();
+    let runs = run_all(&[ok, s], false, None, None, &|_, _| ()).unwrap();
     assert_eq!(runs[0].outcome, Outcome::Completed);
     assert!(matches!(runs[1].outcome, Outcome::Diverged { joint: 0, .. }));
 }
@@ -280,7 +280,7 @@ fn sixteen_scenarios_are_bit_identical_at_1_2_and_4_threads() {
     let scenarios = sixteen();
     let runs = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| run_all(&scenarios, true, None, &|_, _| ()).unwrap())
+        pool.install(|| run_all(&scenarios, true, None, None, &|_, _| ()).unwrap())
     };
     let one = runs(1);
     for threads in [2, 4] {

@@ -52,7 +52,8 @@ fn a_log_has_every_channel_schema_rate_and_exact_values() {
         let _: serde_json::Value = serde_json::from_slice(&s.data).expect("schema is JSON");
     }
 
-    // Rate: one /arm/state and one /tf per 1 ms (log_every = 50 at h = 2e-5) → 2500 each.
+    // Rate: one /arm/state and one /tf per 1 ms (log_every = 50 at h = 2e-5), and the final state
+    // at t = 2.5 s → 2501 each.
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let mut last = 0u64;
     let mut states = Vec::new();
@@ -72,12 +73,13 @@ fn a_log_has_every_channel_schema_rate_and_exact_values() {
             assert_eq!(v["transforms"].as_array().unwrap().len(), 8);
         }
     }
-    assert_eq!(counts[topics::STATE], 2500);
-    assert_eq!(counts[topics::TF], 2500);
+    assert_eq!(counts[topics::STATE], 2501);
+    assert_eq!(counts[topics::TF], 2501);
     assert_eq!(counts[topics::GEOMETRY], 1);
     assert_eq!(counts[topics::METRICS], 1);
     assert_eq!(counts[topics::EVENTS], 2, "onset and end of run");
-    assert_eq!(summary.stats.as_ref().unwrap().message_count, 2500 * 2 + 4);
+    assert_eq!(summary.stats.as_ref().unwrap().message_count, 2501 * 2 + 4);
+    assert_eq!(states.last().unwrap().1["t"].as_f64().unwrap(), 2.5, "the final state is logged");
 
     // Values round-trip exactly, and every message of a step shares its log_time.
     for (i, (ns, v)) in states.iter().enumerate() {
@@ -105,7 +107,7 @@ fn replay_reproduces_bit_for_bit_and_spots_a_tampered_log() {
     let path = tmp("replay.mcap");
     log::run_logged(&sc, &path).unwrap();
     let r = log::replay(&path).unwrap();
-    assert_eq!((r.samples, r.transforms, r.mismatch), (800, 800, None));
+    assert_eq!((r.samples, r.transforms, r.mismatch, r.prefix_of), (801, 801, None, None));
 
     // A log whose samples come from another controller than its stored scenario.
     let bad = tmp("tampered.mcap");

@@ -142,7 +142,8 @@ fn cli_reproduce_writes_one_log_per_run_and_the_json() {
     assert_eq!(logs[0], "00_tracking_smc.mcap");
     assert_eq!(logs[11], "11_pick-and-place_rafsmc-k-lambda.mcap");
     let back = rafsmc::log::read_log(&dir.join(&logs[11])).unwrap();
-    assert_eq!(back.trajectory.len(), 12000);
+    assert_eq!(back.trajectory.len(), 12001);
+    assert_eq!(*back.trajectory.t.last().unwrap(), 12.0, "ends at the final time, not 12 - 1 ms");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["runs"].as_array().unwrap().len(), 12);
     assert_eq!(v["runs"][11]["metrics"], serde_json::to_value(back.metrics.unwrap()).unwrap());

@@ -52,7 +52,7 @@ fn frictionless_unforced_arm_conserves_energy() {
             n += 1;
         });
         assert_eq!(sim.outcome(), Outcome::Completed);
-        assert_eq!(n, 50_000);
+        assert_eq!(n, 50_001); // every step, and the final state
         let end = (energy(&arm, sim.state()) - e0).abs() / e0;
         assert!(worst.max(end) <= 1e-9, "relative energy drift {:e} (seed {seed})", worst.max(end));
         // The arm really moved (a test on a resting arm would prove nothing).
@@ -87,7 +87,8 @@ fn ctc_on_nominal_plant_tracks_within_1e_6() {
     let mut sim = sc.build().unwrap();
     let run = sim.run();
     assert_eq!(run.outcome, Outcome::Completed);
-    assert_eq!(run.trajectory.len(), 4000); // t_k = 0, 1 ms, …, 3.999 s
+    assert_eq!(run.trajectory.len(), 4001); // t_k = 0, 1 ms, …, 3.999 s, and the final 4 s
+    assert_eq!(*run.trajectory.t.last().unwrap(), 4.0);
     let worst = run
         .trajectory
         .t

@@ -7,7 +7,7 @@ RK4 + zero-order-hold simulation) behind a numpy API. Units are SI: rad, rad/s, 
 >>> sim = rafsmc_rs.Simulation(rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda"))
 >>> run = sim.run()
 >>> run.q.shape
-(4000, 3)
+(4001, 3)
 """
 from ._rafsmc_rs import (
     CONTROLLERS,
@@ -19,6 +19,7 @@ from ._rafsmc_rs import (
     paper_arm,
     paper_scenario,
     read_log,
+    recover_log,
     rollouts,
 )
 
@@ -32,5 +33,6 @@ __all__ = [
     "paper_arm",
     "paper_scenario",
     "read_log",
+    "recover_log",
     "rollouts",
 ]

@@ -22,7 +22,12 @@ def rollouts(scenarios: list[dict[str, Any]], threads: Optional[int] = None) -> 
     `diverged`, `metrics` (dict of (B, 3))."""
 
 def read_log(path: str) -> "Run":
-    """Reads an MCAP log written by this library (`Simulation.run(log=...)`, `rafsmc run --log`)."""
+    """Reads an MCAP log written by this library (`Simulation.run(log=...)`, `rafsmc run --log`).
+
+    A log cut short by a crash is read up to its last whole chunk, with a RuntimeWarning."""
+
+def recover_log(input: str, output: str) -> dict[str, Any]:
+    """Writes a valid MCAP file from a truncated log; returns messages, samples, t_last, problem."""
 
 class Arm:
     def __init__(self, params: Optional[dict[str, Any]] = None) -> None: ...
@@ -74,5 +79,12 @@ class Simulation:
     def scenario(self) -> dict[str, Any]: ...
     def reset(self) -> dict[str, Any]: ...
     def step(self, tau: Optional[ArrayLike] = None) -> dict[str, Any]: ...
-    def run(self, log: Optional[str] = None) -> Run: ...
+    def run(
+        self,
+        log: Optional[str] = None,
+        *,
+        live: Optional[str] = None,
+        rate: Optional[float] = None,
+        chunk_seconds: float = 1.0,
+    ) -> Run: ...
     def metrics(self) -> dict[str, list[float]]: ...

@@ -71,7 +71,7 @@ def test_divergence_is_flagged_per_scenario_and_masked():
     out = rafsmc_rs.rollouts([good, bad], threads=2)
     assert out["diverged"].tolist() == [False, True]
     n = out["n_samples"]
-    assert n[0] == 1000 and 660 <= n[1] <= 667
+    assert n[0] == 1001 and 660 <= n[1] <= 667
     assert np.isnan(out["q"][1, n[1]:]).all() and np.isfinite(out["q"][1, :n[1]]).all()
     run = rafsmc_rs.Simulation(bad).run()
     assert run.outcome["status"] == "diverged"

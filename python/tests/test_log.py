@@ -23,7 +23,7 @@ def test_log_is_valid_mcap_with_the_spec_topics(tmp_path):
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
-        assert summary is not None and summary.statistics.message_count == 2 * 2200 + 4
+        assert summary is not None and summary.statistics.message_count == 2 * 2201 + 4
         topics = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}
         assert {t: s.name for t, s in topics.items()} == EXPECTED
         assert all(s.encoding == "jsonschema" for s in topics.values())
@@ -44,7 +44,7 @@ def test_log_is_valid_mcap_with_the_spec_topics(tmp_path):
                 assert chain == [("world", "link1"), ("link1", "link2"), ("link2", "link3"), ("link3", "tool")]
             elif channel.topic == "/arm/state":
                 states.append(body)
-    assert len(states) == 2200
+    assert len(states) == 2201 and states[-1]["t"] == 2.2
     np.testing.assert_array_equal(np.array([s["q"] for s in states]), run.q)
     np.testing.assert_array_equal(np.array([s["k"] for s in states]), run.k)
     # The stored scenario re-runs to the same metrics.

@@ -13,4 +13,4 @@ def test_quickstart_runs(capsys):
     exec(compile(code, "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "IAE per joint" in out
-    assert "(4, 4000, 3) 95.53" in out
+    assert "(4, 4001, 3) 95.53" in out

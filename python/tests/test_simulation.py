@@ -62,11 +62,11 @@ def test_step_with_ctc_torque_reproduces_run():
 
 def test_run_shapes_dtypes_and_metrics():
     run = rafsmc_rs.Simulation(short(rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda"), 0.5)).run()
-    assert len(run) == 500
-    assert run.t.shape == (500,) and run.t.dtype == np.float64
+    assert len(run) == 501  # every 1 ms, and the final state at t = duration
+    assert run.t.shape == (501,) and run.t.dtype == np.float64 and run.t[-1] == 0.5
     for f in FIELDS_3:
         a = getattr(run, f)
-        assert a.shape == (500, 3) and a.dtype == np.float64, f
+        assert a.shape == (501, 3) and a.dtype == np.float64, f
     assert run.outcome == {"status": "completed"}
     for key in ("iae", "itae", "iae_sum", "itae_sum", "ise", "max_abs_e", "rms_u", "chattering"):
         assert len(run.metrics[key]) == 3
@@ -103,8 +103,8 @@ def test_rollouts_equal_separate_runs_bit_for_bit():
     singles = [rafsmc_rs.Simulation(s).run() for s in scenarios]
     for threads in (1, 2):
         batch = rafsmc_rs.rollouts(scenarios, threads=threads)
-        assert batch["q"].shape == (8, 300, 3) and batch["t"].shape == (8, 300)
-        assert list(batch["n_samples"]) == [300] * 8 and not batch["diverged"].any()
+        assert batch["q"].shape == (8, 301, 3) and batch["t"].shape == (8, 301)
+        assert list(batch["n_samples"]) == [301] * 8 and (batch["t"][:, -1] == 0.3).all() and not batch["diverged"].any()
         for i, run in enumerate(singles):
             for f in FIELDS_3:
                 np.testing.assert_array_equal(batch[f][i], getattr(run, f))

@@ -1,20 +1,36 @@
-//! Runs logged to MCAP (SPEC B5), read back, and replayed bit for bit.
+//! Runs logged to MCAP (SPEC B5), read back, replayed bit for bit, recovered after a crash, and
+//! served live to Foxglove (feature `live`).
 //!
 //! Topics: `/arm/state` (`rafsmc.ArmState`), `/tf` (`foxglove.FrameTransforms`), `/arm/geometry`
 //! (`foxglove.SceneUpdate`, once), `/events` (`foxglove.Log`), `/arm/metrics` (`rafsmc.Metrics`,
 //! once at the end); metadata `rafsmc.scenario` and `rafsmc.version`. Every message is JSON with a
 //! JSON-schema. `log_time` = [`EPOCH_NS`] + simulated time in ns, equal for all messages of a step.
+//! The last `/arm/state` sample is the one at `t = duration` (the state the metrics close on).
+//!
+//! Crash safety: chunks are cut every second of simulated time (configurable) and flushed, so a
+//! killed run loses at most its open chunk; [`read_log`] reads a cut-off file up to its last whole
+//! chunk ([`LoggedRun::recovery`]), [`recover`] rewrites it as a finished file, and an
+//! [`Interrupt`](crate::Interrupt) (SIGINT/SIGTERM in the CLI) ends a run with a complete log.
 //!
 //! Foxglove's world frame is z-up: the arm's vertical plane (x right, y up) is drawn as world x-z, so
 //! `world → link1` rotates by +90° about x before the joint-1 rotation.
+mod encode;
+#[cfg(feature = "live")]
+pub mod live;
 mod reader;
+mod record;
+mod recover;
 mod replay;
+mod scan;
 mod schemas;
 mod writer;
 
-pub use reader::{read_log, LoggedRun};
+pub use encode::Interruption;
+pub use reader::{read_log, LoggedRun, Recovery};
+pub use record::{run_logged, run_recorded, RecordOptions, Recorded};
+pub use recover::{recover, RecoverReport};
 pub use replay::{replay, Mismatch, ReplayReport};
-pub use writer::{run_logged, McapLogger};
+pub use writer::{McapLogger, DEFAULT_CHUNK_SECONDS};
 
 /// Fixed epoch offset of `log_time` `[ns]`: 2020-01-01T00:00:00Z, so no message sits at time 0.
 pub const EPOCH_NS: u64 = 1_577_836_800_000_000_000;

@@ -1,12 +1,41 @@
-//! Reading a log written by [`super::McapLogger`] back into a trajectory, metrics and its Scenario.
+//! Reading a log written by [`super::McapLogger`] back into a trajectory, metrics and its Scenario,
+//! including a log cut short by a crash or a kill: then everything up to the last whole chunk is
+//! read and [`LoggedRun::recovery`] says what was lost.
 use std::path::Path;
 
 use rafsmc_core::sim::Trajectory;
 use rafsmc_core::{Metrics, Outcome, Scenario};
 use serde_json::Value;
 
+use super::encode::Interruption;
+use super::scan::scan;
 use super::topics;
 use crate::{scenario_io, Error};
+
+/// What was recovered from a truncated or damaged log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recovery {
+    /// Simulated time of the first and last recovered `/arm/state` sample `[s]` (NaN if none).
+    pub t_first: f64,
+    /// See `t_first`.
+    pub t_last: f64,
+    /// Number of recovered `/arm/state` samples.
+    pub samples: usize,
+    /// Number of whole chunks read.
+    pub chunks: usize,
+    /// Why reading stopped (the damaged or missing part).
+    pub reason: String,
+}
+
+impl std::fmt::Display for Recovery {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "truncated log ({}): recovered {} samples from t = {} s to t = {} s in {} whole chunks",
+            self.reason, self.samples, self.t_first, self.t_last, self.chunks
+        )
+    }
+}
 
 /// A run as stored in a log.
 #[derive(Debug, Clone)]
@@ -23,8 +52,20 @@ pub struct LoggedRun {
     pub metrics: Option<Metrics>,
     /// The outcome stored with the metrics.
     pub outcome: Option<Outcome>,
-    /// The raw `/tf` messages with their `log_time`.
-    pub transforms: Vec<(u64, Value)>,
+    /// The `/tf` messages (JSON text as stored) with their `log_time`.
+    pub transforms: Vec<(u64, Vec<u8>)>,
+    /// Set when the run was stopped by a signal (the log itself is complete).
+    pub interrupted: Option<Interruption>,
+    /// Set when the file was cut short or damaged: what could be read.
+    pub recovery: Option<Recovery>,
+}
+
+impl LoggedRun {
+    /// True when the log holds only the start of its scenario's run (interrupted or truncated):
+    /// a replay then checks that prefix.
+    pub fn is_partial(&self) -> bool {
+        self.interrupted.is_some() || self.recovery.is_some()
+    }
 }
 
 fn bad(path: &str, message: impl Into<String>) -> Error {
@@ -43,16 +84,15 @@ fn vec3(v: &Value, field: &str, path: &str) -> Result<[f64; 3], Error> {
     Ok(out)
 }
 
-/// Reads a log file written by this library.
+/// Reads a log file written by this library. A log cut short (killed process, full disk) is read
+/// up to its last whole chunk, with [`LoggedRun::recovery`] set; a file that is not MCAP, or
+/// whose scenario metadata is lost, is an error.
 pub fn read_log(path: &Path) -> Result<LoggedRun, Error> {
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: name.clone(), source })?;
-    let summary = mcap::Summary::read(&bytes)
-        .map_err(|e| bad(&name, e.to_string()))?
-        .ok_or_else(|| bad(&name, "no summary section (file not finished?)"))?;
-    let (mut scenario, mut version) = (None, String::new());
-    for idx in &summary.metadata_indexes {
-        let m = mcap::read::metadata(&bytes, idx).map_err(|e| bad(&name, e.to_string()))?;
+    let found = scan(&bytes).map_err(|e| bad(&name, e))?;
+    let (mut scenario, mut version, mut recovered_from) = (None, String::new(), None);
+    for m in &found.metadata {
         match m.name.as_str() {
             "rafsmc.scenario" => {
                 let json =
@@ -60,10 +100,20 @@ pub fn read_log(path: &Path) -> Result<LoggedRun, Error> {
                 scenario = Some(scenario_io::from_json(json)?);
             }
             "rafsmc.version" => version = m.metadata.get("version").cloned().unwrap_or_default(),
+            "rafsmc.recovered" if m.metadata.get("complete").map(String::as_str) == Some("false") => {
+                recovered_from = Some(format!(
+                    "rewritten by `rafsmc recover` from {}: {}",
+                    m.metadata.get("source").map_or("a truncated log", String::as_str),
+                    m.metadata.get("problem").map_or("", String::as_str)
+                ));
+            }
             _ => {}
         }
     }
-    let scenario = scenario.ok_or_else(|| bad(&name, "no rafsmc.scenario metadata"))?;
+    let scenario = scenario.ok_or_else(|| match &found.problem {
+        Some(p) => bad(&name, format!("no rafsmc.scenario metadata before the damage ({p})")),
+        None => bad(&name, "no rafsmc.scenario metadata"),
+    })?;
     let mut run = LoggedRun {
         scenario,
         version,
@@ -72,15 +122,19 @@ pub fn read_log(path: &Path) -> Result<LoggedRun, Error> {
         metrics: None,
         outcome: None,
         transforms: Vec::new(),
+        interrupted: None,
+        recovery: None,
     };
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| bad(&name, e.to_string()))?;
-    for msg in stream {
-        let msg = msg.map_err(|e| bad(&name, e.to_string()))?;
-        let topic = msg.channel.topic.as_str();
-        if topic != topics::STATE && topic != topics::METRICS && topic != topics::TF {
+    for (header, data) in &found.messages {
+        let topic = found.topic(header.channel_id).unwrap_or("");
+        if topic == topics::TF {
+            run.transforms.push((header.log_time, data.clone()));
             continue;
         }
-        let v: Value = serde_json::from_slice(&msg.data).map_err(|e| bad(&name, format!("{topic}: {e}")))?;
+        if topic != topics::STATE && topic != topics::METRICS {
+            continue;
+        }
+        let v: Value = serde_json::from_slice(data).map_err(|e| bad(&name, format!("{topic}: {e}")))?;
         match topic {
             topics::STATE => {
                 let tr = &mut run.trajectory;
@@ -95,15 +149,30 @@ pub fn read_log(path: &Path) -> Result<LoggedRun, Error> {
                 tr.k.push(vec3(&v, "k", &name)?);
                 tr.lam.push(vec3(&v, "lam", &name)?);
                 tr.d_est.push(vec3(&v, "d_est", &name)?);
-                run.log_times.push(msg.log_time);
+                run.log_times.push(header.log_time);
             }
-            topics::TF => run.transforms.push((msg.log_time, v)),
             _ => {
                 run.outcome = serde_json::from_value(v["outcome"].clone()).ok();
+                if let Some(i) = v.get("interrupted") {
+                    run.interrupted = Some(Interruption {
+                        signal: i["signal"].as_str().unwrap_or("a signal").to_string(),
+                        t: i["t"].as_f64().unwrap_or(f64::NAN),
+                    });
+                }
                 run.metrics =
                     Some(serde_json::from_value(v).map_err(|e| bad(&name, format!("/arm/metrics: {e}")))?);
             }
         }
+    }
+    if let Some(reason) = found.problem.or(recovered_from) {
+        let t = &run.trajectory.t;
+        run.recovery = Some(Recovery {
+            t_first: t.first().copied().unwrap_or(f64::NAN),
+            t_last: t.last().copied().unwrap_or(f64::NAN),
+            samples: t.len(),
+            chunks: found.chunks,
+            reason,
+        });
     }
     Ok(run)
 }

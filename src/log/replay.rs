@@ -3,8 +3,8 @@ use std::path::Path;
 
 use rafsmc_core::sim::Trajectory;
 
+use super::encode::transforms_into;
 use super::reader::read_log;
-use super::writer::transforms_into;
 use super::{log_time, topics};
 use crate::Error;
 
@@ -32,6 +32,12 @@ pub struct ReplayReport {
     pub transforms: usize,
     /// `None` when every sample is reproduced bit for bit.
     pub mismatch: Option<Mismatch>,
+    /// For a log that holds only the start of its run (interrupted, or recovered from a
+    /// truncated file): the sample count of the whole re-simulated run, of which the log's
+    /// samples were checked as a prefix. `None` for a complete log.
+    pub prefix_of: Option<usize>,
+    /// What [`read_log`] recovered, when the file was cut short.
+    pub recovery: Option<super::Recovery>,
 }
 
 fn columns(tr: &Trajectory, i: usize) -> [(&'static str, [f64; 3]); 10] {
@@ -50,20 +56,45 @@ fn columns(tr: &Trajectory, i: usize) -> [(&'static str, [f64; 3]); 10] {
 }
 
 /// Reads `path`, re-runs its Scenario and compares every `/arm/state` and `/tf` message bit for bit.
+/// A log of an interrupted run, or one recovered from a truncated file, must match the start of
+/// the re-simulated run ([`ReplayReport::prefix_of`]).
 pub fn replay(path: &Path) -> Result<ReplayReport, Error> {
     let logged = read_log(path)?;
     let mut sim = logged.scenario.build()?;
-    let fresh = sim.run().trajectory;
+    let every = sim.config().log_every as usize;
+    let whole = sim.n_steps().div_ceil(every) + 1;
+    let fresh = if logged.is_partial() {
+        // Only as far as the log goes: a prefix of a long run costs what the prefix costs.
+        let n = logged.trajectory.len();
+        let mut tr = Trajectory::with_capacity(n);
+        while tr.len() < n {
+            match sim.step() {
+                Ok(s) if s.k.is_multiple_of(every) => tr.push(&s),
+                Ok(_) => {}
+                Err(_) => break,
+            }
+        }
+        if tr.len() < n {
+            if let Some(s) = sim.final_sample() {
+                tr.push(&s);
+            }
+        }
+        tr
+    } else {
+        sim.run().trajectory
+    };
     let mut report = ReplayReport {
         samples: logged.trajectory.len(),
         transforms: logged.transforms.len(),
         mismatch: None,
+        prefix_of: logged.is_partial().then_some(whole),
+        recovery: logged.recovery.clone(),
     };
     let mismatch = |topic, t, field: String, logged: f64, replayed: f64| {
         Some(Mismatch { topic, t, field, logged, replayed })
     };
     let (a, b) = (&logged.trajectory, &fresh);
-    if a.len() != b.len() {
+    if (logged.is_partial() && a.len() > b.len()) || (!logged.is_partial() && a.len() != b.len()) {
         report.mismatch = mismatch(topics::STATE, 0.0, "sample count".into(), a.len() as f64, b.len() as f64);
         return Ok(report);
     }
@@ -89,8 +120,12 @@ pub fn replay(path: &Path) -> Result<ReplayReport, Error> {
             return Ok(report);
         };
         transforms_into(&mut buf, &logged.scenario.arm, &b.q[i], &b.q_ref[i], log_time(t));
-        let expected: serde_json::Value = serde_json::from_str(&buf).expect("own JSON parses");
-        if *ns != log_time(t) || *tf != expected {
+        // The encoder is deterministic: same values, same text. Other text (a log written by an
+        // older version) is compared by value.
+        let same = tf.as_slice() == buf.as_bytes()
+            || serde_json::from_slice::<serde_json::Value>(tf).ok()
+                == Some(serde_json::from_str::<serde_json::Value>(&buf).expect("own JSON parses"));
+        if *ns != log_time(t) || !same {
             report.mismatch = mismatch(topics::TF, t, "transforms".into(), *ns as f64, log_time(t) as f64);
             return Ok(report);
         }

@@ -1,131 +1,47 @@
 //! The MCAP writer: one logger per run, fed the simulation's samples.
+//!
+//! Chunks are closed by simulated time ([`McapLogger::with_chunk_seconds`], 1 s by default) and
+//! every closed chunk is flushed to the file, so a crash or a kill loses at most the open chunk:
+//! [`read_log`](super::read_log) and [`recover`](super::recover) read everything before it.
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, Seek, Write};
-use std::path::Path;
+use std::io::{Seek, Write};
 
-use rafsmc_core::sim::{RunResult, Sample, Trajectory};
+use rafsmc_core::sim::Sample;
 use rafsmc_core::{ArmParams, Metrics, Outcome, Scenario};
-use serde_json::{json, Value};
+use serde_json::Value;
 
+use super::encode::{self, Interruption};
 use super::{log_time, schemas, topics};
 use crate::{scenario_io, Error};
 
-/// Seconds of simulated time between explicit chunk flushes.
-const FLUSH_EVERY_S: f64 = 1.0;
+/// Default simulated time per chunk `[s]`.
+pub const DEFAULT_CHUNK_SECONDS: f64 = 1.0;
 
 fn mcap_err(path: &str) -> impl Fn(mcap::McapError) -> Error + '_ {
     move |e| Error::Log { path: path.to_string(), message: e.to_string() }
 }
 
-fn stamp(ns: u64) -> Value {
-    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+/// The logs' write options: zstd level 1 chunks (about twice as fast as the default 3 on these
+/// JSON records, ~10 % larger), compressed on the calling thread.
+pub(crate) fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
+        .compression_level(1)
+        // Chunks are closed by simulated time; the size bound only guards very slow logging rates.
+        .chunk_size(Some(16 << 20))
+        .profile("")
+        .library(concat!("rafsmc ", env!("CARGO_PKG_VERSION")))
 }
 
-/// Appends `x` as a JSON number (Rust's shortest round-trip form; non-finite as `null`).
-fn num(out: &mut String, x: f64) {
-    if x.is_finite() {
-        let _ = write!(out, "{x}");
-    } else {
-        out.push_str("null");
-    }
-}
-
-fn arr3(out: &mut String, v: &[f64]) {
-    out.push('[');
-    for (i, &x) in v.iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        num(out, x);
-    }
-    out.push(']');
-}
-
-fn stamp_into(out: &mut String, ns: u64) {
-    let _ = write!(out, "{{\"sec\":{},\"nsec\":{}}}", ns / 1_000_000_000, ns % 1_000_000_000);
-}
-
-/// Appends one FrameTransform: translation `(x, 0, 0)`, rotation quaternion `(qx, qy, qz, qw)`.
-fn transform_into(out: &mut String, ns: u64, parent: &str, child: &str, x: f64, q: [f64; 4]) {
-    out.push_str("{\"timestamp\":");
-    stamp_into(out, ns);
-    let _ = write!(
-        out,
-        ",\"parent_frame_id\":\"{parent}\",\"child_frame_id\":\"{child}\",\"translation\":{{\"x\":"
-    );
-    num(out, x);
-    out.push_str(",\"y\":0,\"z\":0},\"rotation\":{\"x\":");
-    num(out, q[0]);
-    out.push_str(",\"y\":");
-    num(out, q[1]);
-    out.push_str(",\"z\":");
-    num(out, q[2]);
-    out.push_str(",\"w\":");
-    num(out, q[3]);
-    out.push_str("}}");
-}
-
-/// Rotation by `theta` [rad] about z: `(0, 0, sin θ/2, cos θ/2)`.
-fn rot_z(theta: f64) -> [f64; 4] {
-    let (s, c) = (0.5 * theta).sin_cos();
-    [0.0, 0.0, s, c]
-}
-
-/// `Rx(+90°) · Rz(θ)`: maps the arm's y-up plane onto Foxglove's z-up world, then turns joint 1.
-fn base_rot(theta: f64) -> [f64; 4] {
-    let h = std::f64::consts::FRAC_1_SQRT_2;
-    let (sz, cz) = (0.5 * theta).sin_cos();
-    [h * cz, -h * sz, h * sz, h * cz]
-}
-
-const FRAMES: [[&str; 4]; 2] =
-    [["link1", "link2", "link3", "tool"], ["ref_link1", "ref_link2", "ref_link3", "ref_tool"]];
-
-/// The `/tf` message (JSON text) of joint angles `q` and reference `q_ref` at `ns`.
-pub(crate) fn transforms_into(out: &mut String, p: &ArmParams, q: &[f64; 3], q_ref: &[f64; 3], ns: u64) {
-    out.clear();
-    out.push_str("{\"transforms\":[");
-    for (c, angles) in [q, q_ref].into_iter().enumerate() {
-        let f = &FRAMES[c];
-        if c > 0 {
-            out.push(',');
-        }
-        transform_into(out, ns, "world", f[0], 0.0, base_rot(angles[0]));
-        for i in 0..3 {
-            out.push(',');
-            let rotation = if i < 2 { rot_z(angles[i + 1]) } else { [0.0, 0.0, 0.0, 1.0] };
-            transform_into(out, ns, f[i], f[i + 1], p.link_length[i], rotation);
-        }
-    }
-    out.push_str("]}");
-}
-
-/// The `/arm/state` message (JSON text) of one sample.
-pub(crate) fn state_into(out: &mut String, s: &Sample, ns: u64) {
-    out.clear();
-    out.push_str("{\"timestamp\":");
-    stamp_into(out, ns);
-    out.push_str(",\"t\":");
-    num(out, s.t);
-    let c = &s.control;
-    for (name, v) in [
-        ("q", &s.state.q),
-        ("qd", &s.state.qd),
-        ("q_ref", &s.reference.q),
-        ("qd_ref", &s.reference.qd),
-        ("e", &s.e),
-        ("s", &c.s),
-        ("u", &c.u),
-        ("k", &c.k),
-        ("lam", &c.lam),
-        ("d_est", &c.d_est),
-    ] {
-        let _ = write!(out, ",\"{name}\":");
-        arr3(out, v.as_slice());
-    }
-    out.push('}');
+/// Channel ids of the logged topics.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Channels {
+    pub state: u16,
+    pub tf: u16,
+    pub geometry: u16,
+    pub events: u16,
+    pub metrics: u16,
 }
 
 /// Writes one run to MCAP: create it, feed it every logged [`Sample`], then [`finish`](Self::finish).
@@ -133,42 +49,40 @@ pub struct McapLogger<W: Write + Seek> {
     writer: mcap::Writer<W>,
     path: String,
     arm: ArmParams,
-    state_ch: u16,
-    tf_ch: u16,
-    events_ch: u16,
-    metrics_ch: u16,
+    ch: Channels,
     seq: u32,
     last_ns: u64,
+    chunk_seconds: f64,
     next_flush: f64,
-    buf: String,
+    state_buf: String,
+    tf_buf: String,
 }
 
 impl<W: Write + Seek> McapLogger<W> {
     /// Starts a log of `scenario` on `w` (`path` names it in errors): schemas, channels, metadata,
-    /// and the link geometry at t = 0.
+    /// and the link geometry at t = 0, flushed at once so that even a log killed in its first
+    /// chunk keeps its scenario.
     pub fn new(w: W, path: &str, scenario: &Scenario) -> Result<Self, Error> {
         let e = mcap_err(path);
-        let opts = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_threads(0)
-            // zstd level 1: about twice as fast as the default 3 on these JSON records, ~10 % larger.
-            .compression_level(1)
-            .profile("")
-            .library(concat!("rafsmc ", env!("CARGO_PKG_VERSION")));
-        let mut writer = opts.create(w).map_err(&e)?;
+        let mut writer = write_options().create(w).map_err(&e)?;
         let channel =
             |writer: &mut mcap::Writer<W>, topic: &str, name: &str, schema: Value| -> Result<u16, Error> {
                 let data = serde_json::to_vec(&schema).expect("schema serialises");
                 let sid = writer.add_schema(name, "jsonschema", &data).map_err(&e)?;
                 writer.add_channel(sid, topic, "json", &BTreeMap::new()).map_err(&e)
             };
-        let state_ch = channel(&mut writer, topics::STATE, "rafsmc.ArmState", schemas::arm_state())?;
-        let tf_ch =
-            channel(&mut writer, topics::TF, "foxglove.FrameTransforms", schemas::frame_transforms())?;
-        let geometry_ch =
-            channel(&mut writer, topics::GEOMETRY, "foxglove.SceneUpdate", schemas::scene_update())?;
-        let events_ch = channel(&mut writer, topics::EVENTS, "foxglove.Log", schemas::log())?;
-        let metrics_ch = channel(&mut writer, topics::METRICS, "rafsmc.Metrics", schemas::metrics())?;
+        let ch = Channels {
+            state: channel(&mut writer, topics::STATE, "rafsmc.ArmState", schemas::arm_state())?,
+            tf: channel(&mut writer, topics::TF, "foxglove.FrameTransforms", schemas::frame_transforms())?,
+            geometry: channel(
+                &mut writer,
+                topics::GEOMETRY,
+                "foxglove.SceneUpdate",
+                schemas::scene_update(),
+            )?,
+            events: channel(&mut writer, topics::EVENTS, "foxglove.Log", schemas::log())?,
+            metrics: channel(&mut writer, topics::METRICS, "rafsmc.Metrics", schemas::metrics())?,
+        };
         let scenario_json =
             serde_json::to_string(&scenario_io::to_json(scenario)).expect("scenario serialises");
         for (name, key, value) in [
@@ -185,49 +99,35 @@ impl<W: Write + Seek> McapLogger<W> {
             writer,
             path: path.to_string(),
             arm: scenario.arm,
-            state_ch,
-            tf_ch,
-            events_ch,
-            metrics_ch,
+            ch,
             seq: 0,
             last_ns: log_time(0.0),
-            next_flush: FLUSH_EVERY_S,
-            buf: String::with_capacity(4096),
+            chunk_seconds: DEFAULT_CHUNK_SECONDS,
+            next_flush: DEFAULT_CHUNK_SECONDS,
+            state_buf: String::with_capacity(1024),
+            tf_buf: String::with_capacity(2048),
         };
-        let geometry = logger.geometry(log_time(0.0));
-        logger.write(geometry_ch, log_time(0.0), &geometry)?;
+        let geometry = encode::geometry(&logger.arm, log_time(0.0));
+        logger.write_bytes(ch.geometry, log_time(0.0), &geometry)?;
+        logger.writer.flush().map_err(mcap_err(&logger.path))?;
         Ok(logger)
     }
 
-    fn geometry(&self, ns: u64) -> Value {
-        let mut entities = Vec::new();
-        for (prefix, color, width) in [
-            ("", json!({"r": 0.2, "g": 0.45, "b": 0.85, "a": 1.0}), 0.08),
-            ("ref_", json!({"r": 0.9, "g": 0.5, "b": 0.1, "a": 0.35}), 0.06),
-        ] {
-            for i in 0..3 {
-                let a = self.arm.link_length[i];
-                entities.push(json!({
-                    "timestamp": stamp(ns), "frame_id": format!("{prefix}link{}", i + 1), "id": format!("{prefix}link{}", i + 1),
-                    "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": true, "metadata": [],
-                    "arrows": [], "spheres": [], "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": [],
-                    "cubes": [{
-                        "pose": {"position": {"x": 0.5 * a, "y": 0.0, "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-                        "size": {"x": a, "y": width, "z": width},
-                        "color": color,
-                    }],
-                }));
-            }
+    /// Closes a chunk every `seconds` of simulated time `[s]` (> 0; default 1 s): what a crash
+    /// may lose at most.
+    pub fn with_chunk_seconds(mut self, seconds: f64) -> Result<Self, Error> {
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return Err(
+                rafsmc_core::Error::invalid("log.chunk_seconds", seconds, "a finite time > 0 [s]").into()
+            );
         }
-        json!({"deletions": [], "entities": entities})
+        self.chunk_seconds = seconds;
+        self.next_flush = seconds;
+        Ok(self)
     }
 
-    fn write(&mut self, channel_id: u16, ns: u64, v: &Value) -> Result<(), Error> {
-        let data = serde_json::to_vec(v).expect("message serialises");
-        self.write_bytes(channel_id, ns, &data)
-    }
-
-    fn write_bytes(&mut self, channel_id: u16, ns: u64, data: &[u8]) -> Result<(), Error> {
+    /// Writes one message on channel `channel_id` at `ns` (never before the last one).
+    pub(crate) fn write_bytes(&mut self, channel_id: u16, ns: u64, data: &[u8]) -> Result<(), Error> {
         let header =
             mcap::records::MessageHeader { channel_id, sequence: self.seq, log_time: ns, publish_time: ns };
         self.seq = self.seq.wrapping_add(1);
@@ -235,84 +135,90 @@ impl<W: Write + Seek> McapLogger<W> {
         self.writer.write_to_known_channel(&header, data).map_err(mcap_err(&self.path))
     }
 
-    /// Logs one sample on `/arm/state` and `/tf` (same `log_time`). The JSON is written into one
-    /// reused buffer: no per-sample allocation.
-    pub fn log_sample(&mut self, s: &Sample) -> Result<(), Error> {
-        let ns = log_time(s.t);
-        let mut buf = std::mem::take(&mut self.buf);
-        state_into(&mut buf, s, ns);
-        let r = self.write_bytes(self.state_ch, ns, buf.as_bytes());
-        transforms_into(&mut buf, &self.arm, &s.state.q.into(), &s.reference.q.into(), ns);
-        let r = r.and_then(|_| self.write_bytes(self.tf_ch, ns, buf.as_bytes()));
-        self.buf = buf;
-        r?;
-        if s.t >= self.next_flush {
-            self.next_flush += FLUSH_EVERY_S;
+    /// Writes one sample's encoded `/arm/state` and `/tf` at simulated time `t` `[s]`, closing the
+    /// chunk when `t` has reached the next chunk boundary.
+    pub(crate) fn write_sample(&mut self, t: f64, state: &[u8], tf: &[u8]) -> Result<(), Error> {
+        let ns = log_time(t);
+        self.write_bytes(self.ch.state, ns, state)?;
+        self.write_bytes(self.ch.tf, ns, tf)?;
+        if t >= self.next_flush {
+            // Boundaries on a fixed grid (k · chunk_seconds), whatever the logging rate.
+            self.next_flush = ((t / self.chunk_seconds).floor() + 1.0) * self.chunk_seconds;
             self.writer.flush().map_err(mcap_err(&self.path))?;
         }
         Ok(())
     }
 
+    /// Logs one sample on `/arm/state` and `/tf` (same `log_time`). The JSON is written into
+    /// reused buffers: no per-sample allocation.
+    pub fn log_sample(&mut self, s: &Sample) -> Result<(), Error> {
+        let ns = log_time(s.t);
+        let (mut state, mut tf) = (std::mem::take(&mut self.state_buf), std::mem::take(&mut self.tf_buf));
+        encode::state_into(&mut state, s, ns);
+        encode::transforms_into(&mut tf, &self.arm, &s.state.q.into(), &s.reference.q.into(), ns);
+        let r = self.write_sample(s.t, state.as_bytes(), tf.as_bytes());
+        (self.state_buf, self.tf_buf) = (state, tf);
+        r
+    }
+
+    /// `log_time` of an event at `t` `[s]`: never before the last message.
+    pub(crate) fn event_time(&self, t: f64) -> u64 {
+        log_time(t).max(self.last_ns)
+    }
+
     /// Logs an event on `/events` at simulated time `t` `[s]`; `level` 2 = info, 3 = warning.
     pub fn event(&mut self, t: f64, level: u8, message: &str) -> Result<(), Error> {
-        let ns = log_time(t).max(self.last_ns);
-        let v = json!({"timestamp": stamp(ns), "level": level, "message": message, "name": "rafsmc", "file": "", "line": 0});
-        self.write(self.events_ch, ns, &v)
+        let ns = self.event_time(t);
+        self.write_bytes(self.ch.events, ns, &encode::event(ns, level, message))
     }
 
     /// Writes the end-of-run event and `/arm/metrics`, then finishes the file.
-    pub fn finish(mut self, t_end: f64, metrics: &Metrics, outcome: &Outcome) -> Result<W, Error> {
-        match outcome {
-            Outcome::Diverged { t, joint } => {
-                self.event(*t, 3, &format!("diverged at t = {t} s on joint {}", joint + 1))?
-            }
-            _ => self.event(t_end, 2, &format!("end of run at t = {t_end} s"))?,
-        }
-        let ns = log_time(t_end).max(self.last_ns);
-        let mut v = serde_json::to_value(metrics).expect("metrics serialise");
-        v["outcome"] = serde_json::to_value(outcome).expect("outcome serialises");
-        self.write(self.metrics_ch, ns, &v)?;
+    pub fn finish(self, t_end: f64, metrics: &Metrics, outcome: &Outcome) -> Result<W, Error> {
+        self.finish_run(t_end, metrics, outcome, None)
+    }
+
+    /// [`finish`](Self::finish) for a run that ended normally (`interrupted` = `None`) or was
+    /// stopped early: then the last event says so (a warning) and `/arm/metrics` carries it.
+    pub fn finish_run(
+        mut self,
+        t_end: f64,
+        metrics: &Metrics,
+        outcome: &Outcome,
+        interrupted: Option<&Interruption>,
+    ) -> Result<W, Error> {
+        let ns = end_event(&mut self, t_end, outcome, interrupted)?;
+        let data = encode::metrics(metrics, outcome, interrupted);
+        self.write_bytes(self.ch.metrics, ns, &data)?;
         self.writer.finish().map_err(mcap_err(&self.path))?;
-        Ok(self.writer.into_inner())
+        let mut w = self.writer.into_inner();
+        w.flush().map_err(|source| Error::Io { path: self.path.clone(), source })?;
+        Ok(w)
     }
 }
 
-/// Runs `scenario` to the end while logging it to the MCAP file `path`.
-pub fn run_logged(scenario: &Scenario, path: &Path) -> Result<RunResult, Error> {
-    let name = path.display().to_string();
-    let file = File::create(path).map_err(|source| Error::Io { path: name.clone(), source })?;
-    let mut logger = McapLogger::new(BufWriter::new(file), &name, scenario)?;
-    let mut sim = scenario.build()?;
-    let n = sim.n_steps() / scenario.sim.log_every as usize + 1;
-    let mut trajectory = Trajectory::with_capacity(n);
-    let onset = scenario.uncertainty.onset.time;
-    let uncertain = scenario.uncertainty.disturbance.enabled || scenario.uncertainty.link3_change.enabled;
-    let mut onset_logged = !uncertain;
-    let mut failure = None;
-    let outcome = sim.run_observed(|s| {
-        if failure.is_some() {
-            return;
+/// The end-of-run event: divergence, interruption or normal end. Returns the metrics' `log_time`.
+fn end_event<W: Write + Seek>(
+    logger: &mut McapLogger<W>,
+    t_end: f64,
+    outcome: &Outcome,
+    interrupted: Option<&Interruption>,
+) -> Result<u64, Error> {
+    let (t, level, text) = end_message(t_end, outcome, interrupted);
+    logger.event(t, level, &text)?;
+    Ok(logger.event_time(t_end))
+}
+
+/// Time, level and text of the end-of-run event.
+pub(crate) fn end_message(
+    t_end: f64,
+    outcome: &Outcome,
+    interrupted: Option<&Interruption>,
+) -> (f64, u8, String) {
+    match (outcome, interrupted) {
+        (Outcome::Diverged { t, joint }, _) => {
+            (*t, 3, format!("diverged at t = {t} s on joint {}", joint + 1))
         }
-        if !onset_logged && s.t >= onset - 0.5 * scenario.sim.dt {
-            onset_logged = true;
-            if let Err(e) = logger.event(s.t, 2, &format!("uncertainty onset at t = {onset} s")) {
-                failure = Some(e);
-            }
-        }
-        trajectory.push(s);
-        if let Err(e) = logger.log_sample(s) {
-            failure = Some(e);
-        }
-    });
-    if let Some(e) = failure {
-        return Err(e);
+        (_, Some(i)) => (i.t, 3, format!("interrupted by {} at t = {} s", i.signal, i.t)),
+        _ => (t_end, 2, format!("end of run at t = {t_end} s")),
     }
-    let metrics = sim.metrics();
-    let t_end = match outcome {
-        Outcome::Diverged { t, .. } => t,
-        _ => sim.time(),
-    };
-    let mut w = logger.finish(t_end, &metrics, &outcome)?;
-    w.flush().map_err(|source| Error::Io { path: name, source })?;
-    Ok(RunResult { trajectory, metrics, outcome })
 }

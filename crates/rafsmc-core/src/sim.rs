@@ -104,10 +104,26 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         self.outcome = if self.n_steps == 0 { Outcome::Completed } else { Outcome::Running };
     }
 
-    /// Current time `t_k = k h` `[s]`.
+    /// Current time `t_k = k h` `[s]`; at the end (`k = N`) the [end time](Self::end_time).
     #[inline]
     pub fn time(&self) -> f64 {
-        self.k as f64 * self.cfg.dt
+        if self.k == self.n_steps {
+            self.end_time()
+        } else {
+            self.k as f64 * self.cfg.dt
+        }
+    }
+
+    /// The time of the final state `[s]`: `duration` itself when `N h` equals it up to rounding
+    /// (`N = round(duration / h)`; e.g. 600 000 × 2e-5 = 12.000000000000002 → 12), else `N h`
+    /// (a duration that is no multiple of `h` ends at the next multiple).
+    pub fn end_time(&self) -> f64 {
+        let t = self.n_steps as f64 * self.cfg.dt;
+        if (t - self.cfg.duration).abs() <= 1e-9 * self.cfg.dt {
+            self.cfg.duration
+        } else {
+            t
+        }
     }
 
     /// Current step index `k`.
@@ -227,13 +243,33 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         Ok(Sample { k, t, state: x0, reference: r, e, control })
     }
 
-    /// Runs to the end, calling `observe` on every `log_every`-th sample (k = 0, L, 2L, …).
+    /// The sample at the final time `t_N = N h` of a completed run: the state and reference at
+    /// `t_N` and the controller evaluated there, as at any other sample (so a recorded run ends at
+    /// `t = duration`, the point the metrics already close on). `None` unless the run has just
+    /// completed. The controller's state advances as on any control call: call it once.
+    pub fn final_sample(&mut self) -> Option<Sample> {
+        if self.outcome != Outcome::Completed || self.k != self.n_steps {
+            return None;
+        }
+        let t = self.time();
+        let r = self.reference.sample(t);
+        let x = self.state;
+        let trig = JointTrig::new(&x.q);
+        let control = self.controller.control_with_trig(t, &x, &r, &trig);
+        Some(Sample { k: self.k, t, state: x, reference: r, e: x.q - r.q, control })
+    }
+
+    /// Runs to the end, calling `observe` on every `log_every`-th sample (k = 0, L, 2L, …) and,
+    /// when the run completes, on the [final sample](Self::final_sample) at `t = duration`.
     pub fn run_observed(&mut self, mut observe: impl FnMut(&Sample)) -> Outcome {
         let every = self.cfg.log_every as usize;
         while let Ok(s) = self.step() {
             if s.k.is_multiple_of(every) {
                 observe(&s);
             }
+        }
+        if let Some(s) = self.final_sample() {
+            observe(&s);
         }
         self.outcome
     }
@@ -370,7 +406,7 @@ mod recorded {
         /// Resets, runs to the end and returns the logged trajectory and the metrics.
         pub fn run(&mut self) -> RunResult {
             self.reset();
-            let n = self.n_steps / self.cfg.log_every as usize + 1;
+            let n = self.n_steps.div_ceil(self.cfg.log_every as usize) + 1;
             let mut trajectory = Trajectory::with_capacity(n);
             let outcome = self.run_observed(|s| trajectory.push(s));
             RunResult { trajectory, metrics: self.metrics(), outcome }

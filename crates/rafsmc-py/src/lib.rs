@@ -65,10 +65,35 @@ fn rollouts<'py>(
     simulation::rollouts_into_arrays(py, &parsed, n_threads)
 }
 
+/// Writes a valid MCAP file `output` from a truncated or damaged log `input` (everything up to
+/// its last whole chunk); returns a dict: `messages`, `samples`, `t_last` [s], `problem` (None when
+/// the input was complete).
+#[pyfunction]
+fn recover_log<'py>(
+    py: Python<'py>,
+    input: std::path::PathBuf,
+    output: std::path::PathBuf,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let r = py.detach(|| rafsmc::log::recover(&input, &output)).map_err(BindingError::from)?;
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("messages", r.messages)?;
+    d.set_item("samples", r.samples)?;
+    d.set_item("t_last", r.t_last)?;
+    d.set_item("problem", r.problem)?;
+    Ok(d)
+}
+
 /// Reads an MCAP log written by this library back into a `Run` (its `scenario` from the metadata).
+/// A log cut short by a crash is read up to its last whole chunk, with a `RuntimeWarning` that
+/// gives the recovered time span.
 #[pyfunction]
 fn read_log(py: Python<'_>, path: std::path::PathBuf) -> PyResult<simulation::PyRun> {
     let logged = py.detach(|| rafsmc::log::read_log(&path)).map_err(BindingError::from)?;
+    if let Some(rec) = &logged.recovery {
+        let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+        let text = format!("{}: {rec}", path.display());
+        PyErr::warn(py, &category, &std::ffi::CString::new(text).unwrap_or_default(), 1)?;
+    }
     let result = rafsmc_core::sim::RunResult {
         trajectory: logged.trajectory,
         metrics: logged.metrics.unwrap_or_default(),
@@ -85,6 +110,7 @@ fn _rafsmc_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper_arm, m)?)?;
     m.add_function(wrap_pyfunction!(rollouts, m)?)?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(recover_log, m)?)?;
     m.add_class::<arm::PyArm>()?;
     m.add_class::<fuzzy::PyFuzzySystem>()?;
     m.add_class::<simulation::PySimulation>()?;

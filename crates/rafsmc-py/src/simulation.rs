@@ -94,22 +94,29 @@ impl PySimulation {
         self.observation(py, Some(&sample.control))
     }
 
-    /// Resets and runs to the end with the GIL released; returns a `Run`. With `log`, the run is
-    /// also written to that MCAP file (open it in Foxglove; `read_log` reads it back).
-    #[pyo3(signature = (log = None))]
-    fn run(&mut self, py: Python<'_>, log: Option<std::path::PathBuf>) -> PyResult<PyRun> {
-        let res = match log {
-            None => {
-                let sim = &mut self.sim;
-                py.detach(|| sim.run())
-            }
-            Some(path) => {
-                let scenario = &self.scenario;
-                let res =
-                    py.detach(|| rafsmc::log::run_logged(scenario, &path)).map_err(BindingError::from)?;
-                self.sim.reset();
-                res
-            }
+    /// Resets and runs to the end with the GIL released; returns a `Run` (its last sample is at
+    /// `t = duration`). With `log`, the run is also written to that MCAP file (open it in
+    /// Foxglove; `read_log` reads it back), in chunks of `chunk_seconds` of simulated time. With
+    /// `live="HOST:PORT"`, it is served to Foxglove over WebSocket while it runs, paced to `rate`
+    /// simulated seconds per wall second (default 1.0 = real time with `live`).
+    #[pyo3(signature = (log = None, *, live = None, rate = None, chunk_seconds = rafsmc::log::DEFAULT_CHUNK_SECONDS))]
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        log: Option<std::path::PathBuf>,
+        live: Option<String>,
+        rate: Option<f64>,
+        chunk_seconds: f64,
+    ) -> PyResult<PyRun> {
+        let res = if log.is_none() && live.is_none() && rate.is_none() {
+            let sim = &mut self.sim;
+            py.detach(|| sim.run())
+        } else {
+            let opts = rafsmc::log::RecordOptions { log, chunk_seconds, rate, live, ..Default::default() };
+            let scenario = &self.scenario;
+            let res = py.detach(|| rafsmc::log::run_recorded(scenario, &opts)).map_err(BindingError::from)?;
+            self.sim.reset();
+            res.result
         };
         PyRun::from_result(py, res, &self.scenario)
     }
@@ -234,7 +241,8 @@ pub fn rollouts_into_arrays<'py>(
     use numpy::PyArrayMethods;
     use rayon::prelude::*;
     let b = scenarios.len();
-    let per_run = |s: &Scenario| s.sim.n_steps().div_ceil(s.sim.log_every as usize);
+    // Every `log_every`-th sample, plus the final one at t = duration.
+    let per_run = |s: &Scenario| s.sim.n_steps().div_ceil(s.sim.log_every as usize) + 1;
     let t_max = scenarios.iter().map(per_run).max().unwrap_or(0);
     let t_arr = PyArray2::<f64>::zeros(py, [b, t_max], false);
     let arrays: Vec<Bound<'py, PyArray3<f64>>> =
@@ -271,11 +279,10 @@ pub fn rollouts_into_arrays<'py>(
                         for f in slot.fields.iter_mut() {
                             f.fill(f64::NAN);
                         }
-                        let every = sim.config().log_every as usize;
                         let mut written = 0;
                         let outcome = sim.run_observed(|smp| {
-                            let row = smp.k / every;
-                            written = row + 1;
+                            let row = written;
+                            written += 1;
                             slot.t[row] = smp.t;
                             let c = &smp.control;
                             let values = [

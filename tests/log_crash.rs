@@ -1,0 +1,217 @@
+//! Crash-safe logs (root `log`): a log cut anywhere reads back up to its last whole chunk, a
+//! killed `rafsmc run` leaves a readable and replayable log, SIGINT/SIGTERM finish it cleanly, and
+//! `rafsmc recover` turns a cut log into a valid MCAP file.
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use rafsmc::core::Scenario;
+use rafsmc::log::{self, topics, RecordOptions, EPOCH_NS};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rafsmc");
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rafsmc-crash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// Every message of a finished file, read by the `mcap` crate's summary-checked reader.
+fn assert_valid_mcap(path: &Path) -> usize {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    let n = mcap::MessageStream::new_with_options(&bytes, mcap::read::Options::ValidateChunkCrcs.into())
+        .unwrap()
+        .inspect(|m| assert!(m.is_ok(), "every message reads: {m:?}"))
+        .count();
+    assert_eq!(n as u64, summary.stats.unwrap().message_count, "statistics count every message");
+    n
+}
+
+/// Simulated time covered by the whole chunks of a cut file, from the chunk records themselves
+/// (independently of our reader): the largest `message_end_time` of a chunk that reads whole.
+fn whole_chunks_end(bytes: &[u8]) -> f64 {
+    let mut end = 0u64;
+    for r in
+        mcap::read::LinearReader::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into()).unwrap()
+    {
+        match r {
+            Ok(mcap::records::Record::Chunk { header, .. }) => end = end.max(header.message_end_time),
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    end.saturating_sub(EPOCH_NS) as f64 * 1e-9
+}
+
+#[test]
+fn a_log_cut_anywhere_reads_back_a_prefix_of_whole_chunks() {
+    let mut sc = Scenario::paper("tracking", "rafsmc-k").unwrap();
+    sc.sim.duration = 1.2;
+    let path = tmp("cut-source.mcap");
+    let opts = RecordOptions { log: Some(path.clone()), chunk_seconds: 0.25, ..Default::default() };
+    let full = log::run_recorded(&sc, &opts).unwrap().result.trajectory;
+    assert_eq!(full.len(), 1201);
+    let bytes = std::fs::read(&path).unwrap();
+    let mut last = 0;
+    let mut seen_partial = 0;
+    for k in 1..40 {
+        let cut = bytes.len() * k / 40;
+        let p = tmp(&format!("cut-{k}.mcap"));
+        std::fs::write(&p, &bytes[..cut]).unwrap();
+        match log::read_log(&p) {
+            Ok(back) => {
+                let rec = back.recovery.as_ref().expect("a cut file is reported as recovered");
+                let n = back.trajectory.len();
+                assert_eq!(rec.samples, n);
+                assert!(n >= last, "a longer cut never recovers less ({n} < {last})");
+                last = n;
+                // The recovered samples are exactly the first n of the run, bit for bit.
+                assert_eq!(back.trajectory.t[..], full.t[..n]);
+                assert_eq!(back.trajectory.u[..], full.u[..n]);
+                assert_eq!(back.transforms.len(), n);
+                // At most one chunk (0.25 s = 250 samples, plus the one at the boundary) lost.
+                let covered = whole_chunks_end(&bytes[..cut]);
+                assert!(
+                    n as f64 >= 0.9 * (covered * 1000.0).floor(),
+                    "cut {k}: {n} samples, chunks to {covered} s"
+                );
+                if n > 0 && n < full.len() {
+                    seen_partial += 1;
+                    assert_eq!(rec.t_last, full.t[n - 1]);
+                }
+            }
+            // Only a cut inside the first records (before the scenario metadata) is an error.
+            Err(e) => {
+                assert!(cut < 16 * 1024, "cut at {cut} B of {}: {e}", bytes.len());
+                assert!(e.to_string().contains("MCAP"), "{e}");
+            }
+        }
+    }
+    assert!(seen_partial >= 20, "most cuts fall inside the run ({seen_partial})");
+    // The whole file reads as complete.
+    assert!(log::read_log(&path).unwrap().recovery.is_none());
+}
+
+#[test]
+fn chunks_are_bounded_by_simulated_time() {
+    let mut sc = Scenario::paper("pick-and-place", "fsmc").unwrap();
+    sc.sim.duration = 2.0;
+    let path = tmp("chunks.mcap");
+    let opts = RecordOptions { log: Some(path.clone()), chunk_seconds: 0.5, ..Default::default() };
+    log::run_recorded(&sc, &opts).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    for c in &summary.chunk_indexes {
+        let span = (c.message_end_time - c.message_start_time) as f64 * 1e-9;
+        assert!(span <= 0.5 + 1e-9, "a chunk spans {span} s");
+    }
+    // Setup (schemas, geometry) + 4 half-seconds + the final state and the end records.
+    assert!(summary.chunk_indexes.len() >= 5, "{} chunks", summary.chunk_indexes.len());
+    let bad = RecordOptions { log: Some(tmp("never.mcap")), chunk_seconds: 0.0, ..Default::default() };
+    let e = log::run_recorded(&sc, &bad).unwrap_err().to_string();
+    assert!(e.contains("log.chunk_seconds") && e.contains('0'), "{e}");
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(BIN).args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+/// Waits for `path` to reach `bytes` (the child is really running and writing), at most 20 s.
+fn wait_for_file(path: &Path, bytes: u64) {
+    let t0 = Instant::now();
+    while std::fs::metadata(path).map_or(0, |m| m.len()) < bytes {
+        assert!(t0.elapsed() < Duration::from_secs(20), "{} never grew", path.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_run_killed_with_sigkill_leaves_a_log_that_reads_and_replays() {
+    let path = tmp("killed.mcap");
+    let _ = std::fs::remove_file(&path);
+    // 600 s of simulated time take far longer than the 2 s before the kill.
+    let mut child = spawn(&["run", "--duration", "600", "--log", path.to_str().unwrap()]);
+    wait_for_file(&path, 1);
+    std::thread::sleep(Duration::from_secs(2));
+    child.kill().unwrap(); // SIGKILL: no handler runs, the file is cut wherever the writer was
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "the run was still going when killed");
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(mcap::Summary::read(&bytes).map_or(true, |s| s.is_none()), "no summary: the file was cut");
+    let covered = whole_chunks_end(&bytes);
+    assert!(covered >= 1.0, "at least one whole 1 s chunk after 2 s of running ({covered} s)");
+
+    let back = log::read_log(&path).unwrap();
+    let rec = back.recovery.clone().expect("reported as recovered");
+    let n = back.trajectory.len();
+    let before = (covered * 1000.0).floor() + 1.0; // samples at 1 ms up to the last whole chunk
+    assert!(n as f64 >= 0.9 * before, "recovered {n} of {before} samples");
+    assert!(rec.t_last < 600.0 && rec.t_first == 0.0);
+    for (i, w) in back.log_times.windows(2).enumerate() {
+        assert_eq!(w[1] - w[0], 1_000_000, "a gap after sample {i}");
+    }
+    // The recovered prefix replays bit for bit.
+    let r = log::replay(&path).unwrap();
+    assert_eq!(r.mismatch, None);
+    assert_eq!((r.samples, r.prefix_of), (n, Some(600_001)));
+    let out = Command::new(BIN).arg("replay").arg(&path).output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("truncated log"), "replay says so");
+
+    // `rafsmc recover` writes a valid file with the same samples; it still reads as partial.
+    let fixed = tmp("recovered.mcap");
+    let out = Command::new(BIN).arg("recover").arg(&path).arg(&fixed).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let messages = assert_valid_mcap(&fixed);
+    assert!(messages >= 2 * n);
+    let again = log::read_log(&fixed).unwrap();
+    assert_eq!(again.trajectory, back.trajectory);
+    assert!(again.recovery.unwrap().reason.contains("rafsmc recover"));
+    assert_eq!(log::replay(&fixed).unwrap().mismatch, None);
+}
+
+fn interrupted_by(signal: &str, code: i32) {
+    let path = tmp(&format!("{signal}.mcap"));
+    let _ = std::fs::remove_file(&path);
+    // Paced at 20× real time, so the 60 s run is surely going when the signal comes.
+    let child = spawn(&["run", "--duration", "60", "--rate", "20", "--log", path.to_str().unwrap()]);
+    wait_for_file(&path, 1);
+    std::thread::sleep(Duration::from_millis(1500));
+    let sent = Command::new("kill").args(["-s", &signal[3..]]).arg(child.id().to_string()).status().unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(code), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(&format!("interrupted by {signal}")));
+    // A complete, valid file: summary, CRCs, every message.
+    assert_valid_mcap(&path);
+    let back = log::read_log(&path).unwrap();
+    assert!(back.recovery.is_none());
+    let i = back.interrupted.clone().expect("the metrics say the run was interrupted");
+    assert_eq!(i.signal, signal);
+    assert!(i.t > 1.0 && i.t < 60.0, "stopped at {} s", i.t);
+    assert_eq!(*back.trajectory.t.last().unwrap(), i.t);
+    assert!(back.metrics.is_some());
+    let bytes = std::fs::read(&path).unwrap();
+    let last_event: serde_json::Value = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == topics::EVENTS)
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .last()
+        .unwrap();
+    assert!(last_event["message"].as_str().unwrap().starts_with(&format!("interrupted by {signal} at t = ")));
+    let r = log::replay(&path).unwrap();
+    assert_eq!(r.mismatch, None);
+    assert_eq!(r.prefix_of, Some(60_001));
+}
+
+#[test]
+fn sigint_finishes_the_log_and_exits_130() {
+    interrupted_by("SIGINT", 130);
+}
+
+#[test]
+fn sigterm_finishes_the_log_and_exits_143() {
+    interrupted_by("SIGTERM", 143);
+}
