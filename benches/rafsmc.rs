@@ -108,6 +108,26 @@ fn log(c: &mut Criterion) {
         b.iter(|| rafsmc::log::run_logged(&sc, &path).expect("log written"))
     });
     g.finish();
+    // The ratio itself, from interleaved pairs (the machine is shared: adjacent runs see the same load).
+    let mut ratios: Vec<f64> = (0..41)
+        .map(|_| {
+            let t0 = std::time::Instant::now();
+            black_box(sc.build().expect("valid").run());
+            let plain = t0.elapsed().as_secs_f64();
+            let t0 = std::time::Instant::now();
+            black_box(rafsmc::log::run_logged(&sc, &path).expect("log written"));
+            t0.elapsed().as_secs_f64() / plain
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    println!(
+        "log/overhead: logged / unlogged wall time, 0.5 s run at 1 kHz, median of 41 interleaved pairs = {:.3} \
+         (overhead {:+.1} %; quartiles {:.3}–{:.3})",
+        ratios[20],
+        (ratios[20] - 1.0) * 100.0,
+        ratios[10],
+        ratios[30]
+    );
     let _ = std::fs::remove_file(&path);
 }
 

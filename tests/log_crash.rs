@@ -25,6 +25,24 @@ fn assert_valid_mcap(path: &Path) -> usize {
         .inspect(|m| assert!(m.is_ok(), "every message reads: {m:?}"))
         .count();
     assert_eq!(n as u64, summary.stats.unwrap().message_count, "statistics count every message");
+    // Every summary offset points at a group of records of its opcode.
+    let footer = mcap::read::footer(&bytes).unwrap();
+    assert!(footer.summary_offset_start > 0, "summary offsets written");
+    let end = bytes.len() - mcap::MAGIC.len() - 29; // footer record: opcode, length, 20 bytes
+    let offsets: Vec<_> =
+        mcap::read::LinearReader::sans_magic(&bytes[footer.summary_offset_start as usize..end])
+            .map(|r| match r.unwrap() {
+                mcap::records::Record::SummaryOffset(o) => o,
+                other => panic!("not a summary offset: {other:?}"),
+            })
+            .collect();
+    assert!(offsets.len() >= 4, "{} summary groups", offsets.len());
+    for o in offsets {
+        let group = &bytes[o.group_start as usize..(o.group_start + o.group_length) as usize];
+        assert_eq!(group[0], o.group_opcode);
+        assert!(mcap::read::LinearReader::sans_magic(group)
+            .all(|r| r.is_ok_and(|r| r.opcode() == o.group_opcode)));
+    }
     n
 }
 
@@ -214,4 +232,37 @@ fn sigint_finishes_the_log_and_exits_130() {
 #[test]
 fn sigterm_finishes_the_log_and_exits_143() {
     interrupted_by("SIGTERM", 143);
+}
+
+#[test]
+fn an_interrupted_reproduce_finishes_the_logs_in_flight() {
+    let dir = tmp("reproduce-stopped");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stop = rafsmc::Interrupt::new();
+    let opts = rafsmc::reproduce::Options {
+        no_study: true,
+        record: true,
+        log_dir: Some(dir.clone()),
+        interrupt: Some(stop.clone()),
+    };
+    // Ctrl-C as soon as the first run is done: the run in flight stops, the rest never start.
+    let r = rafsmc::reproduce::reproduce(&opts, &|k, _| {
+        if k == 1 {
+            stop.raise(rafsmc::interrupt::SIGINT);
+        }
+    });
+    assert!(matches!(r, Err(rafsmc::Error::Interrupted { signal: "SIGINT" })), "{r:?}");
+    let logs: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    // The finished run, and at most one in flight per worker thread.
+    assert!(!logs.is_empty() && logs.len() <= rayon::current_num_threads() + 1, "{} logs", logs.len());
+    let mut stopped = 0;
+    for p in &logs {
+        let back = log::read_log(p).unwrap();
+        assert!(back.recovery.is_none(), "{} is a complete file", p.display());
+        if back.interrupted.is_some() {
+            stopped += 1;
+            assert_eq!(log::replay(p).unwrap().mismatch, None);
+        }
+    }
+    assert!(stopped < logs.len(), "the first run finished whole");
 }

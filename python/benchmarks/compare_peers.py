@@ -303,6 +303,9 @@ def criterion_table():
     return out
 
 
+KEPT_SECTIONS = ("## Logging",)
+
+
 def versions():
     v = {"rafsmc_rs": rafsmc_rs.__version__, "numpy": np.__version__, "python": platform.python_version()}
     for mod, name in [("pinocchio", "pin"), ("mujoco", "mujoco"), ("fuzzylite", "pyfuzzylite")]:
@@ -342,7 +345,14 @@ def main():
         lines += ["", "## Rust (criterion medians, `cargo bench --bench rafsmc`)", "",
                   "| bench | median | 95 % interval |", "|---|---|---|"] + crit
     text = "\n".join(lines) + "\n"
-    (ROOT / "benches" / "RESULTS.md").write_text(text)
+    # Sections measured by other commands (e.g. the logging overhead from `cargo bench -- log`) are
+    # kept as they are: everything from the first heading listed in KEPT_SECTIONS on.
+    results = ROOT / "benches" / "RESULTS.md"
+    old = results.read_text() if results.exists() else ""
+    starts = [old.index(h) for h in KEPT_SECTIONS if h in old]
+    if starts:
+        text += "\n" + old[min(starts):]
+    results.write_text(text)
     print(text)
 
 

@@ -71,3 +71,91 @@ def test_read_log_errors(tmp_path):
     bad.write_bytes(b"junk")
     with pytest.raises(ValueError, match="MCAP"):
         rafsmc_rs.read_log(str(bad))
+
+
+def test_a_truncated_log_reads_back_its_whole_chunks_with_a_warning(tmp_path):
+    import pytest
+    path = tmp_path / "cut.mcap"
+    scenario = short(rafsmc_rs.paper_scenario("tracking", "rafsmc-lambda"), 1.5)
+    run = rafsmc_rs.Simulation(scenario).run(log=str(path), chunk_seconds=0.25)
+    data = path.read_bytes()
+    cut = tmp_path / "cut-short.mcap"
+    cut.write_bytes(data[: len(data) * 6 // 10])  # as a killed process leaves it
+    with pytest.warns(RuntimeWarning, match=r"truncated log .*recovered \d+ samples from t = 0 s"):
+        back = rafsmc_rs.read_log(str(cut))
+    n = len(back)
+    assert 250 <= n < len(run)
+    np.testing.assert_array_equal(back.q, run.q[:n])
+    np.testing.assert_array_equal(back.t, run.t[:n])
+    # recover_log writes a file the independent reader accepts whole (CRCs, summary).
+    fixed = tmp_path / "fixed.mcap"
+    report = rafsmc_rs.recover_log(str(cut), str(fixed))
+    assert report["samples"] == n and report["problem"]
+    with open(fixed, "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        count = sum(1 for _ in reader.iter_messages())
+        assert count == reader.get_summary().statistics.message_count == report["messages"]
+
+
+def test_bad_recording_options_name_the_field(tmp_path):
+    import pytest
+    sim = rafsmc_rs.Simulation(short(rafsmc_rs.paper_scenario("tracking", "smc"), 0.01))
+    with pytest.raises(ValueError, match="log.chunk_seconds"):
+        sim.run(log=str(tmp_path / "x.mcap"), chunk_seconds=0.0)
+    with pytest.raises(ValueError, match="rate"):
+        sim.run(rate=-1.0)
+    with pytest.raises(ValueError, match="live view on nowhere"):
+        sim.run(live="nowhere")
+
+
+def test_live_view_from_python_serves_the_logged_messages(tmp_path):
+    import socket
+    import struct
+    import threading
+
+    import pytest
+    sync_client = pytest.importorskip("websockets.sync.client")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    path = tmp_path / "live.mcap"
+    sim = rafsmc_rs.Simulation(short(rafsmc_rs.paper_scenario("pick-and-place", "rafsmc-k-lambda"), 1.0))
+    result = {}
+    worker = threading.Thread(
+        target=lambda: result.update(run=sim.run(log=str(path), live=f"127.0.0.1:{port}", rate=1.0)))
+    worker.start()
+    ws = None
+    for _ in range(500):
+        try:
+            ws = sync_client.connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"])
+            break
+        except OSError:
+            import time
+            time.sleep(0.01)
+    assert ws is not None, "the live server never came up"
+    channels = {}
+    while len(channels) < 5:
+        msg = json.loads(ws.recv(timeout=10))
+        if msg["op"] == "advertise":
+            channels.update({c["topic"]: c["id"] for c in msg["channels"]})
+    ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channels["/arm/state"]}]}))
+    got = []
+    try:
+        while True:
+            m = ws.recv(timeout=10)
+            if isinstance(m, bytes) and m[0] == 1:
+                sub, ns = struct.unpack_from("<IQ", m, 1)
+                assert sub == 7
+                got.append((ns, m[13:]))
+    except Exception:  # the server closes at the end of the run
+        pass
+    worker.join(timeout=30)
+    assert "run" in result and len(result["run"]) == 1001
+    logged = {}
+    with open(path, "rb") as f:
+        for _schema, channel, message in make_reader(f).iter_messages():
+            if channel.topic == "/arm/state":
+                logged[message.log_time] = message.data
+    assert len(got) >= 300
+    for ns, data in got:
+        assert logged[ns] == data

@@ -82,6 +82,9 @@ enum Item {
 /// the live view lags by at most this many logging periods when paced.
 const BATCH: usize = 32;
 
+/// Batches in flight between the two threads.
+const IN_FLIGHT: usize = 8;
+
 /// Where the writer thread sends what it encodes.
 struct Sinks {
     mcap: Option<McapLogger<BufWriter<File>>>,
@@ -89,56 +92,54 @@ struct Sinks {
     live: Option<super::live::LiveServer>,
 }
 
+/// Checks the options before anything runs.
+fn validate(opts: &RecordOptions) -> Result<(), Error> {
+    if !(opts.chunk_seconds.is_finite() && opts.chunk_seconds > 0.0) {
+        return Err(rafsmc_core::Error::invalid(
+            "log.chunk_seconds",
+            opts.chunk_seconds,
+            "a finite time > 0 [s]",
+        )
+        .into());
+    }
+    if let Some(r) = opts.rate {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(rafsmc_core::Error::invalid("rate", r, "a finite rate > 0 (1 = real time)").into());
+        }
+    }
+    #[cfg(not(feature = "live"))]
+    if let Some(addr) = &opts.live {
+        return Err(Error::Live {
+            addr: addr.clone(),
+            message: "this build has no live view (cargo feature `live`)".into(),
+        });
+    }
+    Ok(())
+}
+
 impl Sinks {
-    fn open(scenario: &Scenario, opts: &RecordOptions) -> Result<Self, Error> {
-        if !(opts.chunk_seconds.is_finite() && opts.chunk_seconds > 0.0) {
-            return Err(rafsmc_core::Error::invalid(
-                "log.chunk_seconds",
-                opts.chunk_seconds,
-                "a finite time > 0 [s]",
-            )
-            .into());
+    /// Creates the log file (on the writer thread: creating or truncating a file costs ~0.5 ms
+    /// on some file systems, which would otherwise delay the start of the run).
+    fn open_file(&mut self, scenario: &Scenario, opts: &RecordOptions) -> Result<(), Error> {
+        if let Some(path) = &opts.log {
+            let name = path.display().to_string();
+            let file = File::create(path).map_err(|source| Error::Io { path: name.clone(), source })?;
+            self.mcap = Some(
+                McapLogger::new(BufWriter::new(file), &name, scenario)?
+                    .with_chunk_seconds(opts.chunk_seconds)?,
+            );
         }
-        if let Some(r) = opts.rate {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(
-                    rafsmc_core::Error::invalid("rate", r, "a finite rate > 0 (1 = real time)").into()
-                );
-            }
-        }
-        #[cfg(not(feature = "live"))]
-        if let Some(addr) = &opts.live {
-            return Err(Error::Live {
-                addr: addr.clone(),
-                message: "this build has no live view (cargo feature `live`)".into(),
-            });
-        }
-        #[cfg(feature = "live")]
-        let live = match &opts.live {
-            Some(addr) => Some(super::live::LiveServer::start(addr)?),
-            None => None,
-        };
-        let mcap = match &opts.log {
-            Some(path) => {
-                let name = path.display().to_string();
-                let file = File::create(path).map_err(|source| Error::Io { path: name.clone(), source })?;
-                Some(
-                    McapLogger::new(BufWriter::new(file), &name, scenario)?
-                        .with_chunk_seconds(opts.chunk_seconds)?,
-                )
-            }
-            None => None,
-        };
-        Ok(Sinks {
-            mcap,
-            #[cfg(feature = "live")]
-            live,
-        })
+        Ok(())
     }
 
     /// The writer thread's loop: encode, write, serve, until the end of the run.
     #[cfg_attr(not(feature = "live"), allow(unused_variables))]
-    fn drain(mut self, scenario: &Scenario, chunk_seconds: f64, rx: Receiver<Item>) -> Result<(), Error> {
+    fn drain(
+        &mut self,
+        scenario: &Scenario,
+        chunk_seconds: f64,
+        rx: Receiver<Item>,
+    ) -> Result<Option<BufWriter<File>>, Error> {
         let arm = scenario.arm;
         let (mut state, mut tf) = (String::with_capacity(1024), String::with_capacity(2048));
         #[cfg(feature = "live")]
@@ -183,15 +184,15 @@ impl Sinks {
                         live.metrics(log_time(t_end), &data);
                         live.stop();
                     }
-                    if let Some(m) = self.mcap.take() {
-                        m.finish_run(t_end, &metrics, &outcome, interrupted.as_ref())?;
-                    }
-                    return Ok(());
+                    return match self.mcap.take() {
+                        Some(m) => Ok(Some(m.finish_run(t_end, &metrics, &outcome, interrupted.as_ref())?)),
+                        None => Ok(None),
+                    };
                 }
             }
         }
         // The simulation side stopped without an end (it failed): leave the file as a crash would.
-        Ok(())
+        Ok(None)
     }
 }
 
@@ -212,9 +213,22 @@ impl Pacer {
 }
 
 /// Runs `scenario` while recording it as `opts` asks; see [`RecordOptions`].
+///
+/// When it returns, the log file is complete and flushed to the operating system; the writer
+/// thread closes its descriptor just after (closing, like truncating, can take a fraction of a
+/// millisecond that the caller need not wait for).
 pub fn run_recorded(scenario: &Scenario, opts: &RecordOptions) -> Result<Recorded, Error> {
+    validate(opts)?;
     let mut sim = scenario.build()?;
-    let sinks = Sinks::open(scenario, opts)?;
+    // The live server binds before the run starts, so a busy port is an error, not a late surprise.
+    let mut sinks = Sinks {
+        mcap: None,
+        #[cfg(feature = "live")]
+        live: match &opts.live {
+            Some(addr) => Some(super::live::LiveServer::start(addr)?),
+            None => None,
+        },
+    };
     let rate = opts.rate.or(opts.live.as_ref().map(|_| 1.0));
     let every = scenario.sim.log_every as usize;
     let mut trajectory = if opts.keep_trajectory {
@@ -224,87 +238,92 @@ pub fn run_recorded(scenario: &Scenario, opts: &RecordOptions) -> Result<Recorde
     };
     let onset = scenario.uncertainty.onset.time;
     let uncertain = scenario.uncertainty.disturbance.enabled || scenario.uncertainty.link3_change.enabled;
-    let (tx, rx) = sync_channel::<Item>(8);
-    let chunk_seconds = opts.chunk_seconds;
-    std::thread::scope(|scope| {
-        let writer = std::thread::Builder::new()
-            .name("rafsmc-log".into())
-            .spawn_scoped(scope, move || sinks.drain(scenario, chunk_seconds, rx))
-            .map_err(|source| Error::Io { path: "log writer thread".into(), source })?;
-        let pacer = rate.map(|rate| Pacer { start: Instant::now(), rate });
-        let mut onset_logged = !uncertain;
-        let mut batch: Vec<Sample> = Vec::with_capacity(BATCH);
-        let mut interrupted = None;
-        let mut sent = true;
-        let flush = |batch: &mut Vec<Sample>| {
-            batch.is_empty()
-                || tx.send(Item::Samples(std::mem::replace(batch, Vec::with_capacity(BATCH)))).is_ok()
-        };
-        while let Ok(s) = sim.step() {
-            if !s.k.is_multiple_of(every) {
-                continue;
+    let (tx, rx) = sync_channel::<Item>(IN_FLIGHT);
+    let (done_tx, done_rx) = sync_channel::<Result<(), Error>>(1);
+    let (own_scenario, own_opts) = (scenario.clone(), opts.clone());
+    std::thread::Builder::new()
+        .name("rafsmc-log".into())
+        .spawn(move || {
+            let written = sinks
+                .open_file(&own_scenario, &own_opts)
+                .and_then(|_| sinks.drain(&own_scenario, own_opts.chunk_seconds, rx));
+            let (result, file) = match written {
+                Ok(file) => (Ok(()), file),
+                Err(e) => (Err(e), None),
+            };
+            let _ = done_tx.send(result);
+            drop(file);
+        })
+        .map_err(|source| Error::Io { path: "log writer thread".into(), source })?;
+
+    let pacer = rate.map(|rate| Pacer { start: Instant::now(), rate });
+    let mut onset_logged = !uncertain;
+    let mut batch: Vec<Sample> = Vec::with_capacity(BATCH);
+    let mut interrupted = None;
+    let mut sent = true;
+    let flush = |batch: &mut Vec<Sample>| {
+        batch.is_empty()
+            || tx.send(Item::Samples(std::mem::replace(batch, Vec::with_capacity(BATCH)))).is_ok()
+    };
+    while let Ok(s) = sim.step() {
+        if !s.k.is_multiple_of(every) {
+            continue;
+        }
+        if !onset_logged && s.t >= onset - 0.5 * scenario.sim.dt {
+            onset_logged = true;
+            let text = format!("uncertainty onset at t = {onset} s");
+            sent = flush(&mut batch) && tx.send(Item::Event { t: s.t, level: 2, text }).is_ok();
+        }
+        if let Some(p) = &pacer {
+            if let Some(d) = p.wait(s.t) {
+                sent = sent && flush(&mut batch);
+                std::thread::sleep(d);
             }
-            if !onset_logged && s.t >= onset - 0.5 * scenario.sim.dt {
-                onset_logged = true;
-                sent = flush(&mut batch)
-                    && tx
-                        .send(Item::Event {
-                            t: s.t,
-                            level: 2,
-                            text: format!("uncertainty onset at t = {onset} s"),
-                        })
-                        .is_ok();
+        }
+        if opts.keep_trajectory {
+            trajectory.push(&s);
+        }
+        batch.push(s);
+        if batch.len() == BATCH {
+            sent = sent && flush(&mut batch);
+        }
+        if let Some(stop) = &opts.interrupt {
+            if let Some(name) = stop.signal_name() {
+                interrupted = Some(Interruption { signal: name.to_string(), t: s.t });
+                break;
             }
-            if let Some(p) = &pacer {
-                if let Some(d) = p.wait(s.t) {
-                    sent = sent && flush(&mut batch);
-                    std::thread::sleep(d);
-                }
-            }
+        }
+        if !sent {
+            break;
+        }
+    }
+    if interrupted.is_none() && sent {
+        if let Some(s) = sim.final_sample() {
             if opts.keep_trajectory {
                 trajectory.push(&s);
             }
             batch.push(s);
-            if batch.len() == BATCH {
-                sent = sent && flush(&mut batch);
-            }
-            if let Some(stop) = &opts.interrupt {
-                if let Some(name) = stop.signal_name() {
-                    interrupted = Some(Interruption { signal: name.to_string(), t: s.t });
-                    break;
-                }
-            }
-            if !sent {
-                break;
-            }
         }
-        if interrupted.is_none() && sent {
-            if let Some(s) = sim.final_sample() {
-                if opts.keep_trajectory {
-                    trajectory.push(&s);
-                }
-                batch.push(s);
-            }
-        }
-        let metrics = sim.metrics();
-        let outcome = sim.outcome();
-        let t_end = match (&interrupted, outcome) {
-            (Some(i), _) => i.t,
-            (None, Outcome::Diverged { t, .. }) => t,
-            _ => sim.time(),
-        };
-        let sent = sent
-            && flush(&mut batch)
-            && tx.send(Item::End { t_end, metrics, outcome, interrupted: interrupted.clone() }).is_ok();
-        drop(tx);
-        let written = writer.join().map_err(|_| Error::Log {
-            path: opts.log.as_ref().map_or_else(|| "live view".into(), |p| p.display().to_string()),
-            message: "the log writer thread panicked".into(),
-        })?;
-        written?;
-        if !sent {
-            return Err(Error::Log { path: "log writer".into(), message: "the writer stopped early".into() });
-        }
-        Ok(Recorded { result: RunResult { trajectory, metrics, outcome }, interrupted })
-    })
+    }
+    let metrics = sim.metrics();
+    let outcome = sim.outcome();
+    let t_end = match (&interrupted, outcome) {
+        (Some(i), _) => i.t,
+        (None, Outcome::Diverged { t, .. }) => t,
+        _ => sim.time(),
+    };
+    let sent = sent
+        && flush(&mut batch)
+        && tx.send(Item::End { t_end, metrics, outcome, interrupted: interrupted.clone() }).is_ok();
+    drop(tx);
+    // The writer's own error (a full disk, a path that cannot be created) comes first.
+    let written = done_rx.recv().map_err(|_| Error::Log {
+        path: opts.log.as_ref().map_or_else(|| "live view".into(), |p| p.display().to_string()),
+        message: "the log writer thread stopped without an answer".into(),
+    })?;
+    written?;
+    if !sent {
+        return Err(Error::Log { path: "log writer".into(), message: "the writer stopped early".into() });
+    }
+    Ok(Recorded { result: RunResult { trajectory, metrics, outcome }, interrupted })
 }
