@@ -115,6 +115,7 @@ def test_live_view_from_python_serves_the_logged_messages(tmp_path):
 
     import pytest
     sync_client = pytest.importorskip("websockets.sync.client")
+    from websockets.exceptions import ConnectionClosed
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -124,31 +125,33 @@ def test_live_view_from_python_serves_the_logged_messages(tmp_path):
     worker = threading.Thread(
         target=lambda: result.update(run=sim.run(log=str(path), live=f"127.0.0.1:{port}", rate=1.0)))
     worker.start()
+    import time
     ws = None
-    for _ in range(500):
+    for _ in range(2000):
         try:
             ws = sync_client.connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"])
             break
         except OSError:
-            import time
             time.sleep(0.01)
     assert ws is not None, "the live server never came up"
-    channels = {}
-    while len(channels) < 5:
-        msg = json.loads(ws.recv(timeout=10))
-        if msg["op"] == "advertise":
-            channels.update({c["topic"]: c["id"] for c in msg["channels"]})
-    ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channels["/arm/state"]}]}))
-    got = []
-    try:
-        while True:
-            m = ws.recv(timeout=10)
-            if isinstance(m, bytes) and m[0] == 1:
-                sub, ns = struct.unpack_from("<IQ", m, 1)
-                assert sub == 7
-                got.append((ns, m[13:]))
-    except Exception:  # the server closes at the end of the run
-        pass
+    assert ws.subprotocol == "foxglove.sdk.v1"
+    with ws:
+        channels = {}
+        while len(channels) < 5:
+            msg = json.loads(ws.recv(timeout=10))
+            if msg["op"] == "advertise":
+                channels.update({c["topic"]: c["id"] for c in msg["channels"]})
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channels["/arm/state"]}]}))
+        got = []
+        try:
+            while True:
+                m = ws.recv(timeout=10)
+                if isinstance(m, bytes) and m[0] == 1:
+                    sub, ns = struct.unpack_from("<IQ", m, 1)
+                    assert sub == 7
+                    got.append((ns, m[13:]))
+        except ConnectionClosed:  # the server closes at the end of the run
+            pass
     worker.join(timeout=30)
     assert "run" in result and len(result["run"]) == 1001
     logged = {}

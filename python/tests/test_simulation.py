@@ -49,6 +49,10 @@ def test_step_with_ctc_torque_reproduces_run():
         obs = sim.step(tau)
         step += 1
     assert step == sim.n_steps == 10000
+    # run() also records the final state at t = duration, with the law evaluated there.
+    q.append(obs["q"])
+    u.append(ctc_torque(arm, obs, lam, k))
+    assert reference.t[-1] == obs["t"] == 0.2
     np.testing.assert_allclose(np.array(q), reference.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.array(u), reference.u, rtol=1e-12, atol=1e-9)
     # The scenario's own controller through step() gives the same bits as run().
