@@ -205,3 +205,30 @@ fn bad_sim_settings_name_the_field() {
     sc.initial = rafsmc::core::InitialState::Given { q: [0.0, f64::NAN, 0.0], qd: [0.0; 3] };
     assert_eq!(sc.build().unwrap_err().field(), Some("initial.q"));
 }
+
+#[test]
+fn a_zero_residual_is_the_controller_and_a_residual_adds_to_it() {
+    let sc = Scenario::paper("pick-and-place", "rafsmc-k-lambda").unwrap();
+    let (mut a, mut b, mut c) = (sc.build().unwrap(), sc.build().unwrap(), sc.build().unwrap());
+    let extra = Vector3::new(10.0, -20.0, 30.0);
+    for _ in 0..500 {
+        let x = a.step().unwrap();
+        let y = b.step_with_residual(&Vector3::zeros()).unwrap();
+        assert_eq!(x, y, "bit for bit");
+        let before = c.state().q;
+        let z = c.step_with_residual(&extra).unwrap();
+        assert_eq!(z.state.q, before);
+        // The controller still ran (its surface and gain are there) and the torque is the sum.
+        assert!(z.control.k.iter().all(|k| *k > 0.0));
+    }
+    let (mut d, mut e) = (sc.build().unwrap(), sc.build().unwrap());
+    let u = d.step().unwrap().control.u;
+    let v = e.step_with_residual(&extra).unwrap().control.u;
+    assert_eq!(v, u + extra);
+    assert_ne!(d.state(), e.state());
+    assert!(e
+        .step_with_residual(&Vector3::new(f64::NAN, 0.0, 0.0))
+        .unwrap_err()
+        .to_string()
+        .contains("residual"));
+}

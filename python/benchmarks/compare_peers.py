@@ -303,7 +303,7 @@ def criterion_table():
     return out
 
 
-KEPT_SECTIONS = ("## Logging",)
+KEPT_SECTIONS = ("## Logging", "## Gymnasium")
 
 
 def versions():

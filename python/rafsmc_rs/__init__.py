@@ -36,3 +36,11 @@ __all__ = [
     "recover_log",
     "rollouts",
 ]
+
+# Gymnasium (≥ 1.0) has no plugin hook: the rafsmc/… ids are registered by `import rafsmc_rs.gym`,
+# here when gymnasium is already imported (no cost otherwise), or on demand with
+# gymnasium.make("rafsmc_rs.gym:rafsmc/ArmTracking-v0").
+import sys as _sys
+
+if "gymnasium" in _sys.modules:
+    from . import gym as _gym  # noqa: F401

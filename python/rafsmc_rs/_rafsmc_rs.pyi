@@ -79,6 +79,8 @@ class Simulation:
     def scenario(self) -> dict[str, Any]: ...
     def reset(self) -> dict[str, Any]: ...
     def step(self, tau: Optional[ArrayLike] = None) -> dict[str, Any]: ...
+    def step_array(self, tau: Optional[ArrayLike] = None, out: Optional[F64] = None) -> F64:
+        """One control period; rows q, qd, q_ref, qd_ref, qdd_ref, e, u, s, k, lam, d_est of an (11, 3) array."""
     def run(
         self,
         log: Optional[str] = None,
@@ -88,3 +90,30 @@ class Simulation:
         chunk_seconds: float = 1.0,
     ) -> Run: ...
     def metrics(self) -> dict[str, list[float]]: ...
+
+class EnvCore:
+    """The native batch behind rafsmc_rs.gym (use ArmEnv / ArmVectorEnv)."""
+    num_envs: int
+    def __init__(
+        self,
+        scenarios: list[dict[str, Any]],
+        mode: str,
+        action_period: int,
+        tau_max: tuple[float, float, float],
+        weights: tuple[float, float, float],
+        q_limit: float,
+        qd_limit: float,
+        reach: Optional[dict[str, Any]] = None,
+        threads: int = 0,
+        dtype: str = "float32",
+    ) -> None: ...
+    def bounds(self) -> tuple[F64, F64]: ...
+    def reset(
+        self,
+        seeds: Optional[list[Optional[int]]] = None,
+        mask: Optional[list[bool]] = None,
+        scenarios: Optional[list[Optional[dict[str, Any]]]] = None,
+    ) -> npt.NDArray[Any]: ...
+    def step(self, actions: ArrayLike) -> tuple[npt.NDArray[Any], F64, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]: ...
+    def step_one(self, action: ArrayLike) -> tuple[npt.NDArray[Any], float, bool, bool, float, float]: ...
+    def times(self) -> list[float]: ...

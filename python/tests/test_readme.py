@@ -14,3 +14,14 @@ def test_quickstart_runs(capsys):
     out = capsys.readouterr().out
     assert "IAE per joint" in out
     assert "(4, 4001, 3) 95.53" in out
+
+
+def test_gymnasium_snippet_runs(capsys):
+    import pytest
+    pytest.importorskip("gymnasium")
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Gymnasium (RL and residual RL)", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "(256, 22) float64 [0.001 0.001]" in out

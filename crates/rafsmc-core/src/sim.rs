@@ -184,18 +184,31 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
     /// One control period with the scenario's controller.
     #[inline]
     pub fn step(&mut self) -> Result<Sample, Error> {
-        self.step_inner(None)
+        self.step_inner(None, None)
     }
 
     /// One control period with an external torque `tau` `[N·m]` instead of the controller (the
     /// controller is not called, so its internal state does not advance).
     pub fn step_with_torque(&mut self, tau: &Vector3<f64>) -> Result<Sample, Error> {
         crate::error::check::all_finite("tau", tau.as_slice())?;
-        self.step_inner(Some(*tau))
+        self.step_inner(Some(*tau), None)
+    }
+
+    /// One control period with the scenario's controller plus a residual torque `extra` `[N·m]`
+    /// (residual learning on top of a robust law). The controller runs as in [`step`](Self::step)
+    /// and its state advances; the sample's `u` is the sum applied. A zero `extra` gives exactly
+    /// the bits of `step()`.
+    pub fn step_with_residual(&mut self, extra: &Vector3<f64>) -> Result<Sample, Error> {
+        crate::error::check::all_finite("residual", extra.as_slice())?;
+        self.step_inner(None, Some(extra))
     }
 
     #[inline]
-    fn step_inner(&mut self, tau: Option<Vector3<f64>>) -> Result<Sample, Error> {
+    fn step_inner(
+        &mut self,
+        tau: Option<Vector3<f64>>,
+        residual: Option<&Vector3<f64>>,
+    ) -> Result<Sample, Error> {
         if self.is_done() {
             return Err(Error::Finished { t: self.time() });
         }
@@ -205,10 +218,16 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         let r = self.reference.sample(t);
         // sin/cos of q_k: shared by the controller and the first RK4 stage.
         let trig = JointTrig::new(&self.state.q);
-        let control = match tau {
+        let mut control = match tau {
             None => self.controller.control_with_trig(t, &self.state, &r, &trig),
             Some(u) => ControlOutput::from_torque(u),
         };
+        if let Some(d) = residual {
+            // Skipped for zero, so that -0.0 + 0.0 cannot flip a sign bit.
+            if *d != Vector3::zeros() {
+                control.u += d;
+            }
+        }
         let e = self.state.q - r.q;
         let x0 = self.state;
         self.metrics.push_error(k, t, &e);

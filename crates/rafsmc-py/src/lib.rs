@@ -8,6 +8,7 @@ use rafsmc_core::{ControllerConfig, Scenario};
 
 mod arm;
 mod convert;
+mod env;
 mod error;
 mod fuzzy;
 mod simulation;
@@ -115,5 +116,6 @@ fn _rafsmc_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<fuzzy::PyFuzzySystem>()?;
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<simulation::PyRun>()?;
+    m.add_class::<env::PyEnvCore>()?;
     Ok(())
 }

@@ -94,6 +94,64 @@ impl PySimulation {
         self.observation(py, Some(&sample.control))
     }
 
+    /// `step()` without the dict: one control period (`tau` as in `step`), the observation as
+    /// one (11, 3) float64 array with rows `q, qd, q_ref, qd_ref, qdd_ref, e, u, s, k, lam, d_est`
+    /// (the keys of `step()`'s dict, in that order; `t` and `done` are the `t` and `done`
+    /// properties). With `out`, a C-contiguous writable (11, 3) float64 array, it is filled in
+    /// place and returned (no allocation).
+    #[pyo3(signature = (tau = None, out = None))]
+    fn step_array<'py>(
+        &mut self,
+        py: Python<'py>,
+        tau: Option<&Bound<'py, PyAny>>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        use numpy::{PyArrayMethods, PyUntypedArrayMethods};
+        let target = match out {
+            Some(o) => {
+                let a = o.cast::<PyArray2<f64>>().map_err(|_| {
+                    pyo3::exceptions::PyTypeError::new_err(
+                        "out must be a float64 numpy array of shape (11, 3)",
+                    )
+                })?;
+                if a.shape() != [11, 3] || !a.is_c_contiguous() {
+                    return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                        "out must be a C-contiguous float64 array of shape (11, 3), got shape {:?}",
+                        a.shape()
+                    )));
+                }
+                Some(a.clone())
+            }
+            None => None,
+        };
+        let sample = match tau {
+            None => self.sim.step(),
+            Some(t) => self.sim.step_with_torque(&vec3("tau", t)?),
+        }
+        .map_err(BindingError::from)?;
+        let x = self.sim.state();
+        let r = self.sim.reference_now();
+        let c = &sample.control;
+        let e = x.q - r.q;
+        let rows: [&Vector3<f64>; 11] =
+            [&x.q, &x.qd, &r.q, &r.qd, &r.qdd, &e, &c.u, &c.s, &c.k, &c.lam, &c.d_est];
+        let arr = match target {
+            Some(a) => a,
+            None => PyArray2::<f64>::zeros(py, [11, 3], false),
+        };
+        {
+            let mut rw = arr
+                .try_readwrite()
+                .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("out: {e}")))?;
+            let dst =
+                rw.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+            for (chunk, v) in dst.chunks_exact_mut(3).zip(rows) {
+                chunk.copy_from_slice(v.as_slice());
+            }
+        }
+        Ok(arr)
+    }
+
     /// Resets and runs to the end with the GIL released; returns a `Run` (its last sample is at
     /// `t = duration`). With `log`, the run is also written to that MCAP file (open it in
     /// Foxglove; `read_log` reads it back), in chunks of `chunk_seconds` of simulated time. With
@@ -220,7 +278,7 @@ const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "l
 /// worker. Bit-identical whatever the thread count: each run is independent and sequential.
 /// The rayon pool with `threads` workers (0: one per CPU), built on first use and kept: spawning
 /// threads on every `rollouts` call cost ~0.15 ms, a tenth of a short batch.
-fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
+pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
     use std::sync::{Arc, Mutex};
     static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
     let mut pools = POOLS.lock().map_err(|_| "the thread-pool cache is poisoned".to_string())?;

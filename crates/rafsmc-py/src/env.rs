@@ -1,0 +1,555 @@
+//! `rafsmc_rs._rafsmc_rs.EnvCore`: the stepping engine behind `rafsmc_rs.gym` (one lane for
+//! `ArmEnv`, N lanes for `ArmVectorEnv`). Every lane is an independent closed-loop simulation; a
+//! batch steps on a persistent rayon pool over contiguous chunks of lanes with the GIL released,
+//! and writes fresh numpy arrays. A lane's result depends on its own seed and actions only, so
+//! batches are bit-identical at any thread count.
+//!
+//! Observation (22 values): `sin q`, `cos q`, `q̇`, `e = q − q_ref`, `ė`, `q_ref`, `q̇_ref` (3 each),
+//! and the time left in the episode `[s]`. Reward: `−(w_e‖e‖² + w_ė‖ė‖² + w_a‖a‖²)` after the
+//! step, `a` the normalised action. A lane terminates when the state leaves `|q| ≤ q_limit`,
+//! `|q̇| ≤ qd_limit` or turns non-finite, and is truncated at the end of the scenario's duration.
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+use rafsmc_core::{InitialState, Outcome, ReferenceConfig, Scenario, Simulation};
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+
+use crate::convert::scenario;
+use crate::error::BindingError;
+
+/// Values per observation.
+pub const OBS_DIM: usize = 22;
+
+/// How an action becomes a torque.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    /// `τ = a ⊙ τ_max`.
+    Torque,
+    /// `τ = u_controller + a ⊙ τ_max`.
+    Residual,
+}
+
+/// Random targets and initial states (`rafsmc/ArmReach-v0`): each drawn uniformly per joint.
+#[derive(Debug, Clone, Copy)]
+struct Reach {
+    target: [[f64; 2]; 3],
+    initial: [[f64; 2]; 3],
+}
+
+/// Settings shared by all lanes.
+#[derive(Debug, Clone)]
+struct Config {
+    mode: Mode,
+    period: usize,
+    tau_max: [f64; 3],
+    weights: [f64; 3],
+    q_limit: f64,
+    qd_limit: f64,
+    reach: Option<Reach>,
+    f32_obs: bool,
+    /// Upper bounds of the observation space (the lower ones are their negatives, 0 for time).
+    high: [f64; OBS_DIM],
+}
+
+/// One environment: its episode's scenario, simulation and random stream.
+struct Lane {
+    /// The scenario the lane was built with; a reset without a scenario goes back to it.
+    base: Scenario,
+    /// The scenario of the current episodes (the base, or a reset's override).
+    scenario: Scenario,
+    sim: Simulation,
+    rng: SmallRng,
+    /// Set after a terminated or truncated step: the next step resets instead (next-step autoreset).
+    pending_reset: bool,
+}
+
+/// What one lane's step produced.
+#[derive(Debug, Clone, Copy, Default)]
+struct StepOut {
+    obs: [f64; OBS_DIM],
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+}
+
+impl Config {
+    /// The episode's scenario: the base, with Reach's random target and start drawn from `rng`.
+    fn episode(&self, base: &Scenario, rng: &mut SmallRng) -> Scenario {
+        let mut s = base.clone();
+        if let Some(r) = &self.reach {
+            let draw = |rng: &mut SmallRng, b: &[[f64; 2]; 3]| -> [f64; 3] {
+                core::array::from_fn(|i| b[i][0] + (b[i][1] - b[i][0]) * rng.random::<f64>())
+            };
+            let target = draw(rng, &r.target);
+            let q = draw(rng, &r.initial);
+            s.reference = ReferenceConfig::Constant { q: target };
+            s.initial = InitialState::Given { q, qd: [0.0; 3] };
+        }
+        s
+    }
+
+    fn observe(&self, sim: &Simulation) -> [f64; OBS_DIM] {
+        let x = sim.state();
+        let r = sim.reference_now();
+        let mut o = [0.0; OBS_DIM];
+        for i in 0..3 {
+            let (s, c) = libm::sincos(x.q[i]);
+            o[i] = s;
+            o[3 + i] = c;
+            o[6 + i] = x.qd[i];
+            o[9 + i] = x.q[i] - r.q[i];
+            o[12 + i] = x.qd[i] - r.qd[i];
+            o[15 + i] = r.q[i];
+            o[18 + i] = r.qd[i];
+        }
+        o[21] = (sim.end_time() - sim.time()).max(0.0);
+        o
+    }
+
+    /// Observation bounds: finite, and wide enough for any state a lane can be in before it
+    /// terminates (`ref_q`, `ref_qd`: the largest reference values of the lanes' scenarios).
+    fn bounds(&self, ref_q: f64, ref_qd: f64, t_max: f64) -> [f64; OBS_DIM] {
+        let mut b = [0.0; OBS_DIM];
+        for i in 0..3 {
+            b[i] = 1.0;
+            b[3 + i] = 1.0;
+            b[6 + i] = self.qd_limit;
+            b[9 + i] = self.q_limit + ref_q;
+            b[12 + i] = self.qd_limit + ref_qd;
+            b[15 + i] = ref_q;
+            b[18 + i] = ref_qd;
+        }
+        b[21] = t_max;
+        b
+    }
+
+    fn out_of_bounds(&self, sim: &Simulation) -> bool {
+        let x = sim.state();
+        matches!(sim.outcome(), Outcome::Diverged { .. })
+            || x.q.iter().any(|v| v.is_nan() || v.abs() > self.q_limit)
+            || x.qd.iter().any(|v| v.is_nan() || v.abs() > self.qd_limit)
+    }
+
+    fn step(&self, lane: &mut Lane, action: &[f64; 3]) -> Result<StepOut, String> {
+        if lane.pending_reset {
+            lane.sim = self.episode(&lane.scenario, &mut lane.rng).build().map_err(|e| e.to_string())?;
+            lane.pending_reset = false;
+            return Ok(StepOut { obs: self.clip(self.observe(&lane.sim)), ..StepOut::default() });
+        }
+        let a: [f64; 3] = core::array::from_fn(|i| action[i].clamp(-1.0, 1.0));
+        let tau = Vector3::new(a[0] * self.tau_max[0], a[1] * self.tau_max[1], a[2] * self.tau_max[2]);
+        for _ in 0..self.period {
+            if lane.sim.is_done() {
+                break;
+            }
+            let r = match self.mode {
+                Mode::Torque => lane.sim.step_with_torque(&tau),
+                Mode::Residual => lane.sim.step_with_residual(&tau),
+            };
+            r.map_err(|e| e.to_string())?;
+            if self.out_of_bounds(&lane.sim) {
+                break;
+            }
+        }
+        let obs = self.observe(&lane.sim);
+        let sq = |o: &[f64]| o.iter().map(|v| v * v).sum::<f64>();
+        let reward = -(self.weights[0] * sq(&obs[9..12])
+            + self.weights[1] * sq(&obs[12..15])
+            + self.weights[2] * sq(&a));
+        let terminated = self.out_of_bounds(&lane.sim);
+        let truncated = !terminated && lane.sim.is_done();
+        if terminated || truncated {
+            lane.pending_reset = true;
+        }
+        let obs = self.clip(obs);
+        let reward = if reward.is_finite() { reward } else { -1e12 };
+        Ok(StepOut { obs, reward, terminated, truncated })
+    }
+
+    /// Into the observation space (a terminated lane's state may be huge or NaN; NaN becomes 0).
+    fn clip(&self, o: [f64; OBS_DIM]) -> [f64; OBS_DIM] {
+        core::array::from_fn(|i| {
+            let lo = if i == 21 { 0.0 } else { -self.high[i] };
+            if o[i].is_nan() {
+                0.0
+            } else {
+                o[i].clamp(lo, self.high[i])
+            }
+        })
+    }
+}
+
+/// One action of 3: float32 or float64 arrays are read directly (the common case, no conversion
+/// call), anything else through `numpy.asarray`. Errors name `action`, its shape or bad entry.
+fn action_of(obj: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
+    use numpy::PyReadonlyArray1;
+    let v: [f64; 3] = if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f32>>() {
+        let s = a.as_slice().map_err(|e| PyValueError::new_err(format!("action: {e}")))?;
+        if s.len() != 3 {
+            return Err(PyValueError::new_err(format!("action must have shape (3,), got ({},)", s.len())));
+        }
+        [f64::from(s[0]), f64::from(s[1]), f64::from(s[2])]
+    } else {
+        let x = crate::convert::vec3("action", obj)?;
+        [x[0], x[1], x[2]]
+    };
+    if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!("action[{j}] = {}: must be finite", v[j])));
+    }
+    Ok(v)
+}
+
+/// The native batch of arm environments (used by `rafsmc_rs.gym`).
+#[pyclass(name = "EnvCore", module = "rafsmc_rs._rafsmc_rs")]
+pub struct PyEnvCore {
+    cfg: Config,
+    lanes: Vec<Lane>,
+    threads: usize,
+    low: Vec<f64>,
+    high: Vec<f64>,
+}
+
+fn pair_list(name: &str, v: Vec<Vec<f64>>) -> PyResult<[[f64; 2]; 3]> {
+    if v.len() != 3 || v.iter().any(|p| p.len() != 2 || !p[0].is_finite() || !p[1].is_finite() || p[0] > p[1])
+    {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be three finite [low, high] pairs with low ≤ high, got {v:?}"
+        )));
+    }
+    Ok(core::array::from_fn(|i| [v[i][0], v[i][1]]))
+}
+
+/// The largest |q_ref| and |q̇_ref| of a scenario's reference over its run (sampled every 1 ms).
+fn reference_extent(s: &Scenario, reach: Option<&Reach>) -> (f64, f64) {
+    use rafsmc_core::Reference;
+    if let Some(r) = reach {
+        let m = r.target.iter().chain(&r.initial).flatten().fold(0.0_f64, |m, v| m.max(v.abs()));
+        return (m, 0.0);
+    }
+    let n = (s.sim.duration / 1e-3).ceil() as usize;
+    let (mut q, mut qd) = (0.0_f64, 0.0_f64);
+    for k in 0..=n {
+        let smp = s.reference.sample((k as f64 * 1e-3).min(s.sim.duration));
+        q = smp.q.iter().fold(q, |m, v| m.max(v.abs()));
+        qd = smp.qd.iter().fold(qd, |m, v| m.max(v.abs()));
+    }
+    (q, qd)
+}
+
+impl PyEnvCore {
+    fn run_batch<T: Send>(
+        &mut self,
+        py: Python<'_>,
+        f: impl Fn(&Config, &mut Lane, usize) -> Result<T, String> + Sync,
+    ) -> PyResult<Vec<T>> {
+        let threads = self.threads;
+        let cfg = &self.cfg;
+        let lanes = &mut self.lanes;
+        py.detach(|| {
+            let pool = crate::simulation::thread_pool(threads)?;
+            let n = lanes.len();
+            let per = n.div_ceil(pool.current_num_threads().max(1)).max(1);
+            pool.install(|| {
+                lanes
+                    .par_chunks_mut(per)
+                    .enumerate()
+                    .map(|(c, chunk)| {
+                        chunk
+                            .iter_mut()
+                            .enumerate()
+                            .map(|(j, lane)| f(cfg, lane, c * per + j))
+                            .collect::<Result<Vec<T>, String>>()
+                    })
+                    .collect::<Result<Vec<Vec<T>>, String>>()
+                    .map(|v| v.into_iter().flatten().collect())
+            })
+        })
+        .map_err(PyValueError::new_err)
+    }
+
+    fn obs_array<'py>(
+        &self,
+        py: Python<'py>,
+        rows: impl Iterator<Item = [f64; OBS_DIM]>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.lanes.len();
+        if self.cfg.f32_obs {
+            let a = PyArray2::<f32>::zeros(py, [n, OBS_DIM], false);
+            {
+                let mut rw = a.readwrite();
+                let s = rw.as_slice_mut().map_err(|e| PyValueError::new_err(e.to_string()))?;
+                for (dst, o) in s.chunks_mut(OBS_DIM).zip(rows) {
+                    for (d, v) in dst.iter_mut().zip(o) {
+                        *d = v as f32;
+                    }
+                }
+            }
+            Ok(a.into_any())
+        } else {
+            let a = PyArray2::<f64>::zeros(py, [n, OBS_DIM], false);
+            {
+                let mut rw = a.readwrite();
+                let s = rw.as_slice_mut().map_err(|e| PyValueError::new_err(e.to_string()))?;
+                for (dst, o) in s.chunks_mut(OBS_DIM).zip(rows) {
+                    dst.copy_from_slice(&o);
+                }
+            }
+            Ok(a.into_any())
+        }
+    }
+
+    fn actions(&self, actions: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
+        let n = self.lanes.len();
+        let arr = match actions.extract::<PyReadonlyArray2<'_, f64>>() {
+            Ok(a) => a,
+            Err(_) => {
+                let np = actions.py().import("numpy")?;
+                let is_num = np
+                    .call_method1("asarray", (actions,))?
+                    .getattr("dtype")?
+                    .getattr("kind")?
+                    .extract::<String>()?;
+                if !"fiub".contains(is_num.as_str()) {
+                    return Err(PyTypeError::new_err(format!(
+                        "actions must be a numeric array of shape ({n}, 3), got dtype kind {is_num:?}"
+                    )));
+                }
+                np.call_method1("asarray", (actions, "float64"))?
+                    .call_method1("reshape", ((-1_i64, 3_i64),))
+                    .map_err(|_| PyValueError::new_err(format!("actions must have shape ({n}, 3)")))?
+                    .extract::<PyReadonlyArray2<'_, f64>>()?
+            }
+        };
+        if arr.shape() != [n, 3] {
+            return Err(PyValueError::new_err(format!(
+                "actions must have shape ({n}, 3), got {:?}",
+                arr.shape()
+            )));
+        }
+        let v = arr.as_array();
+        let mut out = Vec::with_capacity(n);
+        for i in 0..n {
+            let a = [v[[i, 0]], v[[i, 1]], v[[i, 2]]];
+            if let Some(j) = a.iter().position(|x| !x.is_finite()) {
+                return Err(PyValueError::new_err(format!("actions[{i}][{j}] = {}: must be finite", a[j])));
+            }
+            out.push(a);
+        }
+        Ok(out)
+    }
+}
+
+#[pymethods]
+impl PyEnvCore {
+    /// `scenarios`: one dict per lane. `mode`: "torque" | "residual". `action_period`: control
+    /// periods per env step. `tau_max` `[N·m]`, `weights` `(w_e, w_ė, w_a)`, `q_limit` `[rad]`,
+    /// `qd_limit` `[rad/s]`, `reach`: `{"target": [[lo, hi]]*3, "initial": [[lo, hi]]*3}` or None,
+    /// `threads` (0 = one per CPU), `dtype`: "float32" | "float64".
+    #[new]
+    #[pyo3(signature = (scenarios, mode, action_period, tau_max, weights, q_limit, qd_limit, reach = None, threads = 0, dtype = "float32"))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        scenarios: &Bound<'_, PyList>,
+        mode: &str,
+        action_period: usize,
+        tau_max: [f64; 3],
+        weights: [f64; 3],
+        q_limit: f64,
+        qd_limit: f64,
+        reach: Option<&Bound<'_, PyAny>>,
+        threads: usize,
+        dtype: &str,
+    ) -> PyResult<Self> {
+        let mode = match mode {
+            "torque" => Mode::Torque,
+            "residual" => Mode::Residual,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "action_mode must be \"torque\" or \"residual\", got {other:?}"
+                )))
+            }
+        };
+        let f32_obs = match dtype {
+            "float32" => true,
+            "float64" => false,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "dtype must be \"float32\" or \"float64\", got {other:?}"
+                )))
+            }
+        };
+        if action_period == 0 {
+            return Err(PyValueError::new_err("action_period must be at least one control period, got 0"));
+        }
+        if scenarios.is_empty() {
+            return Err(PyValueError::new_err("num_envs must be at least 1, got 0"));
+        }
+        for (name, v) in [("tau_max", tau_max), ("weights", weights)] {
+            if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+                return Err(PyValueError::new_err(format!("{name}[{i}] = {}: must be finite and ≥ 0", v[i])));
+            }
+        }
+        for (name, v) in [("q_limit", q_limit), ("qd_limit", qd_limit)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(PyValueError::new_err(format!("{name} = {v}: must be finite and > 0")));
+            }
+        }
+        let reach = match reach {
+            None => None,
+            Some(d) => Some(Reach {
+                target: pair_list("reach.target", d.get_item("target")?.extract()?)?,
+                initial: pair_list("reach.initial", d.get_item("initial")?.extract()?)?,
+            }),
+        };
+        let mut cfg = Config {
+            mode,
+            period: action_period,
+            tau_max,
+            weights,
+            q_limit,
+            qd_limit,
+            reach,
+            f32_obs,
+            high: [0.0; OBS_DIM],
+        };
+        let mut lanes = Vec::with_capacity(scenarios.len());
+        let (mut ref_q, mut ref_qd, mut t_max) = (0.0_f64, 0.0_f64, 0.0_f64);
+        for (i, item) in scenarios.iter().enumerate() {
+            let s = scenario(&item)
+                .map_err(|e| PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(item.py()))))?;
+            let (q, qd) = reference_extent(&s, reach.as_ref());
+            ref_q = ref_q.max(q);
+            ref_qd = ref_qd.max(qd);
+            t_max = t_max.max(s.sim.duration * 1.001 + s.sim.dt);
+            let mut rng = SmallRng::seed_from_u64(i as u64);
+            let sim = cfg.episode(&s, &mut rng).build().map_err(BindingError::from)?;
+            lanes.push(Lane { base: s.clone(), scenario: s, sim, rng, pending_reset: false });
+        }
+        cfg.high = cfg.bounds(ref_q * 1.01 + 1e-9, ref_qd * 1.01 + 1e-9, t_max);
+        let high = cfg.high.to_vec();
+        let mut low: Vec<f64> = high.iter().map(|v| -v).collect();
+        low[21] = 0.0;
+        Ok(PyEnvCore { cfg, lanes, threads, low, high })
+    }
+
+    /// Number of lanes.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.lanes.len()
+    }
+
+    /// `(low, high)` of the observation space (float64 arrays of 22).
+    fn bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        (PyArray1::from_slice(py, &self.low), PyArray1::from_slice(py, &self.high))
+    }
+
+    /// Resets the lanes where `mask` is true (all when None): lane `i` is seeded with `seeds[i]`
+    /// when given (else its random stream goes on), and runs `scenarios[i]` when given (a dict;
+    /// it holds for the autoresets that follow, until the next reset), else its base scenario.
+    /// Returns the observations of all lanes (N, 22).
+    #[pyo3(signature = (seeds = None, mask = None, scenarios = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<Vec<Option<u64>>>,
+        mask: Option<Vec<bool>>,
+        scenarios: Option<&Bound<'py, PyList>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.lanes.len();
+        for (name, len) in
+            [("seeds", seeds.as_ref().map(Vec::len)), ("reset_mask", mask.as_ref().map(Vec::len))]
+        {
+            if let Some(l) = len {
+                if l != n {
+                    return Err(PyValueError::new_err(format!("{name} must have {n} entries, got {l}")));
+                }
+            }
+        }
+        let mut new_scenarios: Vec<Option<Scenario>> = vec![None; n];
+        if let Some(list) = scenarios {
+            if list.len() != n {
+                return Err(PyValueError::new_err(format!(
+                    "scenarios must have {n} entries, got {}",
+                    list.len()
+                )));
+            }
+            for (i, item) in list.iter().enumerate() {
+                if !item.is_none() {
+                    new_scenarios[i] =
+                        Some(scenario(&item).map_err(|e| {
+                            PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(py)))
+                        })?);
+                }
+            }
+        }
+        let cfg = self.cfg.clone();
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
+            if mask.as_ref().is_some_and(|m| !m[i]) {
+                continue;
+            }
+            lane.scenario = new_scenarios[i].take().unwrap_or_else(|| lane.base.clone());
+            if let Some(Some(seed)) = seeds.as_ref().map(|s| s[i]) {
+                lane.rng = SmallRng::seed_from_u64(seed);
+            }
+            lane.sim = cfg.episode(&lane.scenario, &mut lane.rng).build().map_err(BindingError::from)?;
+            lane.pending_reset = false;
+        }
+        let rows: Vec<_> = self.lanes.iter().map(|l| cfg.clip(cfg.observe(&l.sim))).collect();
+        self.obs_array(py, rows.into_iter())
+    }
+
+    /// Steps every lane with its row of `actions` (N, 3), each in [-1, 1] (clipped). Returns fresh
+    /// arrays `(obs (N, 22), reward (N,), terminated (N,), truncated (N,))`. A lane that ended at
+    /// the previous step is reset instead (reward 0, both flags false).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let acts = self.actions(actions)?;
+        let outs = self.run_batch(py, |cfg, lane, i| cfg.step(lane, &acts[i]))?;
+        let obs = self.obs_array(py, outs.iter().map(|o| o.obs))?;
+        let reward: Vec<f64> = outs.iter().map(|o| o.reward).collect();
+        let term: Vec<bool> = outs.iter().map(|o| o.terminated).collect();
+        let trunc: Vec<bool> = outs.iter().map(|o| o.truncated).collect();
+        Ok((obs, PyArray1::from_vec(py, reward), PyArray1::from_vec(py, term), PyArray1::from_vec(py, trunc)))
+    }
+
+    /// Lane 0 only, for the single environment: `(obs (22,), reward, terminated, truncated, t)`
+    /// with Python scalars. No autoreset: stepping after the end is an error.
+    fn step_one<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, f64, f64)> {
+        let a = action_of(action)?;
+        let lane = &mut self.lanes[0];
+        if lane.pending_reset {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err("the episode has ended: call reset()"));
+        }
+        let out = self.cfg.step(lane, &a).map_err(PyValueError::new_err)?;
+        let t = self.lanes[0].sim.time();
+        let obs = if self.cfg.f32_obs {
+            let v: Vec<f32> = out.obs.iter().map(|&x| x as f32).collect();
+            PyArray1::from_vec(py, v).into_any()
+        } else {
+            PyArray1::from_slice(py, &out.obs).into_any()
+        };
+        let err = (out.obs[9] * out.obs[9] + out.obs[10] * out.obs[10] + out.obs[11] * out.obs[11]).sqrt();
+        Ok((obs, out.reward, out.terminated, out.truncated, t, err))
+    }
+
+    /// Simulated time of each lane `[s]`.
+    fn times(&self) -> Vec<f64> {
+        self.lanes.iter().map(|l| l.sim.time()).collect()
+    }
+}
