@@ -245,8 +245,8 @@ class ArmVectorEnv(gymnasium.vector.VectorEnv):
         return obs, {"t": np.asarray(self._core.times())}
 
     def step(self, actions):
-        obs, reward, terminated, truncated = self._core.step(actions)
-        return obs, reward, terminated, truncated, {"t": np.asarray(self._core.times())}
+        obs, reward, terminated, truncated, t = self._core.step(actions)
+        return obs, reward, terminated, truncated, {"t": t}
 
     def close_extras(self, **kwargs):
         self._core = None

@@ -211,7 +211,11 @@ def test_divergence_terminates_and_bad_input_is_a_clear_error():
             rg.ArmVectorEnv(n)
     with pytest.raises(ValueError, match="unknown"):
         venv.reset(options={"speed": 2})
-    # Nothing above advanced or broke the env.
+    with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
+        venv.step(np.zeros(6))  # not silently reshaped
+    # Nothing above advanced or broke the env; nested lists and int arrays are accepted.
+    venv.step([[0.0, 0.0, 0.0], [0.1, 0.2, 0.3]])
+    venv.step(np.zeros((2, 3), np.int64))
     obs, *_ = venv.step(np.zeros((2, 3)))
     assert np.isfinite(obs).all()
 

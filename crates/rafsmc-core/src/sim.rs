@@ -64,6 +64,10 @@ pub struct Simulation<C = AnyController, R = ReferenceConfig> {
     metrics: MetricsAccumulator,
     outcome: Outcome,
     waves: WaveTable,
+    /// sin/cos of `state.q` and the reference at `time()`: computed once when the state is
+    /// reached, read by the next step and by observers (`trig_now`, `reference_now`).
+    trig: JointTrig<3>,
+    r_now: RefSample<3>,
 }
 
 impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
@@ -78,6 +82,7 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         cfg.validate()?;
         crate::error::check::all_finite("initial.q", initial.q.as_slice())?;
         crate::error::check::all_finite("initial.qd", initial.qd.as_slice())?;
+        let r_now = reference.sample(0.0);
         let mut sim = Simulation {
             plant,
             controller,
@@ -90,6 +95,8 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
             metrics: MetricsAccumulator::new(cfg.dt),
             outcome: Outcome::Running,
             waves: plant.wave_table(cfg.dt / cfg.substeps as f64),
+            trig: JointTrig::new(&initial.q),
+            r_now,
         };
         sim.reset();
         Ok(sim)
@@ -99,6 +106,8 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
     pub fn reset(&mut self) {
         self.k = 0;
         self.state = self.initial;
+        self.trig = JointTrig::new(&self.state.q);
+        self.r_now = self.reference.sample(self.time());
         self.controller.reset();
         self.metrics = MetricsAccumulator::new(self.cfg.dt);
         self.outcome = if self.n_steps == 0 { Outcome::Completed } else { Outcome::Running };
@@ -142,8 +151,15 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
     }
 
     /// The reference at the current time.
+    #[inline]
     pub fn reference_now(&self) -> RefSample<3> {
-        self.reference.sample(self.time())
+        self.r_now
+    }
+
+    /// sin/cos of the current joint angles (what the next control step will use).
+    #[inline]
+    pub fn trig_now(&self) -> &JointTrig<3> {
+        &self.trig
     }
 
     /// The simulation settings.
@@ -215,9 +231,9 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         let k = self.k;
         let h = self.cfg.dt;
         let t = self.time();
-        let r = self.reference.sample(t);
+        let r = self.r_now;
         // sin/cos of q_k: shared by the controller and the first RK4 stage.
-        let trig = JointTrig::new(&self.state.q);
+        let trig = self.trig;
         let mut control = match tau {
             None => self.controller.control_with_trig(t, &self.state, &r, &trig),
             Some(u) => ControlOutput::from_torque(u),
@@ -251,10 +267,12 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         self.k += 1;
         self.state = x;
         let t1 = self.time();
+        self.trig = JointTrig::new(&x.q);
+        self.r_now = self.reference.sample(t1);
         if let Some(j) = self.cfg.out_of_bounds(&x) {
             self.outcome = Outcome::Diverged { t: t1, joint: j };
         } else if self.k == self.n_steps {
-            let e1 = x.q - self.reference.sample(t1).q;
+            let e1 = x.q - self.r_now.q;
             self.metrics.push_error(self.k, t1, &e1);
             self.outcome = Outcome::Completed;
         }
@@ -271,9 +289,7 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
             return None;
         }
         let t = self.time();
-        let r = self.reference.sample(t);
-        let x = self.state;
-        let trig = JointTrig::new(&x.q);
+        let (r, x, trig) = (self.r_now, self.state, self.trig);
         let control = self.controller.control_with_trig(t, &x, &r, &trig);
         Some(Sample { k: self.k, t, state: x, reference: r, e: x.q - r.q, control })
     }

@@ -16,7 +16,9 @@ use pyo3::types::PyList;
 use rafsmc_core::{InitialState, Outcome, ReferenceConfig, Scenario, Simulation};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use rayon::prelude::*;
+use std::sync::Arc;
+
+use crate::env_workers::{StepFn, Workers};
 
 use crate::convert::scenario;
 use crate::error::BindingError;
@@ -94,12 +96,13 @@ impl Config {
 
     fn observe(&self, sim: &Simulation) -> [f64; OBS_DIM] {
         let x = sim.state();
+        // Both computed once when the state was reached (the next control step reads them too).
         let r = sim.reference_now();
+        let trig = sim.trig_now();
         let mut o = [0.0; OBS_DIM];
         for i in 0..3 {
-            let (s, c) = libm::sincos(x.q[i]);
-            o[i] = s;
-            o[3 + i] = c;
+            o[i] = trig.sin[i];
+            o[3 + i] = trig.cos[i];
             o[6 + i] = x.qd[i];
             o[9 + i] = x.q[i] - r.q[i];
             o[12 + i] = x.qd[i] - r.qd[i];
@@ -203,12 +206,33 @@ fn action_of(obj: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
     Ok(v)
 }
 
+/// The rows of an (n, 3) action array as f64, checked for shape and finiteness.
+fn action_rows<T: numpy::Element + Copy + Into<f64>>(
+    a: &PyReadonlyArray2<'_, T>,
+    n: usize,
+) -> PyResult<Vec<[f64; 3]>> {
+    if a.shape() != [n, 3] {
+        return Err(PyValueError::new_err(format!("actions must have shape ({n}, 3), got {:?}", a.shape())));
+    }
+    let v = a.as_array();
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let row: [f64; 3] = [v[[i, 0]].into(), v[[i, 1]].into(), v[[i, 2]].into()];
+        if let Some(j) = row.iter().position(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!("actions[{i}][{j}] = {}: must be finite", row[j])));
+        }
+        out.push(row);
+    }
+    Ok(out)
+}
+
 /// The native batch of arm environments (used by `rafsmc_rs.gym`).
 #[pyclass(name = "EnvCore", module = "rafsmc_rs._rafsmc_rs")]
 pub struct PyEnvCore {
-    cfg: Config,
-    lanes: Vec<Lane>,
-    threads: usize,
+    cfg: Arc<Config>,
+    /// The lanes in contiguous chunks, one per thread (chunk 0 runs on the caller).
+    chunks: Vec<Vec<Lane>>,
+    workers: Workers<Lane, [f64; 3], StepOut>,
     low: Vec<f64>,
     high: Vec<f64>,
 }
@@ -241,34 +265,12 @@ fn reference_extent(s: &Scenario, reach: Option<&Reach>) -> (f64, f64) {
 }
 
 impl PyEnvCore {
-    fn run_batch<T: Send>(
-        &mut self,
-        py: Python<'_>,
-        f: impl Fn(&Config, &mut Lane, usize) -> Result<T, String> + Sync,
-    ) -> PyResult<Vec<T>> {
-        let threads = self.threads;
-        let cfg = &self.cfg;
-        let lanes = &mut self.lanes;
-        py.detach(|| {
-            let pool = crate::simulation::thread_pool(threads)?;
-            let n = lanes.len();
-            let per = n.div_ceil(pool.current_num_threads().max(1)).max(1);
-            pool.install(|| {
-                lanes
-                    .par_chunks_mut(per)
-                    .enumerate()
-                    .map(|(c, chunk)| {
-                        chunk
-                            .iter_mut()
-                            .enumerate()
-                            .map(|(j, lane)| f(cfg, lane, c * per + j))
-                            .collect::<Result<Vec<T>, String>>()
-                    })
-                    .collect::<Result<Vec<Vec<T>>, String>>()
-                    .map(|v| v.into_iter().flatten().collect())
-            })
-        })
-        .map_err(PyValueError::new_err)
+    fn lanes(&self) -> impl Iterator<Item = &Lane> {
+        self.chunks.iter().flatten()
+    }
+
+    fn n_lanes(&self) -> usize {
+        self.chunks.iter().map(Vec::len).sum()
     }
 
     fn obs_array<'py>(
@@ -276,7 +278,7 @@ impl PyEnvCore {
         py: Python<'py>,
         rows: impl Iterator<Item = [f64; OBS_DIM]>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let n = self.lanes.len();
+        let n = self.n_lanes();
         if self.cfg.f32_obs {
             let a = PyArray2::<f32>::zeros(py, [n, OBS_DIM], false);
             {
@@ -303,43 +305,28 @@ impl PyEnvCore {
     }
 
     fn actions(&self, actions: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
-        let n = self.lanes.len();
-        let arr = match actions.extract::<PyReadonlyArray2<'_, f64>>() {
-            Ok(a) => a,
-            Err(_) => {
-                let np = actions.py().import("numpy")?;
-                let is_num = np
-                    .call_method1("asarray", (actions,))?
-                    .getattr("dtype")?
-                    .getattr("kind")?
-                    .extract::<String>()?;
-                if !"fiub".contains(is_num.as_str()) {
-                    return Err(PyTypeError::new_err(format!(
-                        "actions must be a numeric array of shape ({n}, 3), got dtype kind {is_num:?}"
-                    )));
-                }
-                np.call_method1("asarray", (actions, "float64"))?
-                    .call_method1("reshape", ((-1_i64, 3_i64),))
-                    .map_err(|_| PyValueError::new_err(format!("actions must have shape ({n}, 3)")))?
-                    .extract::<PyReadonlyArray2<'_, f64>>()?
-            }
-        };
-        if arr.shape() != [n, 3] {
-            return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n}, 3), got {:?}",
-                arr.shape()
+        let n = self.n_lanes();
+        // float32 (what the action space samples) and float64 are read as they are.
+        if let Ok(a) = actions.extract::<PyReadonlyArray2<'_, f32>>() {
+            return action_rows(&a, n);
+        }
+        if let Ok(a) = actions.extract::<PyReadonlyArray2<'_, f64>>() {
+            return action_rows(&a, n);
+        }
+        let np = actions.py().import("numpy")?;
+        let arr = np.call_method1("asarray", (actions,))?;
+        let kind = arr.getattr("dtype")?.getattr("kind")?.extract::<String>()?;
+        if !"fiub".contains(kind.as_str()) {
+            return Err(PyTypeError::new_err(format!(
+                "actions must be a numeric array of shape ({n}, 3), got dtype kind {kind:?}"
             )));
         }
-        let v = arr.as_array();
-        let mut out = Vec::with_capacity(n);
-        for i in 0..n {
-            let a = [v[[i, 0]], v[[i, 1]], v[[i, 2]]];
-            if let Some(j) = a.iter().position(|x| !x.is_finite()) {
-                return Err(PyValueError::new_err(format!("actions[{i}][{j}] = {}: must be finite", a[j])));
-            }
-            out.push(a);
+        let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+        if shape != [n, 3] {
+            return Err(PyValueError::new_err(format!("actions must have shape ({n}, 3), got {shape:?}")));
         }
-        Ok(out)
+        let a = np.call_method1("asarray", (arr, "float64"))?.extract::<PyReadonlyArray2<'_, f64>>()?;
+        action_rows(&a, n)
     }
 }
 
@@ -433,13 +420,34 @@ impl PyEnvCore {
         let high = cfg.high.to_vec();
         let mut low: Vec<f64> = high.iter().map(|v| -v).collect();
         low[21] = 0.0;
-        Ok(PyEnvCore { cfg, lanes, threads, low, high })
+        let cfg = Arc::new(cfg);
+        // Contiguous chunks of near-equal size, one per thread.
+        let threads =
+            if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
+        let k = threads.clamp(1, lanes.len());
+        let mut chunks: Vec<Vec<Lane>> = Vec::with_capacity(k);
+        let mut rest = lanes.into_iter();
+        let n = rest.len();
+        for c in 0..k {
+            let size = n / k + usize::from(c < n % k);
+            chunks.push(rest.by_ref().take(size).collect());
+        }
+        let step_cfg = Arc::clone(&cfg);
+        let step: Arc<StepFn<Lane, [f64; 3], StepOut>> =
+            Arc::new(move |lanes: &mut [Lane], acts: &[[f64; 3]], out: &mut Vec<StepOut>| {
+                for (lane, a) in lanes.iter_mut().zip(acts) {
+                    out.push(step_cfg.step(lane, a)?);
+                }
+                Ok(())
+            });
+        let workers = Workers::new(k - 1, step).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
+        Ok(PyEnvCore { cfg, chunks, workers, low, high })
     }
 
     /// Number of lanes.
     #[getter]
     fn num_envs(&self) -> usize {
-        self.lanes.len()
+        self.n_lanes()
     }
 
     /// `(low, high)` of the observation space (float64 arrays of 22).
@@ -459,7 +467,7 @@ impl PyEnvCore {
         mask: Option<Vec<bool>>,
         scenarios: Option<&Bound<'py, PyList>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let n = self.lanes.len();
+        let n = self.n_lanes();
         for (name, len) in
             [("seeds", seeds.as_ref().map(Vec::len)), ("reset_mask", mask.as_ref().map(Vec::len))]
         {
@@ -486,8 +494,8 @@ impl PyEnvCore {
                 }
             }
         }
-        let cfg = self.cfg.clone();
-        for (i, lane) in self.lanes.iter_mut().enumerate() {
+        let cfg = Arc::clone(&self.cfg);
+        for (i, lane) in self.chunks.iter_mut().flatten().enumerate() {
             if mask.as_ref().is_some_and(|m| !m[i]) {
                 continue;
             }
@@ -498,12 +506,12 @@ impl PyEnvCore {
             lane.sim = cfg.episode(&lane.scenario, &mut lane.rng).build().map_err(BindingError::from)?;
             lane.pending_reset = false;
         }
-        let rows: Vec<_> = self.lanes.iter().map(|l| cfg.clip(cfg.observe(&l.sim))).collect();
+        let rows: Vec<_> = self.lanes().map(|l| cfg.clip(cfg.observe(&l.sim))).collect();
         self.obs_array(py, rows.into_iter())
     }
 
     /// Steps every lane with its row of `actions` (N, 3), each in [-1, 1] (clipped). Returns fresh
-    /// arrays `(obs (N, 22), reward (N,), terminated (N,), truncated (N,))`. A lane that ended at
+    /// arrays `(obs (N, 22), reward (N,), terminated (N,), truncated (N,), t (N,))`. A lane that ended at
     /// the previous step is reset instead (reward 0, both flags false).
     fn step<'py>(
         &mut self,
@@ -514,14 +522,23 @@ impl PyEnvCore {
         Bound<'py, PyArray1<f64>>,
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<f64>>,
     )> {
         let acts = self.actions(actions)?;
-        let outs = self.run_batch(py, |cfg, lane, i| cfg.step(lane, &acts[i]))?;
+        let (chunks, workers) = (&mut self.chunks, &mut self.workers);
+        let outs = py.detach(|| workers.run(chunks, &acts)).map_err(PyValueError::new_err)?;
         let obs = self.obs_array(py, outs.iter().map(|o| o.obs))?;
         let reward: Vec<f64> = outs.iter().map(|o| o.reward).collect();
         let term: Vec<bool> = outs.iter().map(|o| o.terminated).collect();
         let trunc: Vec<bool> = outs.iter().map(|o| o.truncated).collect();
-        Ok((obs, PyArray1::from_vec(py, reward), PyArray1::from_vec(py, term), PyArray1::from_vec(py, trunc)))
+        let t: Vec<f64> = self.lanes().map(|l| l.sim.time()).collect();
+        Ok((
+            obs,
+            PyArray1::from_vec(py, reward),
+            PyArray1::from_vec(py, term),
+            PyArray1::from_vec(py, trunc),
+            PyArray1::from_vec(py, t),
+        ))
     }
 
     /// Lane 0 only, for the single environment: `(obs (22,), reward, terminated, truncated, t)`
@@ -532,12 +549,12 @@ impl PyEnvCore {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, f64, f64)> {
         let a = action_of(action)?;
-        let lane = &mut self.lanes[0];
+        let lane = &mut self.chunks[0][0];
         if lane.pending_reset {
             return Err(pyo3::exceptions::PyRuntimeError::new_err("the episode has ended: call reset()"));
         }
         let out = self.cfg.step(lane, &a).map_err(PyValueError::new_err)?;
-        let t = self.lanes[0].sim.time();
+        let t = self.chunks[0][0].sim.time();
         let obs = if self.cfg.f32_obs {
             let v: Vec<f32> = out.obs.iter().map(|&x| x as f32).collect();
             PyArray1::from_vec(py, v).into_any()
@@ -550,6 +567,6 @@ impl PyEnvCore {
 
     /// Simulated time of each lane `[s]`.
     fn times(&self) -> Vec<f64> {
-        self.lanes.iter().map(|l| l.sim.time()).collect()
+        self.lanes().map(|l| l.sim.time()).collect()
     }
 }

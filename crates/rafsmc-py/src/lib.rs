@@ -9,6 +9,7 @@ use rafsmc_core::{ControllerConfig, Scenario};
 mod arm;
 mod convert;
 mod env;
+mod env_workers;
 mod error;
 mod fuzzy;
 mod simulation;

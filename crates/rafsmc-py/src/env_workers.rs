@@ -1,0 +1,178 @@
+//! The vector environment's persistent workers: each owns a contiguous chunk of lanes for the
+//! duration of a step, the calling thread steps the first chunk itself, and a worker that has
+//! just finished spins briefly before it parks, so back-to-back steps (an RL loop) pay no thread
+//! wake-up. A general pool (rayon's) costs three futex wake-ups per call, ~80 µs on this machine:
+//! more than stepping 256 arms. No `unsafe`: chunks move in and out of the workers' mutexes as
+//! `Vec`s (a pointer swap), and results come back the same way.
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long a worker spins for the next step before it parks.
+const SPIN: Duration = Duration::from_micros(200);
+
+/// Work for one chunk: runs `step` on it with its slice of the inputs.
+pub type StepFn<L, A, O> = dyn Fn(&mut [L], &[A], &mut Vec<O>) -> Result<(), String> + Send + Sync;
+
+struct Job<L, A, O> {
+    lanes: Vec<L>,
+    inputs: Vec<A>,
+    out: Vec<O>,
+    result: Result<(), String>,
+}
+
+struct Shared<L, A, O> {
+    job: Mutex<Job<L, A, O>>,
+    /// Bumped by the caller to start step n; the worker answers by setting `done` to n.
+    start: AtomicU64,
+    done: AtomicU64,
+    stop: AtomicBool,
+    parked: Mutex<bool>,
+    wake: Condvar,
+}
+
+/// Workers for chunks 1.. of a batch (chunk 0 runs on the caller).
+pub struct Workers<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> {
+    shared: Vec<Arc<Shared<L, A, O>>>,
+    handles: Vec<JoinHandle<()>>,
+    step: Arc<StepFn<L, A, O>>,
+    generation: u64,
+}
+
+impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
+    /// `helpers` threads (0: everything on the caller) running `step` on their chunks.
+    pub fn new(helpers: usize, step: Arc<StepFn<L, A, O>>) -> Result<Self, String> {
+        let mut shared = Vec::with_capacity(helpers);
+        let mut handles = Vec::with_capacity(helpers);
+        for w in 0..helpers {
+            let s = Arc::new(Shared {
+                job: Mutex::new(Job {
+                    lanes: Vec::new(),
+                    inputs: Vec::new(),
+                    out: Vec::new(),
+                    result: Ok(()),
+                }),
+                start: AtomicU64::new(0),
+                done: AtomicU64::new(0),
+                stop: AtomicBool::new(false),
+                parked: Mutex::new(false),
+                wake: Condvar::new(),
+            });
+            let (s2, f) = (Arc::clone(&s), Arc::clone(&step));
+            let h = std::thread::Builder::new()
+                .name(format!("rafsmc-env-{}", w + 1))
+                .spawn(move || worker_loop(&s2, &*f))
+                .map_err(|e| format!("could not start an env worker thread: {e}"))?;
+            shared.push(s);
+            handles.push(h);
+        }
+        Ok(Workers { shared, handles, step, generation: 0 })
+    }
+
+    /// Steps `chunks[c]` with `inputs[offsets[c]..]`, chunk 0 on this thread, the others on the
+    /// workers; returns the outputs in lane order. `chunks.len()` is `helpers + 1`.
+    pub fn run(&mut self, chunks: &mut [Vec<L>], inputs: &[A]) -> Result<Vec<O>, String> {
+        debug_assert_eq!(chunks.len(), self.shared.len() + 1);
+        self.generation += 1;
+        let g = self.generation;
+        let mut offset = chunks[0].len();
+        for (w, s) in self.shared.iter().enumerate() {
+            let lanes = std::mem::take(&mut chunks[w + 1]);
+            let n = lanes.len();
+            {
+                let mut job = s.job.lock().map_err(|_| "an env worker panicked".to_string())?;
+                job.lanes = lanes;
+                job.inputs.clear();
+                job.inputs.extend_from_slice(&inputs[offset..offset + n]);
+            }
+            offset += n;
+            s.start.store(g, Ordering::Release);
+            let mut parked = s.parked.lock().map_err(|_| "an env worker panicked".to_string())?;
+            if *parked {
+                *parked = false;
+                s.wake.notify_one();
+            }
+        }
+        let mut out = Vec::with_capacity(inputs.len());
+        let n0 = chunks[0].len();
+        let mine = (self.step)(&mut chunks[0], &inputs[..n0], &mut out);
+        let mut result = mine;
+        for (w, s) in self.shared.iter().enumerate() {
+            let t0 = Instant::now();
+            while s.done.load(Ordering::Acquire) != g {
+                if t0.elapsed() < SPIN {
+                    std::hint::spin_loop();
+                } else {
+                    std::thread::yield_now();
+                }
+            }
+            let mut job = s.job.lock().map_err(|_| "an env worker panicked".to_string())?;
+            chunks[w + 1] = std::mem::take(&mut job.lanes);
+            out.append(&mut job.out);
+            if result.is_ok() {
+                result = std::mem::replace(&mut job.result, Ok(()));
+            }
+        }
+        result.map(|_| out)
+    }
+}
+
+fn worker_loop<L, A, O>(s: &Shared<L, A, O>, step: &StepFn<L, A, O>) {
+    let mut seen = 0;
+    loop {
+        let t0 = Instant::now();
+        loop {
+            if s.stop.load(Ordering::Acquire) {
+                return;
+            }
+            if s.start.load(Ordering::Acquire) != seen {
+                break;
+            }
+            if t0.elapsed() < SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            // Park until the caller starts a step (it notifies when `parked` is set).
+            let Ok(mut parked) = s.parked.lock() else { return };
+            *parked = true;
+            while *parked && s.start.load(Ordering::Acquire) == seen && !s.stop.load(Ordering::Acquire) {
+                parked = match s.wake.wait(parked) {
+                    Ok(p) => p,
+                    Err(_) => return,
+                };
+            }
+            *parked = false;
+        }
+        let g = s.start.load(Ordering::Acquire);
+        {
+            let Ok(mut job) = s.job.lock() else { return };
+            let job = &mut *job;
+            let mut out = std::mem::take(&mut job.out);
+            out.clear();
+            // A panic must not leave the caller waiting for `done` forever.
+            job.result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                step(&mut job.lanes, &job.inputs, &mut out)
+            }))
+            .unwrap_or_else(|_| Err("an env worker panicked".into()));
+            job.out = out;
+        }
+        seen = g;
+        s.done.store(g, Ordering::Release);
+    }
+}
+
+impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Drop for Workers<L, A, O> {
+    fn drop(&mut self) {
+        for s in &self.shared {
+            s.stop.store(true, Ordering::Release);
+            if let Ok(mut parked) = s.parked.lock() {
+                *parked = false;
+                s.wake.notify_one();
+            }
+        }
+        for h in self.handles.drain(..) {
+            let _ = h.join();
+        }
+    }
+}
