@@ -408,9 +408,12 @@ impl PyEnvCore {
         for (i, item) in scenarios.iter().enumerate() {
             let s = scenario(&item)
                 .map_err(|e| PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(item.py()))))?;
-            let (q, qd) = reference_extent(&s, reach.as_ref());
-            ref_q = ref_q.max(q);
-            ref_qd = ref_qd.max(qd);
+            // Lanes usually share one scenario: its reference is sampled once.
+            if lanes.last().is_none_or(|l: &Lane| l.base.reference != s.reference || l.base.sim != s.sim) {
+                let (q, qd) = reference_extent(&s, reach.as_ref());
+                ref_q = ref_q.max(q);
+                ref_qd = ref_qd.max(qd);
+            }
             t_max = t_max.max(s.sim.duration * 1.001 + s.sim.dt);
             let mut rng = SmallRng::seed_from_u64(i as u64);
             let sim = cfg.episode(&s, &mut rng).build().map_err(BindingError::from)?;
