@@ -118,8 +118,10 @@ def vector_env(n_envs=256, threads=2, steps=400):
 
         r, ta, tb, lo, hi = interleaved(ours, reacher)
         theirs = n_envs * (steps // 10) / tb
+        # Per pair: (steps / t_ours) / ((steps / 10) / t_theirs) = 10 / (t_ours / t_theirs).
+        k = steps / (steps // 10)
         rows.append((f"  vs EnvPool {envpool.__version__} Reacher-v4, same N, {threads} threads", f"{theirs / 1e6:.3f} M env-steps/s",
-                     "ours ≥ 100×", f"ours {ours_sps / theirs:.0f}× (one Reacher env-step: two 10 ms MuJoCo steps)"))
+                     "ours ≥ 100×", f"ours {k / r:.0f}× (one Reacher env-step: two 10 ms MuJoCo steps); pairs {k / hi:.0f}–{k / lo:.0f}×"))
 
     # The default action period: simulated control periods per second against rollouts.
     venv50 = rg.ArmVectorEnv(n_envs, "tracking", threads=threads)
