@@ -49,7 +49,6 @@ TASKS = {"ArmTracking-v0": "tracking", "ArmPickPlace-v0": "pick-and-place", "Arm
 DEFAULT_TAU_MAX = (8000.0, 6000.0, 6000.0)
 DEFAULT_WEIGHTS = {"e": 1.0, "ed": 0.01, "action": 1e-3}
 REACH_BOUNDS = ((-1.5, 1.5),) * 3
-OPTION_KEYS = ("scenario", "reset_mask")
 
 
 def task_scenario(task: str, controller: str = "rafsmc-k-lambda") -> dict:

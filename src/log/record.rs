@@ -16,9 +16,9 @@ use rafsmc_core::{Metrics, Outcome, Scenario};
 
 use super::encode::{self, Interruption};
 use super::log_time;
+use super::writer::{check_chunk_seconds, McapLogger, DEFAULT_CHUNK_SECONDS};
 #[cfg(feature = "live")]
-use super::writer::end_message;
-use super::writer::{McapLogger, DEFAULT_CHUNK_SECONDS};
+use super::writer::{end_message, event_ns};
 use crate::{Error, Interrupt};
 
 /// How to record a run: where to, how often to cut chunks, whether to keep the trajectory in
@@ -94,14 +94,7 @@ struct Sinks {
 
 /// Checks the options before anything runs.
 fn validate(opts: &RecordOptions) -> Result<(), Error> {
-    if !(opts.chunk_seconds.is_finite() && opts.chunk_seconds > 0.0) {
-        return Err(rafsmc_core::Error::invalid(
-            "log.chunk_seconds",
-            opts.chunk_seconds,
-            "a finite time > 0 [s]",
-        )
-        .into());
-    }
+    check_chunk_seconds(opts.chunk_seconds)?;
     if let Some(r) = opts.rate {
         if !(r.is_finite() && r > 0.0) {
             return Err(rafsmc_core::Error::invalid("rate", r, "a finite rate > 0 (1 = real time)").into());
@@ -146,6 +139,9 @@ impl Sinks {
         let geometry = encode::geometry(&arm, log_time(0.0));
         #[cfg(feature = "live")]
         let mut next_geometry = 0.0;
+        // The live view stamps events as the file does (never before the last message).
+        #[cfg(feature = "live")]
+        let mut last_ns = log_time(0.0);
         while let Ok(item) = rx.recv() {
             match item {
                 Item::Samples(batch) => {
@@ -160,6 +156,7 @@ impl Sinks {
                                 next_geometry = ((s.t / chunk_seconds).floor() + 1.0) * chunk_seconds;
                             }
                             live.sample(ns, state.as_bytes(), tf.as_bytes());
+                            last_ns = last_ns.max(ns);
                         }
                         if let Some(m) = &mut self.mcap {
                             m.write_sample(s.t, state.as_bytes(), tf.as_bytes())?;
@@ -169,7 +166,9 @@ impl Sinks {
                 Item::Event { t, level, text } => {
                     #[cfg(feature = "live")]
                     if let Some(live) = &self.live {
-                        live.event(log_time(t), &encode::event(log_time(t), level, &text));
+                        let ns = event_ns(t, last_ns);
+                        live.event(ns, &encode::event(ns, level, &text));
+                        last_ns = ns;
                     }
                     if let Some(m) = &mut self.mcap {
                         m.event(t, level, &text)?;
@@ -179,9 +178,10 @@ impl Sinks {
                     #[cfg(feature = "live")]
                     if let Some(live) = self.live.take() {
                         let (t, level, text) = end_message(t_end, &outcome, interrupted.as_ref());
-                        live.event(log_time(t), &encode::event(log_time(t), level, &text));
+                        let ns = event_ns(t, last_ns);
+                        live.event(ns, &encode::event(ns, level, &text));
                         let data = encode::metrics(&metrics, &outcome, interrupted.as_ref());
-                        live.metrics(log_time(t_end), &data);
+                        live.metrics(event_ns(t_end, ns), &data);
                         live.stop();
                     }
                     return match self.mcap.take() {

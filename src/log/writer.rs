@@ -116,11 +116,7 @@ impl<W: Write + Seek> McapLogger<W> {
     /// Closes a chunk every `seconds` of simulated time `[s]` (> 0; default 1 s): what a crash
     /// may lose at most.
     pub fn with_chunk_seconds(mut self, seconds: f64) -> Result<Self, Error> {
-        if !(seconds.is_finite() && seconds > 0.0) {
-            return Err(
-                rafsmc_core::Error::invalid("log.chunk_seconds", seconds, "a finite time > 0 [s]").into()
-            );
-        }
+        check_chunk_seconds(seconds)?;
         self.chunk_seconds = seconds;
         self.next_flush = seconds;
         Ok(self)
@@ -163,7 +159,7 @@ impl<W: Write + Seek> McapLogger<W> {
 
     /// `log_time` of an event at `t` `[s]`: never before the last message.
     pub(crate) fn event_time(&self, t: f64) -> u64 {
-        log_time(t).max(self.last_ns)
+        event_ns(t, self.last_ns)
     }
 
     /// Logs an event on `/events` at simulated time `t` `[s]`; `level` 2 = info, 3 = warning.
@@ -186,7 +182,9 @@ impl<W: Write + Seek> McapLogger<W> {
         outcome: &Outcome,
         interrupted: Option<&Interruption>,
     ) -> Result<W, Error> {
-        let ns = end_event(&mut self, t_end, outcome, interrupted)?;
+        let (t, level, text) = end_message(t_end, outcome, interrupted);
+        self.event(t, level, &text)?;
+        let ns = self.event_time(t_end);
         let data = encode::metrics(metrics, outcome, interrupted);
         self.write_bytes(self.ch.metrics, ns, &data)?;
         self.writer.finish().map_err(mcap_err(&self.path))?;
@@ -196,16 +194,19 @@ impl<W: Write + Seek> McapLogger<W> {
     }
 }
 
-/// The end-of-run event: divergence, interruption or normal end. Returns the metrics' `log_time`.
-fn end_event<W: Write + Seek>(
-    logger: &mut McapLogger<W>,
-    t_end: f64,
-    outcome: &Outcome,
-    interrupted: Option<&Interruption>,
-) -> Result<u64, Error> {
-    let (t, level, text) = end_message(t_end, outcome, interrupted);
-    logger.event(t, level, &text)?;
-    Ok(logger.event_time(t_end))
+/// `log_time` of an event (or the metrics) at `t` `[s]` after messages up to `last_ns`: events
+/// never go back in time, in the file as on the live view.
+pub(crate) fn event_ns(t: f64, last_ns: u64) -> u64 {
+    log_time(t).max(last_ns)
+}
+
+/// The chunk length must be a finite time > 0 `[s]`.
+pub(crate) fn check_chunk_seconds(seconds: f64) -> Result<(), Error> {
+    if seconds.is_finite() && seconds > 0.0 {
+        Ok(())
+    } else {
+        Err(rafsmc_core::Error::invalid("log.chunk_seconds", seconds, "a finite time > 0 [s]").into())
+    }
 }
 
 /// Time, level and text of the end-of-run event.
