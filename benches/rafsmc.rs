@@ -47,6 +47,26 @@ fn control(c: &mut Criterion) {
     g.finish();
 }
 
+/// The firmware API (`control::firmware`) on the host, in both scalars: what an f32 build costs
+/// relative to f64 on a desktop core (the Cortex-M4F figures come from `./scripts/embedded`).
+fn firmware(c: &mut Criterion) {
+    use rafsmc::core::control::firmware::FirmwareLaw;
+    use rafsmc::core::{ArmParams, RefSample};
+    let mut g = c.benchmark_group("firmware");
+    let cfg =
+        ControllerConfig::paper(rafsmc::core::Experiment::Tracking, "rafsmc-k-lambda").expect("paper law");
+    let r = Tracking.sample(0.2);
+    let x = State { q: Vector3::new(0.31, 0.29, 0.33), qd: Vector3::new(1.0, 0.9, 1.1) };
+    let mut law64 = FirmwareLaw::<f64>::new(&cfg, &ArmParams::paper(), 2e-5).expect("builds");
+    g.bench_function("rafsmc-k-lambda/f64", |b| b.iter(|| law64.control(black_box(&x), black_box(&r))));
+    let x32 = State { q: x.q.map(|v| v as f32), qd: x.qd.map(|v| v as f32) };
+    let r32 =
+        RefSample { q: r.q.map(|v| v as f32), qd: r.qd.map(|v| v as f32), qdd: r.qdd.map(|v| v as f32) };
+    let mut law32 = FirmwareLaw::<f32>::new(&cfg, &ArmParams::paper(), 2e-5).expect("builds");
+    g.bench_function("rafsmc-k-lambda/f32", |b| b.iter(|| law32.control(black_box(&x32), black_box(&r32))));
+    g.finish();
+}
+
 fn sim(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim");
     for id in LAWS {
@@ -131,5 +151,5 @@ fn log(c: &mut Criterion) {
     let _ = std::fs::remove_file(&path);
 }
 
-criterion_group!(benches, model, fuzzy, control, sim, experiment, rollouts, log);
+criterion_group!(benches, model, fuzzy, control, firmware, sim, experiment, rollouts, log);
 criterion_main!(benches);

@@ -19,6 +19,36 @@ fn paper_tables_are_the_printed_values() {
     assert!((paper::TABLE_2.iae_ratio()[5][0] - 8.31 / 59.77).abs() < 1e-15);
 }
 
+/// The twelve runs' metrics are the golden file's to the last bit (JSON numbers are printed
+/// shortest-round-trip, so parsing them back gives the exact f64).
+#[test]
+fn paper_metrics_are_bit_identical_to_the_golden_file() {
+    let golden: serde_json::Value =
+        serde_json::from_str(include_str!("data/paper_metrics.json")).expect("valid golden JSON");
+    let report = reproduce::reproduce(&Options { no_study: true, ..Options::default() }, &|_, _| ()).unwrap();
+    let j = reproduce::report_json(&report);
+    let runs = j["runs"].as_array().unwrap();
+    let want = golden["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), want.len());
+    for (got, want) in runs.iter().zip(want) {
+        assert_eq!(got["experiment"], want["experiment"]);
+        assert_eq!(got["controller"], want["controller"]);
+        for (key, w) in want["metrics"].as_object().unwrap() {
+            let g = &got["metrics"][key];
+            for (i, (a, b)) in g.as_array().unwrap().iter().zip(w.as_array().unwrap()).enumerate() {
+                let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{} / {} {key}[{i}]: {a:e} vs golden {b:e}",
+                    want["experiment"],
+                    want["controller"]
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn reproduce_runs_the_twelve_and_reports_json() {
     let report = reproduce::reproduce(&Options { no_study: true, ..Options::default() }, &|_, _| ()).unwrap();

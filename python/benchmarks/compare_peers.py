@@ -303,7 +303,7 @@ def criterion_table():
     return out
 
 
-KEPT_SECTIONS = ("## Logging", "## Gymnasium")
+KEPT_SECTIONS = ("## Logging", "## Gymnasium", "## Embedded")
 
 
 def versions():

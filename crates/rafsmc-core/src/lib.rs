@@ -31,6 +31,7 @@ mod math;
 pub mod metrics;
 pub mod model;
 pub mod reference;
+pub mod scalar;
 pub mod scenario;
 pub mod sim;
 
@@ -46,6 +47,7 @@ pub use model::plant::{
 };
 pub use model::{Dynamics, State};
 pub use reference::{RefSample, Reference, ReferenceConfig};
+pub use scalar::Real;
 pub use scenario::{Experiment, InitialState, Scenario, SimConfig, StabilityWarning};
 pub use sim::{Outcome, Sample, Simulation};
 

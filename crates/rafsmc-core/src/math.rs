@@ -3,9 +3,11 @@
 //! one argument reduction, and results do not depend on the platform's libc.
 use num_traits::Float;
 
+use crate::scalar::Real;
+
 #[inline(always)]
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    libm::sincos(x)
+pub(crate) fn sin_cos<T: Real>(x: T) -> (T, T) {
+    x.sincos()
 }
 
 #[inline(always)]
@@ -29,7 +31,7 @@ pub(crate) fn sqrt(x: f64) -> f64 {
 }
 
 #[inline(always)]
-pub(crate) fn exp(x: f64) -> f64 {
+pub(crate) fn exp<T: Real>(x: T) -> T {
     Float::exp(x)
 }
 
@@ -45,12 +47,13 @@ pub(crate) fn round(x: f64) -> f64 {
 
 /// sign with sign(0) = 0 (SPEC A6), NaN stays NaN.
 #[inline(always)]
-pub(crate) fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
+pub(crate) fn sign<T: Real>(x: T) -> T {
+    let zero = T::zero();
+    if x > zero {
+        T::one()
+    } else if x < zero {
+        -T::one()
     } else {
-        x * 0.0
+        x * zero
     }
 }

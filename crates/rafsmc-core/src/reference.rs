@@ -3,22 +3,24 @@ use nalgebra::SVector;
 
 use crate::error::check;
 use crate::math;
+use crate::scalar::Real;
 use crate::Error;
 
-/// Desired joint position `[rad]`, velocity `[rad/s]` and acceleration `[rad/s²]` at one time.
+/// Desired joint position `[rad]`, velocity `[rad/s]` and acceleration `[rad/s²]` at one time, in
+/// `f64` unless `T` says otherwise.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RefSample<const N: usize> {
+pub struct RefSample<const N: usize, T: Real = f64> {
     /// `qd(t)` `[rad]`.
-    pub q: SVector<f64, N>,
+    pub q: SVector<T, N>,
     /// `q̇d(t)` `[rad/s]`.
-    pub qd: SVector<f64, N>,
+    pub qd: SVector<T, N>,
     /// `q̈d(t)` `[rad/s²]`.
-    pub qdd: SVector<f64, N>,
+    pub qdd: SVector<T, N>,
 }
 
-impl<const N: usize> RefSample<N> {
+impl<const N: usize, T: Real> RefSample<N, T> {
     /// The same scalar trajectory `(q, q̇, q̈)` on every joint.
-    pub fn uniform(q: f64, qd: f64, qdd: f64) -> Self {
+    pub fn uniform(q: T, qd: T, qdd: T) -> Self {
         RefSample { q: SVector::repeat(q), qd: SVector::repeat(qd), qdd: SVector::repeat(qdd) }
     }
 }

@@ -10,33 +10,34 @@ use crate::model::arm::Arm;
 use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
+use crate::scalar::Real;
 
 /// Computed-torque control on the nominal model.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ctc {
-    nominal: Arm,
-    lam: Vector3<f64>,
-    k: Vector3<f64>,
+pub struct Ctc<T: Real = f64> {
+    nominal: Arm<T>,
+    lam: Vector3<T>,
+    k: Vector3<T>,
 }
 
-impl Ctc {
+impl<T: Real> Ctc<T> {
     /// `lam` = Λ `[1/s]`, `k` = K `[1/s]` per joint.
-    pub fn new(nominal: Arm, lam: [f64; 3], k: [f64; 3]) -> Self {
-        Ctc { nominal, lam: lam.into(), k: k.into() }
+    pub fn new(nominal: Arm<T>, lam: [f64; 3], k: [f64; 3]) -> Self {
+        Ctc { nominal, lam: lam.map(T::c).into(), k: k.map(T::c).into() }
     }
 }
 
-impl Controller<3> for Ctc {
+impl<T: Real> Controller<3, T> for Ctc<T> {
     control_via_trig!();
 
     #[inline]
     fn control_with_trig(
         &mut self,
-        _t: f64,
-        x: &State<3>,
-        r: &RefSample<3>,
-        trig: &JointTrig<3>,
-    ) -> ControlOutput<3> {
+        _t: T,
+        x: &State<3, T>,
+        r: &RefSample<3, T>,
+        trig: &JointTrig<3, T>,
+    ) -> ControlOutput<3, T> {
         let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
         let reach = -(st.b * self.k.component_mul(&st.s));
         ControlOutput {

@@ -10,47 +10,49 @@ use crate::model::arm::Arm;
 use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
+use crate::scalar::Real;
 
 /// Fuzzy SMC with the Table-1 inference engine.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Fsmc {
-    nominal: Arm,
-    lam: Vector3<f64>,
-    kf: Vector3<f64>,
-    inv_ns: f64,
-    inv_nsd: f64,
-    dt: f64,
-    fis: PaperSystem,
-    prev_s: Option<Vector3<f64>>,
+pub struct Fsmc<T: Real = f64> {
+    nominal: Arm<T>,
+    lam: Vector3<T>,
+    kf: Vector3<T>,
+    inv_ns: T,
+    inv_nsd: T,
+    dt: T,
+    fis: PaperSystem<T>,
+    prev_s: Option<Vector3<T>>,
 }
 
-impl Fsmc {
+impl<T: Real> Fsmc<T> {
     /// `lam` = Λ `[1/s]`, `kf` = Kf `[N·m]`, `scale = [Ns [rad/s], Nṡ [rad/s²]]`, control period `dt` `[s]`.
-    pub fn new(nominal: Arm, lam: [f64; 3], kf: [f64; 3], scale: [f64; 2], dt: f64) -> Self {
+    #[inline(always)]
+    pub fn new(nominal: Arm<T>, lam: [f64; 3], kf: [f64; 3], scale: [f64; 2], dt: f64) -> Self {
         Fsmc {
             nominal,
-            lam: lam.into(),
-            kf: kf.into(),
-            inv_ns: 1.0 / scale[0],
-            inv_nsd: 1.0 / scale[1],
-            dt,
-            fis: PaperSystem::fsmc(),
+            lam: lam.map(T::c).into(),
+            kf: kf.map(T::c).into(),
+            inv_ns: T::c(1.0 / scale[0]),
+            inv_nsd: T::c(1.0 / scale[1]),
+            dt: T::c(dt),
+            fis: PaperSystem::fsmc().cast(),
             prev_s: None,
         }
     }
 }
 
-impl Controller<3> for Fsmc {
+impl<T: Real> Controller<3, T> for Fsmc<T> {
     control_via_trig!();
 
     #[inline]
     fn control_with_trig(
         &mut self,
-        _t: f64,
-        x: &State<3>,
-        r: &RefSample<3>,
-        trig: &JointTrig<3>,
-    ) -> ControlOutput<3> {
+        _t: T,
+        x: &State<3, T>,
+        r: &RefSample<3, T>,
+        trig: &JointTrig<3, T>,
+    ) -> ControlOutput<3, T> {
         let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
         let sd = match self.prev_s {
             Some(p) => (st.s - p) / self.dt,

@@ -1,10 +1,11 @@
 //! Controllers: the [`Controller`] trait, the rich [`ControlOutput`], and the laws of SPEC A3.
-use nalgebra::SVector;
+use nalgebra::{SVector, Vector3};
 
 use crate::model::arm::Arm;
 use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
+use crate::scalar::Real;
 use crate::Error;
 
 /// `control` for a law that implements `control_with_trig`: evaluate the joint sines and cosines,
@@ -12,13 +13,14 @@ use crate::Error;
 macro_rules! control_via_trig {
     () => {
         #[inline]
-        fn control(&mut self, t: f64, x: &State<3>, r: &RefSample<3>) -> ControlOutput<3> {
+        fn control(&mut self, t: T, x: &State<3, T>, r: &RefSample<3, T>) -> ControlOutput<3, T> {
             self.control_with_trig(t, x, r, &JointTrig::new(&x.q))
         }
     };
 }
 
 pub mod ctc;
+pub mod firmware;
 pub mod fsmc;
 pub mod rasmc;
 pub mod smc;
@@ -33,39 +35,41 @@ use crate::error::check;
 use crate::fuzzy::{PaperSystem, SlopeRule};
 use crate::scenario::Experiment;
 
-/// Everything a control law computed at one sample, so logging and plotting need no extra hooks.
+/// Everything a control law computed at one sample, so logging and plotting need no extra hooks
+/// (in `f64` unless `T` says otherwise).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlOutput<const N: usize> {
+pub struct ControlOutput<const N: usize, T: Real = f64> {
     /// Joint torque `u = ueq + reach` `[N·m]`.
-    pub u: SVector<f64, N>,
+    pub u: SVector<T, N>,
     /// Sliding surface `s = ė + Λ e` `[rad/s]`.
-    pub s: SVector<f64, N>,
+    pub s: SVector<T, N>,
     /// Equivalent control `ueq = Bo (q̈d − Λ ė) + no` `[N·m]`.
-    pub ueq: SVector<f64, N>,
+    pub ueq: SVector<T, N>,
     /// The reaching / robust / adaptive part `u − ueq` `[N·m]`.
-    pub reach: SVector<f64, N>,
+    pub reach: SVector<T, N>,
     /// The gain in force per joint (`Kr`, `Kf` or `K`) `[N·m]` or `[1/s]` depending on the law.
-    pub k: SVector<f64, N>,
+    pub k: SVector<T, N>,
     /// The surface slope Λ in force per joint `[1/s]`.
-    pub lam: SVector<f64, N>,
+    pub lam: SVector<T, N>,
     /// The perturbation estimate `Dest` used in this sample `[rad/s²]` (zero for non-adaptive laws).
-    pub d_est: SVector<f64, N>,
+    pub d_est: SVector<T, N>,
 }
 
-impl<const N: usize> ControlOutput<N> {
+impl<const N: usize, T: Real> ControlOutput<N, T> {
     /// An output that records only a torque chosen outside any law (every other term is zero).
-    pub fn from_torque(u: SVector<f64, N>) -> Self {
+    pub fn from_torque(u: SVector<T, N>) -> Self {
         let z = SVector::zeros();
         ControlOutput { u, s: z, ueq: z, reach: u, k: z, lam: z, d_est: z }
     }
 }
 
-/// A feedback law for an `N`-DOF arm, sampled once per control period.
+/// A feedback law for an `N`-DOF arm, sampled once per control period, computing in scalar `T`
+/// (`f64` unless given; the crate's laws also implement it for `f32`).
 ///
 /// `control` may update internal state (an estimator, a backward difference); `reset` clears it.
-pub trait Controller<const N: usize> {
+pub trait Controller<const N: usize, T: Real = f64> {
     /// The control at time `t` `[s]` from the measured `state` and the `reference`.
-    fn control(&mut self, t: f64, state: &State<N>, reference: &RefSample<N>) -> ControlOutput<N>;
+    fn control(&mut self, t: T, state: &State<N, T>, reference: &RefSample<N, T>) -> ControlOutput<N, T>;
 
     /// [`control`](Self::control) with the sines and cosines of `state.q` already evaluated: the
     /// simulation computes them once per sample and shares them with its first RK4 stage. A law
@@ -74,11 +78,11 @@ pub trait Controller<const N: usize> {
     #[inline]
     fn control_with_trig(
         &mut self,
-        t: f64,
-        state: &State<N>,
-        reference: &RefSample<N>,
-        trig: &JointTrig<N>,
-    ) -> ControlOutput<N> {
+        t: T,
+        state: &State<N, T>,
+        reference: &RefSample<N, T>,
+        trig: &JointTrig<N, T>,
+    ) -> ControlOutput<N, T> {
         let _ = trig;
         self.control(t, state, reference)
     }
@@ -355,14 +359,17 @@ impl ControllerConfig {
         }
     }
 
-    /// Builds the law on the `nominal` model for control period `dt` `[s]`.
-    pub fn build(&self, nominal: Arm, dt: f64) -> Result<AnyController, Error> {
+    /// Builds the law on the `nominal` model for control period `dt` `[s]`, computing in the
+    /// nominal model's scalar `T` (every gain is rounded from f64 to `T` once, here).
+    #[inline(always)]
+    pub fn build<T: Real>(&self, nominal: Arm<T>, dt: f64) -> Result<AnyController<T>, Error> {
         self.validate()?;
         check::positive("sim.dt", dt)?;
         let gamma = |g: &[f64; 3], rate: EstimatorRate| g.map(|gi| rate.gamma(gi));
-        let fixed = |v: &[f64; 3]| Tuned::Fixed((*v).into());
-        let gain_tuner = |r: &[f64; 2]| PaperSystem::gain_tuner(r[0], r[1]).map(Tuned::Fuzzy);
-        let slope_tuner = |r: &[f64; 2], rule| PaperSystem::slope_tuner(r[0], r[1], rule).map(Tuned::Fuzzy);
+        let fixed = |v: &[f64; 3]| Tuned::Fixed(Vector3::from(v.map(T::c)));
+        let gain_tuner = |r: &[f64; 2]| PaperSystem::gain_tuner(r[0], r[1]).map(|f| Tuned::Fuzzy(f.cast()));
+        let slope_tuner =
+            |r: &[f64; 2], rule| PaperSystem::slope_tuner(r[0], r[1], rule).map(|f| Tuned::Fuzzy(f.cast()));
         Ok(match self {
             ControllerConfig::Smc { slope, gain } => AnyController::Smc(Smc::new(nominal, *slope, *gain)),
             ControllerConfig::Fsmc { slope, gain, input_scale } => {
@@ -404,20 +411,20 @@ impl ControllerConfig {
 /// Any of the crate's controllers, dispatched without allocation.
 #[derive(Debug, Clone)]
 #[non_exhaustive]
-pub enum AnyController {
+pub enum AnyController<T: Real = f64> {
     /// [`Smc`].
-    Smc(Smc),
+    Smc(Smc<T>),
     /// [`Fsmc`].
-    Fsmc(Fsmc),
+    Fsmc(Fsmc<T>),
     /// [`Rasmc`] (also the RAFSMC variants).
-    Rasmc(Rasmc),
+    Rasmc(Rasmc<T>),
     /// [`Ctc`].
-    Ctc(Ctc),
+    Ctc(Ctc<T>),
 }
 
-impl Controller<3> for AnyController {
+impl<T: Real> Controller<3, T> for AnyController<T> {
     #[inline]
-    fn control(&mut self, t: f64, state: &State<3>, reference: &RefSample<3>) -> ControlOutput<3> {
+    fn control(&mut self, t: T, state: &State<3, T>, reference: &RefSample<3, T>) -> ControlOutput<3, T> {
         match self {
             AnyController::Smc(c) => c.control(t, state, reference),
             AnyController::Fsmc(c) => c.control(t, state, reference),
@@ -429,11 +436,11 @@ impl Controller<3> for AnyController {
     #[inline]
     fn control_with_trig(
         &mut self,
-        t: f64,
-        state: &State<3>,
-        reference: &RefSample<3>,
-        trig: &JointTrig<3>,
-    ) -> ControlOutput<3> {
+        t: T,
+        state: &State<3, T>,
+        reference: &RefSample<3, T>,
+        trig: &JointTrig<3, T>,
+    ) -> ControlOutput<3, T> {
         match self {
             AnyController::Smc(c) => c.control_with_trig(t, state, reference, trig),
             AnyController::Fsmc(c) => c.control_with_trig(t, state, reference, trig),

@@ -14,6 +14,7 @@ use crate::model::arm::Arm;
 use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
+use crate::scalar::Real;
 
 /// The estimator rate `Γ` in `Ḋest = Γ s` (SPEC A3, A6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -51,16 +52,16 @@ impl EstimatorRate {
 
 /// A gain or slope: fixed per joint, or tuned per joint by a fuzzy supervisor of `(e_i, ė_i)`.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Tuned {
+pub enum Tuned<T: Real = f64> {
     /// Constant values.
-    Fixed(Vector3<f64>),
+    Fixed(Vector3<T>),
     /// `value_i = F(e_i, ė_i)`.
-    Fuzzy(PaperSystem),
+    Fuzzy(PaperSystem<T>),
 }
 
-impl Tuned {
+impl<T: Real> Tuned<T> {
     #[inline]
-    fn at(&self, e: &Vector3<f64>, ed: &Vector3<f64>) -> Vector3<f64> {
+    fn at(&self, e: &Vector3<T>, ed: &Vector3<T>) -> Vector3<T> {
         match self {
             Tuned::Fixed(v) => *v,
             Tuned::Fuzzy(f) => {
@@ -72,20 +73,22 @@ impl Tuned {
 
 /// RASMC and the RAFSMC family.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Rasmc {
-    nominal: Arm,
-    gain: Tuned,
-    slope: Tuned,
+pub struct Rasmc<T: Real = f64> {
+    nominal: Arm<T>,
+    gain: Tuned<T>,
+    slope: Tuned<T>,
     /// Both supervisors fire identically (same inputs), so each joint's firing is located once.
     shared_firing: bool,
     /// `h Γ` per joint.
-    h_gamma: Vector3<f64>,
-    d_est: Vector3<f64>,
+    h_gamma: Vector3<T>,
+    d_est: Vector3<T>,
 }
 
-impl Rasmc {
-    /// `gain` = K `[1/s]`, `slope` = Λ `[1/s]`, `gamma` = Γ per joint, control period `dt` `[s]`.
-    pub fn new(nominal: Arm, gain: Tuned, slope: Tuned, gamma: [f64; 3], dt: f64) -> Self {
+impl<T: Real> Rasmc<T> {
+    /// `gain` = K `[1/s]`, `slope` = Λ `[1/s]`, `gamma` = Γ per joint, control period `dt` `[s]`
+    /// (`h Γ` is formed in f64 and rounded to `T` once).
+    #[inline(always)]
+    pub fn new(nominal: Arm<T>, gain: Tuned<T>, slope: Tuned<T>, gamma: [f64; 3], dt: f64) -> Self {
         let shared_firing = match (&gain, &slope) {
             (Tuned::Fuzzy(g), Tuned::Fuzzy(l)) => g.shares_firing_with(l),
             _ => false,
@@ -95,28 +98,28 @@ impl Rasmc {
             gain,
             slope,
             shared_firing,
-            h_gamma: Vector3::from(gamma) * dt,
+            h_gamma: (Vector3::from(gamma) * dt).map(T::c),
             d_est: Vector3::zeros(),
         }
     }
 
     /// The current estimate `Dest` `[rad/s²]`.
-    pub fn d_est(&self) -> &Vector3<f64> {
+    pub fn d_est(&self) -> &Vector3<T> {
         &self.d_est
     }
 }
 
-impl Controller<3> for Rasmc {
+impl<T: Real> Controller<3, T> for Rasmc<T> {
     control_via_trig!();
 
     #[inline]
     fn control_with_trig(
         &mut self,
-        _t: f64,
-        x: &State<3>,
-        r: &RefSample<3>,
-        trig: &JointTrig<3>,
-    ) -> ControlOutput<3> {
+        _t: T,
+        x: &State<3, T>,
+        r: &RefSample<3, T>,
+        trig: &JointTrig<3, T>,
+    ) -> ControlOutput<3, T> {
         let e = x.q - r.q;
         let ed = x.qd - r.qd;
         let (k, lam) = match (&self.gain, &self.slope) {

@@ -8,33 +8,34 @@ use crate::model::arm::Arm;
 use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::RefSample;
+use crate::scalar::Real;
 
 /// Conventional SMC with the discontinuous reaching law (`sign(0) = 0`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Smc {
-    nominal: Arm,
-    lam: Vector3<f64>,
-    kr: Vector3<f64>,
+pub struct Smc<T: Real = f64> {
+    nominal: Arm<T>,
+    lam: Vector3<T>,
+    kr: Vector3<T>,
 }
 
-impl Smc {
+impl<T: Real> Smc<T> {
     /// `lam` = Λ `[1/s]`, `kr` = hitting gain Kr `[N·m]`.
-    pub fn new(nominal: Arm, lam: [f64; 3], kr: [f64; 3]) -> Self {
-        Smc { nominal, lam: lam.into(), kr: kr.into() }
+    pub fn new(nominal: Arm<T>, lam: [f64; 3], kr: [f64; 3]) -> Self {
+        Smc { nominal, lam: lam.map(T::c).into(), kr: kr.map(T::c).into() }
     }
 }
 
-impl Controller<3> for Smc {
+impl<T: Real> Controller<3, T> for Smc<T> {
     control_via_trig!();
 
     #[inline]
     fn control_with_trig(
         &mut self,
-        _t: f64,
-        x: &State<3>,
-        r: &RefSample<3>,
-        trig: &JointTrig<3>,
-    ) -> ControlOutput<3> {
+        _t: T,
+        x: &State<3, T>,
+        r: &RefSample<3, T>,
+        trig: &JointTrig<3, T>,
+    ) -> ControlOutput<3, T> {
         let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
         let reach = -self.kr.component_mul(&st.s.map(math::sign));
         ControlOutput {

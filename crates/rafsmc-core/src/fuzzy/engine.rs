@@ -12,6 +12,7 @@
 use crate::error::check;
 use crate::fuzzy::rules::RuleBase;
 use crate::fuzzy::variable::Variable;
+use crate::scalar::Real;
 use crate::Error;
 
 /// Largest accepted centroid resolution (bounds the cost of one evaluation).
@@ -31,7 +32,7 @@ pub enum TNorm {
 
 impl TNorm {
     #[inline(always)]
-    fn apply(self, a: f64, b: f64) -> f64 {
+    fn apply<T: Real>(self, a: T, b: T) -> T {
         match self {
             TNorm::Min => {
                 if a < b {
@@ -63,29 +64,32 @@ pub enum Defuzzifier {
 /// The fast path's firing rules: the cell `(i, j)` of a uniform grid and the strengths of its rules
 /// `(i, j)`, `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`.
 #[derive(Debug, Clone, Copy)]
-struct Cell {
+struct Cell<T> {
     i: usize,
     j: usize,
-    w: [f64; 4],
+    w: [T; 4],
 }
 
-/// A two-input, one-output fuzzy system with `N1`, `N2` input terms and `NO` output terms.
+/// A two-input, one-output fuzzy system with `N1`, `N2` input terms and `NO` output terms,
+/// evaluated in `f64` unless `T` says otherwise: systems are built and validated in f64, and
+/// [`cast`](Self::cast) gives the same system in another scalar (e.g. `f32` for firmware).
 #[derive(Debug, Clone, PartialEq)]
-pub struct FuzzySystem<const N1: usize, const N2: usize, const NO: usize> {
-    input1: Variable<N1>,
-    input2: Variable<N2>,
-    output: Variable<NO>,
+pub struct FuzzySystem<const N1: usize, const N2: usize, const NO: usize, T: Real = f64> {
+    input1: Variable<N1, T>,
+    input2: Variable<N2, T>,
+    output: Variable<NO, T>,
     rules: RuleBase<N1, N2>,
     tnorm: TNorm,
     defuzzifier: Defuzzifier,
-    default: f64,
+    default: T,
     /// The fast path's rule table with each rule's output centre looked up (`None` when the
     /// system does not allow the fast path).
-    fast: Option<[[f64; N1]; N2]>,
+    fast: Option<[[T; N1]; N2]>,
 }
 
 impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> {
     /// Assembles and validates a system.
+    #[inline(always)]
     pub fn new(
         input1: Variable<N1>,
         input2: Variable<N2>,
@@ -119,17 +123,36 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         };
         Ok(FuzzySystem { input1, input2, output, rules, tnorm, defuzzifier, default, fast })
     }
+}
+
+impl<const N1: usize, const N2: usize, const NO: usize, T: Real> FuzzySystem<N1, N2, NO, T> {
+    /// This system in scalar `U`: every parameter rounded from its f64 value (the rules, the
+    /// t-norm and the defuzzifier are unchanged).
+    #[inline(always)]
+    pub fn cast<U: Real>(&self) -> FuzzySystem<N1, N2, NO, U> {
+        let c = |x: T| U::c(x.to_f64());
+        FuzzySystem {
+            input1: self.input1.cast(),
+            input2: self.input2.cast(),
+            output: self.output.cast(),
+            rules: self.rules.clone(),
+            tnorm: self.tnorm,
+            defuzzifier: self.defuzzifier,
+            default: c(self.default),
+            fast: self.fast.map(|t| t.map(|row| row.map(c))),
+        }
+    }
 
     /// First input.
-    pub fn input1(&self) -> &Variable<N1> {
+    pub fn input1(&self) -> &Variable<N1, T> {
         &self.input1
     }
     /// Second input.
-    pub fn input2(&self) -> &Variable<N2> {
+    pub fn input2(&self) -> &Variable<N2, T> {
         &self.input2
     }
     /// Output.
-    pub fn output(&self) -> &Variable<NO> {
+    pub fn output(&self) -> &Variable<NO, T> {
         &self.output
     }
     /// Rules.
@@ -145,7 +168,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
         self.defuzzifier
     }
     /// Output when no rule fires or an input is NaN.
-    pub fn default_value(&self) -> f64 {
+    pub fn default_value(&self) -> T {
         self.default
     }
     /// True when [`evaluate`](Self::evaluate) takes the ≤ 2×2-rule fast path.
@@ -156,7 +179,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     /// The crisp output at `(x1, x2)`; the configured default for a NaN input. Uses the fast path
     /// when the system allows it (bit-identical to [`evaluate_full`](Self::evaluate_full)).
     #[inline]
-    pub fn evaluate(&self, x1: f64, x2: f64) -> f64 {
+    pub fn evaluate(&self, x1: T, x2: T) -> T {
         if x1.is_nan() || x2.is_nan() {
             return self.default;
         }
@@ -167,12 +190,12 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     }
 
     /// Like [`evaluate`](Self::evaluate) but a NaN input is an error naming it (`x1` or `x2`).
-    pub fn try_evaluate(&self, x1: f64, x2: f64) -> Result<f64, Error> {
+    pub fn try_evaluate(&self, x1: T, x2: T) -> Result<T, Error> {
         if x1.is_nan() {
-            return Err(Error::invalid("x1", x1, "fuzzy input must not be NaN"));
+            return Err(Error::invalid("x1", x1.to_f64(), "fuzzy input must not be NaN"));
         }
         if x2.is_nan() {
-            return Err(Error::invalid("x2", x2, "fuzzy input must not be NaN"));
+            return Err(Error::invalid("x2", x2.to_f64(), "fuzzy input must not be NaN"));
         }
         Ok(self.evaluate(x1, x2))
     }
@@ -180,7 +203,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     /// Firing strength of every output term (max over the rules that conclude it), and whether any
     /// rule fired; `each` also sees `(w, output term)` of every rule for center-average.
     #[inline]
-    fn fire(&self, x1: f64, x2: f64, mut each: impl FnMut(f64, usize)) {
+    fn fire(&self, x1: T, x2: T, mut each: impl FnMut(T, usize)) {
         let m1 = self.input1.fuzzify(x1);
         let m2 = self.input2.fuzzify(x2);
         match &self.rules {
@@ -193,51 +216,52 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
             }
             RuleBase::List(list) => {
                 for r in list.iter() {
-                    let a = r.if1.map_or(1.0, |i| m1[i as usize]);
-                    let b = r.if2.map_or(1.0, |j| m2[j as usize]);
-                    each(r.weight * self.tnorm.apply(a, b), r.then as usize);
+                    let a = r.if1.map_or(T::one(), |i| m1[i as usize]);
+                    let b = r.if2.map_or(T::one(), |j| m2[j as usize]);
+                    each(T::c(r.weight) * self.tnorm.apply(a, b), r.then as usize);
                 }
             }
         }
     }
 
     /// Evaluates every rule (no fast path).
-    pub fn evaluate_full(&self, x1: f64, x2: f64) -> f64 {
+    pub fn evaluate_full(&self, x1: T, x2: T) -> T {
         if x1.is_nan() || x2.is_nan() {
             return self.default;
         }
         let c = self.output.centres();
+        let zero = T::zero();
         match self.defuzzifier {
             Defuzzifier::CenterAverage => {
-                let (mut num, mut den) = (0.0, 0.0);
+                let (mut num, mut den) = (zero, zero);
                 self.fire(x1, x2, |w, o| {
                     num += w * c[o];
                     den += w;
                 });
-                if den > 0.0 {
+                if den > zero {
                     num / den
                 } else {
                     self.default
                 }
             }
             Defuzzifier::Centroid { resolution } => {
-                let mut act = [0.0_f64; NO];
+                let mut act = [zero; NO];
                 self.fire(x1, x2, |w, o| act[o] = act[o].max(w));
                 let (lo, hi) = (self.output.min(), self.output.max());
-                let dx = (hi - lo) / resolution as f64;
-                let (mut num, mut den) = (0.0, 0.0);
+                let dx = (hi - lo) / T::c(resolution as f64);
+                let (mut num, mut den) = (zero, zero);
                 for k in 0..resolution {
-                    let y = lo + (k as f64 + 0.5) * dx;
-                    let mut mu = 0.0_f64;
+                    let y = lo + T::c(k as f64 + 0.5) * dx;
+                    let mut mu = zero;
                     for (o, term) in self.output.terms().iter().enumerate() {
-                        if act[o] > 0.0 {
+                        if act[o] > zero {
                             mu = mu.max(self.tnorm.apply(act[o], term.degree(y)));
                         }
                     }
                     num += y * mu;
                     den += mu;
                 }
-                if den > 0.0 {
+                if den > zero {
                     num / den
                 } else {
                     self.default
@@ -248,7 +272,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
 
     /// The cell `(i, j)` of the ≤ 2×2 rules that can fire at `(x1, x2)` and their strengths.
     #[inline(always)]
-    fn fast_cell(&self, x1: f64, x2: f64) -> Cell {
+    fn fast_cell(&self, x1: T, x2: T) -> Cell<T> {
         let (i, a0, a1) = self.input1.active_pair(x1);
         let (j, b0, b1) = self.input2.active_pair(x2);
         let tn = self.tnorm;
@@ -257,9 +281,9 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
 
     /// Center-average over the ≤ 2×2 rules of `cell` (`t`: each rule's output centre).
     #[inline]
-    fn fast_output(t: &[[f64; N1]; N2], default: f64, cell: &Cell) -> f64 {
+    fn fast_output(t: &[[T; N1]; N2], default: T, cell: &Cell<T>) -> T {
         let (num, den) = Self::fast_sums(t, cell);
-        if den > 0.0 {
+        if den > T::zero() {
             num / den
         } else {
             default
@@ -269,15 +293,15 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     /// `(Σ w·centre, Σ w)` over the rules of `cell`, summed in the same order as the full
     /// evaluation (the skipped rules contribute exact zeros there).
     #[inline(always)]
-    fn fast_sums(t: &[[f64; N1]; N2], cell: &Cell) -> (f64, f64) {
+    fn fast_sums(t: &[[T; N1]; N2], cell: &Cell<T>) -> (T, T) {
         let Cell { i, j, w: [w00, w10, w01, w11] } = *cell;
         let (r0, r1) = (&t[j][i..i + 2], &t[j + 1][i..i + 2]);
-        let mut num = 0.0;
+        let mut num = T::zero();
         num += w00 * r0[0];
         num += w10 * r0[1];
         num += w01 * r1[0];
         num += w11 * r1[1];
-        let mut den = 0.0;
+        let mut den = T::zero();
         den += w00;
         den += w10;
         den += w01;
@@ -288,7 +312,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     /// True when `self` and `other` fire their rules identically at every input: both on the fast
     /// path with equal input variables and t-norm (the paper's K and Λ supervisors, which read the
     /// same `(e_i, ė_i)`).
-    pub fn shares_firing_with<const M: usize>(&self, other: &FuzzySystem<N1, N2, M>) -> bool {
+    pub fn shares_firing_with<const M: usize>(&self, other: &FuzzySystem<N1, N2, M, T>) -> bool {
         self.fast.is_some()
             && other.fast.is_some()
             && self.input1 == other.input1
@@ -298,12 +322,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
 
     /// `(self.evaluate(x1, x2), other.evaluate(x1, x2))`, bit for bit, locating the firing rules
     /// once when [`shares_firing_with`](Self::shares_firing_with) holds.
-    pub fn evaluate_pair<const M: usize>(
-        &self,
-        other: &FuzzySystem<N1, N2, M>,
-        x1: f64,
-        x2: f64,
-    ) -> (f64, f64) {
+    pub fn evaluate_pair<const M: usize>(&self, other: &FuzzySystem<N1, N2, M, T>, x1: T, x2: T) -> (T, T) {
         self.evaluate_pair_with(other, self.shares_firing_with(other), x1, x2)
     }
 
@@ -312,23 +331,29 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
     #[inline]
     pub(crate) fn evaluate_pair_with<const M: usize>(
         &self,
-        other: &FuzzySystem<N1, N2, M>,
+        other: &FuzzySystem<N1, N2, M, T>,
         shared: bool,
-        x1: f64,
-        x2: f64,
-    ) -> (f64, f64) {
+        x1: T,
+        x2: T,
+    ) -> (T, T) {
         if shared && !(x1.is_nan() || x2.is_nan()) {
             if let (Some(ta), Some(tb)) = (&self.fast, &other.fast) {
                 let cell = self.fast_cell(x1, x2);
                 let (num_a, den) = Self::fast_sums(ta, &cell);
-                let (num_b, _) = FuzzySystem::<N1, N2, M>::fast_sums(tb, &cell);
+                let (num_b, _) = FuzzySystem::<N1, N2, M, T>::fast_sums(tb, &cell);
                 // One den for both (same firing): the two divisions pair up.
-                return if den > 0.0 { (num_a / den, num_b / den) } else { (self.default, other.default) };
+                return if den > T::zero() {
+                    (num_a / den, num_b / den)
+                } else {
+                    (self.default, other.default)
+                };
             }
         }
         (self.evaluate(x1, x2), other.evaluate(x1, x2))
     }
+}
 
+impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> {
     /// The `k`-th of `n` evenly spaced points of `[min, max]` (both ends included).
     fn grid(min: f64, max: f64, k: usize, n: usize) -> f64 {
         if k + 1 == n {

@@ -1,67 +1,70 @@
 //! Membership functions `μ(x) ∈ [0, 1]`.
 use crate::error::check;
 use crate::math;
+use crate::scalar::Real;
 use crate::Error;
 
-/// A membership function.
+/// A membership function, with parameters in `f64` unless `T` says otherwise (see
+/// [`Membership::cast`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(tag = "shape", rename_all = "kebab-case", deny_unknown_fields))]
-pub enum Membership {
+pub enum Membership<T: Real = f64> {
     /// Triangle with feet `a`, `c` and peak `b` (`a ≤ b ≤ c`, `a < c`); `a = b` or `b = c` give a
     /// vertical edge.
     Triangle {
         /// Left foot.
-        a: f64,
+        a: T,
         /// Peak.
-        b: f64,
+        b: T,
         /// Right foot.
-        c: f64,
+        c: T,
     },
     /// Trapezoid: 0 at `a`, rising to 1 at `b`, 1 until `c`, 0 at `d` (`a ≤ b ≤ c ≤ d`).
     Trapezoid {
         /// Left foot.
-        a: f64,
+        a: T,
         /// Left shoulder.
-        b: f64,
+        b: T,
         /// Right shoulder.
-        c: f64,
+        c: T,
         /// Right foot.
-        d: f64,
+        d: T,
     },
     /// Left shoulder: 1 for `x ≤ c`, falling linearly to 0 at `d` (`c < d`). Saturates below the range.
     LeftShoulder {
         /// End of the plateau.
-        c: f64,
+        c: T,
         /// Foot.
-        d: f64,
+        d: T,
     },
     /// Right shoulder: 0 for `x ≤ a`, rising linearly to 1 at `b` (`a < b`), 1 beyond.
     RightShoulder {
         /// Foot.
-        a: f64,
+        a: T,
         /// Start of the plateau.
-        b: f64,
+        b: T,
     },
     /// Gaussian `exp(−(x − mean)² / (2 sigma²))` (`sigma > 0`).
     Gaussian {
         /// Centre.
-        mean: f64,
+        mean: T,
         /// Width.
-        sigma: f64,
+        sigma: T,
     },
 }
 
-impl Membership {
+impl<T: Real> Membership<T> {
     /// Degree of membership of `x`. NaN in, NaN out (the engine screens its inputs).
     #[inline]
-    pub fn degree(&self, x: f64) -> f64 {
+    pub fn degree(&self, x: T) -> T {
+        let (zero, one) = (T::zero(), T::one());
         match *self {
             Membership::Triangle { a, b, c } => {
                 if x == b {
-                    1.0
+                    one
                 } else if x <= a || x >= c {
-                    0.0
+                    zero
                 } else if x < b {
                     (x - a) / (b - a)
                 } else {
@@ -70,9 +73,9 @@ impl Membership {
             }
             Membership::Trapezoid { a, b, c, d } => {
                 if x >= b && x <= c {
-                    1.0
+                    one
                 } else if x <= a || x >= d {
-                    0.0
+                    zero
                 } else if x < b {
                     (x - a) / (b - a)
                 } else {
@@ -81,41 +84,57 @@ impl Membership {
             }
             Membership::LeftShoulder { c, d } => {
                 if x <= c {
-                    1.0
+                    one
                 } else if x >= d {
-                    0.0
+                    zero
                 } else {
                     (d - x) / (d - c)
                 }
             }
             Membership::RightShoulder { a, b } => {
                 if x >= b {
-                    1.0
+                    one
                 } else if x <= a {
-                    0.0
+                    zero
                 } else {
                     (x - a) / (b - a)
                 }
             }
             Membership::Gaussian { mean, sigma } => {
                 let z = (x - mean) / sigma;
-                math::exp(-0.5 * z * z)
+                math::exp(T::c(-0.5) * z * z)
             }
+        }
+    }
+
+    /// These parameters rounded to scalar `U`.
+    pub fn cast<U: Real>(&self) -> Membership<U> {
+        let c = |x: T| U::c(x.to_f64());
+        match *self {
+            Membership::Triangle { a, b, c: cc } => Membership::Triangle { a: c(a), b: c(b), c: c(cc) },
+            Membership::Trapezoid { a, b, c: cc, d } => {
+                Membership::Trapezoid { a: c(a), b: c(b), c: c(cc), d: c(d) }
+            }
+            Membership::LeftShoulder { c: cc, d } => Membership::LeftShoulder { c: c(cc), d: c(d) },
+            Membership::RightShoulder { a, b } => Membership::RightShoulder { a: c(a), b: c(b) },
+            Membership::Gaussian { mean, sigma } => Membership::Gaussian { mean: c(mean), sigma: c(sigma) },
         }
     }
 
     /// The point used as the singleton consequent: the peak (or the middle of a plateau, or the
     /// plateau's inner end for shoulders).
-    pub fn centre(&self) -> f64 {
+    pub fn centre(&self) -> T {
         match *self {
             Membership::Triangle { b, .. } => b,
-            Membership::Trapezoid { b, c, .. } => 0.5 * (b + c),
+            Membership::Trapezoid { b, c, .. } => T::c(0.5) * (b + c),
             Membership::LeftShoulder { c, .. } => c,
             Membership::RightShoulder { b, .. } => b,
             Membership::Gaussian { mean, .. } => mean,
         }
     }
+}
 
+impl Membership<f64> {
     /// Checks the parameters are finite and ordered; `field` names the term in errors.
     pub fn validate(&self, field: &'static str) -> Result<(), Error> {
         let ordered = |p: &[f64]| -> Result<(), Error> {

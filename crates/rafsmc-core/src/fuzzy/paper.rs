@@ -4,8 +4,8 @@ use crate::fuzzy::rules::{RuleBase, RuleTable};
 use crate::fuzzy::variable::Variable;
 use crate::Error;
 
-/// The paper's shape: 7 × 7 inputs, 7 output terms.
-pub type PaperSystem = FuzzySystem<7, 7, 7>;
+/// The paper's shape: 7 × 7 inputs, 7 output terms (in `f64` unless `T` says otherwise).
+pub type PaperSystem<T = f64> = FuzzySystem<7, 7, 7, T>;
 
 /// Half-width of the supervisors' input ranges, `e, ė ∈ [−0.05, 0.05]` `[rad]`, `[rad/s]`.
 pub const TUNER_INPUT_RANGE: f64 = 0.05;
@@ -54,6 +54,7 @@ fn distance(i: usize, j: usize) -> u8 {
 
 impl PaperSystem {
     /// The FSMC of Sec. 4 / Table 1 on normalised inputs `s/Ns`, `ṡ/Nṡ` ∈ [−1, 1], output `uf ∈ [−1, 1]`.
+    #[inline(always)]
     pub fn fsmc() -> Self {
         let unit = Variable::uniform(-1.0, 1.0).expect("[-1, 1] is a valid range");
         FuzzySystem::new(
@@ -70,11 +71,13 @@ impl PaperSystem {
 
     /// The gain supervisor of Sec. 6: inputs `e`, `ė` on ±0.05, output `K ∈ [kmin, kmax]`
     /// (`kmin` at zero error, `kmax` at the corners). Errors name `gain_range`.
+    #[inline(always)]
     pub fn gain_tuner(kmin: f64, kmax: f64) -> Result<Self, Error> {
         Self::tuner(kmin, kmax, "gain_range", distance)
     }
 
     /// The slope supervisor of Sec. 7: inputs `e`, `ė` on ±0.05, output `Λ ∈ [lmin, lmax]`.
+    #[inline(always)]
     pub fn slope_tuner(lmin: f64, lmax: f64, rule: SlopeRule) -> Result<Self, Error> {
         match rule {
             SlopeRule::Shrink => Self::tuner(lmin, lmax, "slope_range", |i, j| 6 - distance(i, j)),
@@ -82,6 +85,7 @@ impl PaperSystem {
         }
     }
 
+    #[inline(always)]
     fn tuner(
         lo: f64,
         hi: f64,

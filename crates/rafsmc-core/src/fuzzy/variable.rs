@@ -1,6 +1,7 @@
 //! Linguistic variables: a range and `N` terms.
 use crate::error::check;
 use crate::fuzzy::membership::Membership;
+use crate::scalar::Real;
 use crate::Error;
 
 /// A linguistic variable over `[min, max]` with `N` terms.
@@ -9,18 +10,19 @@ use crate::Error;
 /// overlap and saturating shoulders at both ends: an input beyond the range takes the outer term with
 /// degree 1. The engine evaluates such variables on a fast path that touches only the two active terms.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Variable<const N: usize> {
-    min: f64,
-    max: f64,
-    terms: [Membership; N],
-    centres: [f64; N],
+pub struct Variable<const N: usize, T: Real = f64> {
+    min: T,
+    max: T,
+    terms: [Membership<T>; N],
+    centres: [T; N],
     uniform: bool,
     // (N − 1) / (max − min): locates an input's cell by a multiply (uniform partitions).
-    inv_step: f64,
+    inv_step: T,
 }
 
 impl<const N: usize> Variable<N> {
     /// The uniform 50 %-overlap partition of `[min, max]` into `N ≥ 2` terms (SPEC A4).
+    #[inline(always)]
     pub fn uniform(min: f64, max: f64) -> Result<Self, Error> {
         Self::check_range(min, max)?;
         if N < 2 {
@@ -66,24 +68,41 @@ impl<const N: usize> Variable<N> {
         }
         Ok(())
     }
+}
+
+impl<const N: usize, T: Real> Variable<N, T> {
+    /// This variable rounded to scalar `U` (ranges, terms, centres and the cell-locating factor, each
+    /// rounded from its f64 value).
+    #[inline(always)]
+    pub fn cast<U: Real>(&self) -> Variable<N, U> {
+        let c = |x: T| U::c(x.to_f64());
+        Variable {
+            min: c(self.min),
+            max: c(self.max),
+            terms: self.terms.map(|t| t.cast()),
+            centres: self.centres.map(c),
+            uniform: self.uniform,
+            inv_step: c(self.inv_step),
+        }
+    }
 
     /// Lower end of the range.
-    pub fn min(&self) -> f64 {
+    pub fn min(&self) -> T {
         self.min
     }
 
     /// Upper end of the range.
-    pub fn max(&self) -> f64 {
+    pub fn max(&self) -> T {
         self.max
     }
 
     /// The terms.
-    pub fn terms(&self) -> &[Membership; N] {
+    pub fn terms(&self) -> &[Membership<T>; N] {
         &self.terms
     }
 
     /// The terms' centres (singleton positions).
-    pub fn centres(&self) -> &[f64; N] {
+    pub fn centres(&self) -> &[T; N] {
         &self.centres
     }
 
@@ -94,7 +113,7 @@ impl<const N: usize> Variable<N> {
 
     /// Degrees of every term at `x`.
     #[inline]
-    pub fn fuzzify(&self, x: f64) -> [f64; N] {
+    pub fn fuzzify(&self, x: T) -> [T; N] {
         core::array::from_fn(|i| self.terms[i].degree(x))
     }
 
@@ -102,17 +121,17 @@ impl<const N: usize> Variable<N> {
     /// be non-zero at `x`, computed with the very formulas of [`Membership::degree`] so the fast path
     /// reproduces the full evaluation bit for bit.
     #[inline]
-    pub(crate) fn active_pair(&self, x: f64) -> (usize, f64, f64) {
+    pub(crate) fn active_pair(&self, x: T) -> (usize, T, T) {
         let c = &self.centres;
         if x <= c[0] {
-            return (0, 1.0, 0.0);
+            return (0, T::one(), T::zero());
         }
         if x >= c[N - 1] {
-            return (N - 2, 0.0, 1.0);
+            return (N - 2, T::zero(), T::one());
         }
         // A first guess only: the loops below settle the cell against the stored centres. Both stop
         // inside the table because c[0] < x < c[N−1] here (a NaN fails every comparison).
-        let mut i = (((x - self.min) * self.inv_step) as usize).min(N - 2);
+        let mut i = ((x - self.min) * self.inv_step).to_index().min(N - 2);
         while x < c[i] {
             i -= 1;
         }

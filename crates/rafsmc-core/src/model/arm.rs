@@ -22,6 +22,7 @@ use crate::error::check;
 use crate::math;
 use crate::model::trig::JointTrig;
 use crate::model::Dynamics;
+use crate::scalar::Real;
 use crate::Error;
 
 /// Physical parameters of the 3R arm (SPEC A1). Field names are those of Python's `paper_arm()`.
@@ -130,38 +131,59 @@ impl Link3Values {
 /// # Ok::<(), rafsmc_core::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Arm {
+pub struct Arm<T: Real = f64> {
     params: ArmParams,
     // P_kn = Σ m r_k r_n over the moving mass points (see the module docs).
-    p11: f64,
-    p22: f64,
-    p33: f64,
-    p12: f64,
-    p13: f64,
-    p23: f64,
+    p11: T,
+    p22: T,
+    p33: T,
+    p12: T,
+    p13: T,
+    p23: T,
     // g0 Q_k.
-    gq1: f64,
-    gq2: f64,
-    gq3: f64,
+    gq1: T,
+    gq2: T,
+    gq3: T,
     // Constant parts of B: link and rotor rotational inertia plus P_kk.
-    b11c: f64,
-    b12c: f64,
-    b13c: f64,
-    b22c: f64,
-    b23c: f64,
-    b33c: f64,
+    b11c: T,
+    b12c: T,
+    b13c: T,
+    b22c: T,
+    b23c: T,
+    b33c: T,
 }
 
-impl Arm {
+impl Arm<f64> {
     /// Builds the model; fails with the offending field if [`ArmParams::validate`] does.
     pub fn new(params: ArmParams) -> Result<Self, Error> {
-        params.validate()?;
-        Ok(Self::from_valid(params))
+        Self::with_params(params)
     }
 
     /// The paper's nominal arm.
     pub fn paper() -> Self {
         Self::from_valid(ArmParams::paper())
+    }
+
+    /// Kinetic energy `½ q̇ᵀ B q̇` `[J]`.
+    pub fn kinetic_energy(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> f64 {
+        0.5 * qd.dot(&(self.mass_matrix(q) * qd))
+    }
+
+    /// Potential energy `[J]`, zero with every link hanging straight down (so it is never negative).
+    pub fn potential_energy(&self, q: &Vector3<f64>) -> f64 {
+        let s1 = math::sin(q[0]);
+        let s12 = math::sin(q[0] + q[1]);
+        let s123 = math::sin(q[0] + q[1] + q[2]);
+        self.gq1 * (s1 + 1.0) + self.gq2 * (s12 + 1.0) + self.gq3 * (s123 + 1.0)
+    }
+}
+
+impl<T: Real> Arm<T> {
+    /// Builds the model in scalar `T` (`Arm::<f32>::with_params(p)`); fails with the offending field
+    /// if [`ArmParams::validate`] does. The coefficients are computed in f64 and rounded once.
+    pub fn with_params(params: ArmParams) -> Result<Self, Error> {
+        params.validate()?;
+        Ok(Self::from_valid(params))
     }
 
     fn from_valid(params: ArmParams) -> Self {
@@ -188,21 +210,21 @@ impl Arm {
         let q3 = ml3 * l3;
         Arm {
             params,
-            p11,
-            p22,
-            p33,
-            p12,
-            p13,
-            p23,
-            gq1: g0 * q1,
-            gq2: g0 * q2,
-            gq3: g0 * q3,
-            b11c: p11 + p22 + p33 + il1 + il2 + il3 + kr1 * kr1 * im1 + im2 + im3,
-            b12c: p22 + p33 + il2 + il3 + kr2 * im2 + im3,
-            b13c: p33 + il3 + kr3 * im3,
-            b22c: p22 + p33 + il2 + il3 + kr2 * kr2 * im2 + im3,
-            b23c: p33 + il3 + kr3 * im3,
-            b33c: p33 + il3 + kr3 * kr3 * im3,
+            p11: T::c(p11),
+            p22: T::c(p22),
+            p33: T::c(p33),
+            p12: T::c(p12),
+            p13: T::c(p13),
+            p23: T::c(p23),
+            gq1: T::c(g0 * q1),
+            gq2: T::c(g0 * q2),
+            gq3: T::c(g0 * q3),
+            b11c: T::c(p11 + p22 + p33 + il1 + il2 + il3 + kr1 * kr1 * im1 + im2 + im3),
+            b12c: T::c(p22 + p33 + il2 + il3 + kr2 * im2 + im3),
+            b13c: T::c(p33 + il3 + kr3 * im3),
+            b22c: T::c(p22 + p33 + il2 + il3 + kr2 * kr2 * im2 + im3),
+            b23c: T::c(p33 + il3 + kr3 * im3),
+            b33c: T::c(p33 + il3 + kr3 * kr3 * im3),
         }
     }
 
@@ -213,30 +235,32 @@ impl Arm {
 
     /// `∂B/∂q2` and `∂B/∂q3` (B does not depend on q1).
     #[inline]
-    fn mass_matrix_partials(&self, t: &Trig) -> [Matrix3<f64>; 2] {
+    fn mass_matrix_partials(&self, t: &Trig<T>) -> [Matrix3<T>; 2] {
+        let (two, zero) = (T::c(2.0), T::zero());
         let a = self.p12 * t.s2 + self.p13 * t.s23;
-        let d2 = Matrix3::new(-2.0 * a, -a, -self.p13 * t.s23, -a, 0.0, 0.0, -self.p13 * t.s23, 0.0, 0.0);
-        let b11 = -2.0 * (self.p13 * t.s23 + self.p23 * t.s3);
-        let b12 = -(self.p13 * t.s23 + 2.0 * self.p23 * t.s3);
+        let d2 = Matrix3::new(-two * a, -a, -self.p13 * t.s23, -a, zero, zero, -self.p13 * t.s23, zero, zero);
+        let b11 = -two * (self.p13 * t.s23 + self.p23 * t.s3);
+        let b12 = -(self.p13 * t.s23 + two * self.p23 * t.s3);
         let b13 = -(self.p13 * t.s23 + self.p23 * t.s3);
-        let b22 = -2.0 * self.p23 * t.s3;
+        let b22 = -two * self.p23 * t.s3;
         let b23 = -self.p23 * t.s3;
-        let d3 = Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, 0.0);
+        let d3 = Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, zero);
         [d2, d3]
     }
 
     #[inline]
-    fn mass_matrix_trig(&self, t: &Trig) -> Matrix3<f64> {
-        let b11 = self.b11c + 2.0 * (self.p12 * t.c2 + self.p13 * t.c23 + self.p23 * t.c3);
-        let b12 = self.b12c + self.p12 * t.c2 + self.p13 * t.c23 + 2.0 * self.p23 * t.c3;
+    fn mass_matrix_trig(&self, t: &Trig<T>) -> Matrix3<T> {
+        let two = T::c(2.0);
+        let b11 = self.b11c + two * (self.p12 * t.c2 + self.p13 * t.c23 + self.p23 * t.c3);
+        let b12 = self.b12c + self.p12 * t.c2 + self.p13 * t.c23 + two * self.p23 * t.c3;
         let b13 = self.b13c + self.p13 * t.c23 + self.p23 * t.c3;
-        let b22 = self.b22c + 2.0 * self.p23 * t.c3;
+        let b22 = self.b22c + two * self.p23 * t.c3;
         let b23 = self.b23c + self.p23 * t.c3;
         Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, self.b33c)
     }
 
     #[inline]
-    fn gravity_trig(&self, t: &Trig) -> Vector3<f64> {
+    fn gravity_trig(&self, t: &Trig<T>) -> Vector3<T> {
         let g3 = self.gq3 * t.c123;
         let g2 = self.gq2 * t.c12 + g3;
         Vector3::new(self.gq1 * t.c1 + g2, g2, g3)
@@ -245,7 +269,7 @@ impl Arm {
     /// `B(q)` and `n(q, q̇) = C q̇ + g` from one evaluation of the joint angles' sines and cosines —
     /// the hot path of the simulation and the controllers.
     #[inline]
-    pub fn dynamics_terms(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+    pub fn dynamics_terms(&self, q: &Vector3<T>, qd: &Vector3<T>) -> (Matrix3<T>, Vector3<T>) {
         self.dynamics_terms_trig(&JointTrig::new(q), qd)
     }
 
@@ -257,11 +281,7 @@ impl Arm {
     /// `Σ_{k≥i} h_k`. This equals the Christoffel form `Σ_jk Γ_ijk q̇_j q̇_k` of
     /// [`Dynamics::coriolis_matrix`] (tested), in a third of the flops.
     #[inline]
-    pub fn dynamics_terms_trig(
-        &self,
-        trig: &JointTrig<3>,
-        qd: &Vector3<f64>,
-    ) -> (Matrix3<f64>, Vector3<f64>) {
+    pub fn dynamics_terms_trig(&self, trig: &JointTrig<3, T>, qd: &Vector3<T>) -> (Matrix3<T>, Vector3<T>) {
         let t = Trig::new(trig);
         let b = self.mass_matrix_trig(&t);
         let w1 = qd[0];
@@ -279,40 +299,27 @@ impl Arm {
         let h23 = h2 + h3;
         (b, Vector3::new(h1 + h23 + g[0], h23 + g[1], h3 + g[2]))
     }
-
-    /// Kinetic energy `½ q̇ᵀ B q̇` `[J]`.
-    pub fn kinetic_energy(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> f64 {
-        0.5 * qd.dot(&(self.mass_matrix(q) * qd))
-    }
-
-    /// Potential energy `[J]`, zero with every link hanging straight down (so it is never negative).
-    pub fn potential_energy(&self, q: &Vector3<f64>) -> f64 {
-        let s1 = math::sin(q[0]);
-        let s12 = math::sin(q[0] + q[1]);
-        let s123 = math::sin(q[0] + q[1] + q[2]);
-        self.gq1 * (s1 + 1.0) + self.gq2 * (s12 + 1.0) + self.gq3 * (s123 + 1.0)
-    }
 }
 
 /// The sines and cosines the model uses: of `q2`, `q3` and of the partial sums `q2 + q3`, `q1 + q2`,
 /// `q1 + q2 + q3`, from the joints' by the angle-sum identities
 /// (`cos(a + b) = cos a cos b − sin a sin b`, `sin(a + b) = sin a cos b + cos a sin b`).
 #[derive(Debug, Clone, Copy)]
-struct Trig {
-    c1: f64,
-    s2: f64,
-    c2: f64,
-    s3: f64,
-    c3: f64,
-    s23: f64,
-    c23: f64,
-    c12: f64,
-    c123: f64,
+struct Trig<T> {
+    c1: T,
+    s2: T,
+    c2: T,
+    s3: T,
+    c3: T,
+    s23: T,
+    c23: T,
+    c12: T,
+    c123: T,
 }
 
-impl Trig {
+impl<T: Real> Trig<T> {
     #[inline]
-    fn new(j: &JointTrig<3>) -> Self {
+    fn new(j: &JointTrig<3, T>) -> Self {
         let [s1, s2, s3] = j.sin;
         let [c1, c2, c3] = j.cos;
         let s23 = s2 * c3 + c2 * s3;
@@ -324,7 +331,7 @@ impl Trig {
     }
 
     #[inline]
-    fn of(q: &Vector3<f64>) -> Self {
+    fn of(q: &Vector3<T>) -> Self {
         Self::new(&JointTrig::new(q))
     }
 }

@@ -2,30 +2,32 @@
 //! plant ([`plant`]).
 use nalgebra::{SMatrix, SVector};
 
+use crate::scalar::Real;
 use crate::Error;
 
 pub mod arm;
 pub mod plant;
 pub mod trig;
 
-/// Joint-space vector of an `N`-DOF arm.
-pub type Vector<const N: usize> = SVector<f64, N>;
+/// Joint-space vector of an `N`-DOF arm (`f64` unless `T` says otherwise).
+pub type Vector<const N: usize, T = f64> = SVector<T, N>;
 /// Joint-space `N×N` matrix.
 pub type Matrix<const N: usize> = SMatrix<f64, N, N>;
 
-/// Joint state of an `N`-DOF arm: positions `q [rad]` and velocities `qd [rad/s]`.
+/// Joint state of an `N`-DOF arm: positions `q [rad]` and velocities `qd [rad/s]`, in `f64` unless
+/// `T` says otherwise (a firmware law takes `State<3, f32>`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct State<const N: usize> {
+pub struct State<const N: usize, T: Real = f64> {
     /// Joint angles `[rad]`.
-    pub q: Vector<N>,
+    pub q: Vector<N, T>,
     /// Joint rates `[rad/s]`.
-    pub qd: Vector<N>,
+    pub qd: Vector<N, T>,
 }
 
-impl<const N: usize> State<N> {
+impl<const N: usize, T: Real> State<N, T> {
     /// The state at rest at `q`.
-    pub fn at_rest(q: Vector<N>) -> Self {
-        State { q, qd: Vector::<N>::zeros() }
+    pub fn at_rest(q: Vector<N, T>) -> Self {
+        State { q, qd: Vector::<N, T>::zeros() }
     }
 
     /// True when every component is finite.
