@@ -24,7 +24,8 @@ const LAWS: [&str; 7] = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "r
 const PERIOD: f64 = 2e-5;
 /// f32 torque tolerance, relative to the step's largest host-f64 torque component.
 const F32_TOLERANCE: f64 = 1e-4;
-/// Most stack a law's control call may need `[bytes]`.
+/// Most memory a law may need `[bytes]`: its control call's stack, the stack of building it, and its
+/// object plus a control call.
 const STACK_LIMIT: usize = 8 * 1024;
 
 /// A block of steps as the firmware reads it.
@@ -419,12 +420,20 @@ fn embedded_firmware_matches_host() {
     for (name, scalar, _, stack, build, bytes) in &table {
         println!("{name} {scalar} stack {stack} B, build {build} B, law object {bytes} B");
     }
-    // The per-period need: the control call's stack. Building the law is done once, before the
-    // control interrupt starts (reported above, not bounded here).
-    for (name, scalar, _, stack, _, _) in &table {
+    // What a law needs: its control call's stack, the one-time stack of building it, and its object
+    // together with a control call — each within the limit.
+    for (name, scalar, _, stack, build, bytes) in &table {
         assert!(
             *stack <= STACK_LIMIT,
             "{name} {scalar}: a control call needs {stack} B of stack, over {STACK_LIMIT} B"
+        );
+        assert!(
+            *build <= STACK_LIMIT,
+            "{name} {scalar}: building the law needs {build} B of stack, over {STACK_LIMIT} B"
+        );
+        assert!(
+            stack + bytes <= STACK_LIMIT,
+            "{name} {scalar}: the law ({bytes} B) and a control call ({stack} B) need over {STACK_LIMIT} B"
         );
     }
     assert!(worst.rel <= F32_TOLERANCE, "f32 torque off the host f64 by {:.3e}: {}", worst.rel, worst.at);

@@ -6,6 +6,11 @@
 //!
 //! Units are SI throughout: angles `[rad]`, rates `[rad/s]`, torques `[N·m]`, time `[s]`.
 //!
+//! The controllers, the nominal model and the fuzzy engine are generic over their scalar
+//! ([`Real`]: `f64` by default, `f32` for a single-precision FPU); [`control::firmware`] wraps a law
+//! for firmware (built once, one call per control period on measured states, faults flagged). The
+//! simulation loop and the true plant stay `f64`.
+//!
 //! Features: `std` (default; math from std and the allocating [`sim::Simulation::run`]), `libm`
 //! (bare-metal math), `serde` (default; serde derive on every configuration type).
 //!

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 
 use crate::control::surface::SurfaceTerms;
 use crate::control::{ControlOutput, Controller};
-use crate::fuzzy::PaperSystem;
+use crate::fuzzy::PaperTable;
 use crate::model::arm::Arm;
 use crate::model::trig::JointTrig;
 use crate::model::State;
@@ -21,7 +21,7 @@ pub struct Fsmc<T: Real = f64> {
     inv_ns: T,
     inv_nsd: T,
     dt: T,
-    fis: PaperSystem<T>,
+    fis: PaperTable<T>,
     prev_s: Option<Vector3<T>>,
 }
 
@@ -36,7 +36,7 @@ impl<T: Real> Fsmc<T> {
             inv_ns: T::c(1.0 / scale[0]),
             inv_nsd: T::c(1.0 / scale[1]),
             dt: T::c(dt),
-            fis: PaperSystem::fsmc().cast(),
+            fis: PaperTable::fsmc_in(),
             prev_s: None,
         }
     }

@@ -32,7 +32,7 @@ pub use rasmc::{EstimatorRate, Rasmc, Tuned};
 pub use smc::Smc;
 
 use crate::error::check;
-use crate::fuzzy::{PaperSystem, SlopeRule};
+use crate::fuzzy::{PaperTable, SlopeRule};
 use crate::scenario::Experiment;
 
 /// Everything a control law computed at one sample, so logging and plotting need no extra hooks
@@ -367,9 +367,8 @@ impl ControllerConfig {
         check::positive("sim.dt", dt)?;
         let gamma = |g: &[f64; 3], rate: EstimatorRate| g.map(|gi| rate.gamma(gi));
         let fixed = |v: &[f64; 3]| Tuned::Fixed(Vector3::from(v.map(T::c)));
-        let gain_tuner = |r: &[f64; 2]| PaperSystem::gain_tuner(r[0], r[1]).map(|f| Tuned::Fuzzy(f.cast()));
-        let slope_tuner =
-            |r: &[f64; 2], rule| PaperSystem::slope_tuner(r[0], r[1], rule).map(|f| Tuned::Fuzzy(f.cast()));
+        let gain_tuner = |r: &[f64; 2]| PaperTable::gain_tuner_in(r[0], r[1]).map(Tuned::Fuzzy);
+        let slope_tuner = |r: &[f64; 2], rule| PaperTable::slope_tuner_in(r[0], r[1], rule).map(Tuned::Fuzzy);
         Ok(match self {
             ControllerConfig::Smc { slope, gain } => AnyController::Smc(Smc::new(nominal, *slope, *gain)),
             ControllerConfig::Fsmc { slope, gain, input_scale } => {

@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 
 use crate::control::surface::SurfaceTerms;
 use crate::control::{ControlOutput, Controller};
-use crate::fuzzy::PaperSystem;
+use crate::fuzzy::PaperTable;
 use crate::model::arm::Arm;
 use crate::model::trig::JointTrig;
 use crate::model::State;
@@ -55,8 +55,8 @@ impl EstimatorRate {
 pub enum Tuned<T: Real = f64> {
     /// Constant values.
     Fixed(Vector3<T>),
-    /// `value_i = F(e_i, ė_i)`.
-    Fuzzy(PaperSystem<T>),
+    /// `value_i = F(e_i, ė_i)`, a 7 × 7 table system (e.g. [`PaperTable::gain_tuner`]).
+    Fuzzy(PaperTable<T>),
 }
 
 impl<T: Real> Tuned<T> {

@@ -11,6 +11,7 @@
 //! When no rule fires, or an input is NaN, the output is the configured `default`.
 use crate::error::check;
 use crate::fuzzy::rules::RuleBase;
+use crate::fuzzy::table::TableSystem;
 use crate::fuzzy::variable::Variable;
 use crate::scalar::Real;
 use crate::Error;
@@ -32,7 +33,7 @@ pub enum TNorm {
 
 impl TNorm {
     #[inline(always)]
-    fn apply<T: Real>(self, a: T, b: T) -> T {
+    pub(crate) fn apply<T: Real>(self, a: T, b: T) -> T {
         match self {
             TNorm::Min => {
                 if a < b {
@@ -61,15 +62,6 @@ pub enum Defuzzifier {
     },
 }
 
-/// The fast path's firing rules: the cell `(i, j)` of a uniform grid and the strengths of its rules
-/// `(i, j)`, `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`.
-#[derive(Debug, Clone, Copy)]
-struct Cell<T> {
-    i: usize,
-    j: usize,
-    w: [T; 4],
-}
-
 /// A two-input, one-output fuzzy system with `N1`, `N2` input terms and `NO` output terms,
 /// evaluated in `f64` unless `T` says otherwise: systems are built and validated in f64, and
 /// [`cast`](Self::cast) gives the same system in another scalar (e.g. `f32` for firmware).
@@ -82,9 +74,9 @@ pub struct FuzzySystem<const N1: usize, const N2: usize, const NO: usize, T: Rea
     tnorm: TNorm,
     defuzzifier: Defuzzifier,
     default: T,
-    /// The fast path's rule table with each rule's output centre looked up (`None` when the
-    /// system does not allow the fast path).
-    fast: Option<[[T; N1]; N2]>,
+    /// The fast path: the same system as a table of output centres (`None` when the system does
+    /// not allow it).
+    fast: Option<TableSystem<N1, N2, T>>,
 }
 
 impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> {
@@ -116,8 +108,7 @@ impl<const N1: usize, const N2: usize, const NO: usize> FuzzySystem<N1, N2, NO> 
                     && input2.is_uniform()
                     && defuzzifier == Defuzzifier::CenterAverage =>
             {
-                let c = output.centres();
-                Some(t.rows.map(|row| row.map(|o| c[o as usize])))
+                Some(TableSystem::new(input1, input2, output.centres(), t, tnorm, default)?)
             }
             _ => None,
         };
@@ -139,7 +130,7 @@ impl<const N1: usize, const N2: usize, const NO: usize, T: Real> FuzzySystem<N1,
             tnorm: self.tnorm,
             defuzzifier: self.defuzzifier,
             default: c(self.default),
-            fast: self.fast.map(|t| t.map(|row| row.map(c))),
+            fast: self.fast.as_ref().map(|t| t.cast()),
         }
     }
 
@@ -176,6 +167,11 @@ impl<const N1: usize, const N2: usize, const NO: usize, T: Real> FuzzySystem<N1,
         self.fast.is_some()
     }
 
+    /// The system as a [`TableSystem`] (what the fast path evaluates), if it has the fast path.
+    pub fn table_system(&self) -> Option<&TableSystem<N1, N2, T>> {
+        self.fast.as_ref()
+    }
+
     /// The crisp output at `(x1, x2)`; the configured default for a NaN input. Uses the fast path
     /// when the system allows it (bit-identical to [`evaluate_full`](Self::evaluate_full)).
     #[inline]
@@ -184,7 +180,7 @@ impl<const N1: usize, const N2: usize, const NO: usize, T: Real> FuzzySystem<N1,
             return self.default;
         }
         if let Some(t) = &self.fast {
-            return Self::fast_output(t, self.default, &self.fast_cell(x1, x2));
+            return t.evaluate_finite(x1, x2);
         }
         self.evaluate_full(x1, x2)
     }
@@ -270,54 +266,14 @@ impl<const N1: usize, const N2: usize, const NO: usize, T: Real> FuzzySystem<N1,
         }
     }
 
-    /// The cell `(i, j)` of the ≤ 2×2 rules that can fire at `(x1, x2)` and their strengths.
-    #[inline(always)]
-    fn fast_cell(&self, x1: T, x2: T) -> Cell<T> {
-        let (i, a0, a1) = self.input1.active_pair(x1);
-        let (j, b0, b1) = self.input2.active_pair(x2);
-        let tn = self.tnorm;
-        Cell { i, j, w: [tn.apply(a0, b0), tn.apply(a1, b0), tn.apply(a0, b1), tn.apply(a1, b1)] }
-    }
-
-    /// Center-average over the ≤ 2×2 rules of `cell` (`t`: each rule's output centre).
-    #[inline]
-    fn fast_output(t: &[[T; N1]; N2], default: T, cell: &Cell<T>) -> T {
-        let (num, den) = Self::fast_sums(t, cell);
-        if den > T::zero() {
-            num / den
-        } else {
-            default
-        }
-    }
-
-    /// `(Σ w·centre, Σ w)` over the rules of `cell`, summed in the same order as the full
-    /// evaluation (the skipped rules contribute exact zeros there).
-    #[inline(always)]
-    fn fast_sums(t: &[[T; N1]; N2], cell: &Cell<T>) -> (T, T) {
-        let Cell { i, j, w: [w00, w10, w01, w11] } = *cell;
-        let (r0, r1) = (&t[j][i..i + 2], &t[j + 1][i..i + 2]);
-        let mut num = T::zero();
-        num += w00 * r0[0];
-        num += w10 * r0[1];
-        num += w01 * r1[0];
-        num += w11 * r1[1];
-        let mut den = T::zero();
-        den += w00;
-        den += w10;
-        den += w01;
-        den += w11;
-        (num, den)
-    }
-
     /// True when `self` and `other` fire their rules identically at every input: both on the fast
     /// path with equal input variables and t-norm (the paper's K and Λ supervisors, which read the
     /// same `(e_i, ė_i)`).
     pub fn shares_firing_with<const M: usize>(&self, other: &FuzzySystem<N1, N2, M, T>) -> bool {
-        self.fast.is_some()
-            && other.fast.is_some()
-            && self.input1 == other.input1
-            && self.input2 == other.input2
-            && self.tnorm == other.tnorm
+        match (&self.fast, &other.fast) {
+            (Some(a), Some(b)) => a.shares_firing_with(b),
+            _ => false,
+        }
     }
 
     /// `(self.evaluate(x1, x2), other.evaluate(x1, x2))`, bit for bit, locating the firing rules
@@ -336,17 +292,9 @@ impl<const N1: usize, const N2: usize, const NO: usize, T: Real> FuzzySystem<N1,
         x1: T,
         x2: T,
     ) -> (T, T) {
-        if shared && !(x1.is_nan() || x2.is_nan()) {
-            if let (Some(ta), Some(tb)) = (&self.fast, &other.fast) {
-                let cell = self.fast_cell(x1, x2);
-                let (num_a, den) = Self::fast_sums(ta, &cell);
-                let (num_b, _) = FuzzySystem::<N1, N2, M, T>::fast_sums(tb, &cell);
-                // One den for both (same firing): the two divisions pair up.
-                return if den > T::zero() {
-                    (num_a / den, num_b / den)
-                } else {
-                    (self.default, other.default)
-                };
+        if shared {
+            if let (Some(a), Some(b)) = (&self.fast, &other.fast) {
+                return a.evaluate_pair_with(b, true, x1, x2);
             }
         }
         (self.evaluate(x1, x2), other.evaluate(x1, x2))

@@ -13,10 +13,12 @@ pub mod engine;
 pub mod membership;
 pub mod paper;
 pub mod rules;
+pub mod table;
 pub mod variable;
 
 pub use engine::{Defuzzifier, FuzzySystem, TNorm};
 pub use membership::Membership;
 pub use paper::{PaperSystem, SlopeRule};
 pub use rules::{Rule, RuleBase, RuleTable};
+pub use table::{PaperTable, TableSystem};
 pub use variable::Variable;

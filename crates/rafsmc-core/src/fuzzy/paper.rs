@@ -1,7 +1,9 @@
 //! The paper's three fuzzy systems (SPEC A4, A6): the FSMC of Table 1 and the two supervisors.
 use crate::fuzzy::engine::{Defuzzifier, FuzzySystem, TNorm};
 use crate::fuzzy::rules::{RuleBase, RuleTable};
+use crate::fuzzy::table::PaperTable;
 use crate::fuzzy::variable::Variable;
+use crate::scalar::Real;
 use crate::Error;
 
 /// The paper's shape: 7 × 7 inputs, 7 output terms (in `f64` unless `T` says otherwise).
@@ -52,16 +54,50 @@ fn distance(i: usize, j: usize) -> u8 {
     (i.abs_diff(3) + j.abs_diff(3)) as u8
 }
 
+/// Table 1 on the unit partition (inputs and output on [−1, 1]).
+#[inline(always)]
+fn fsmc_parts() -> (Variable<7>, RuleTable<7, 7>) {
+    let unit = Variable::uniform(-1.0, 1.0).expect("[-1, 1] is a valid range");
+    (unit, RuleTable { rows: FSMC_TABLE })
+}
+
+/// A supervisor's input partition (±0.05), output partition `[lo, hi]` and table; errors name `field`.
+#[inline(always)]
+fn tuner_parts(
+    lo: f64,
+    hi: f64,
+    field: &'static str,
+    f: impl FnMut(usize, usize) -> u8,
+) -> Result<(Variable<7>, Variable<7>, RuleTable<7, 7>), Error> {
+    if !(lo.is_finite() && lo > 0.0) {
+        return Err(Error::invalid_at(field, 0, lo, "must be finite and > 0"));
+    }
+    if !(hi.is_finite() && hi > lo) {
+        return Err(Error::invalid_at(field, 1, hi, "must be finite and > the lower bound"));
+    }
+    let input = Variable::uniform(-TUNER_INPUT_RANGE, TUNER_INPUT_RANGE)?;
+    let output = Variable::uniform(lo, hi)?;
+    Ok((input, output, RuleTable::from_fn(f)))
+}
+
+/// The Λ supervisor's table for `rule`.
+fn slope_table(rule: SlopeRule) -> fn(usize, usize) -> u8 {
+    match rule {
+        SlopeRule::Shrink => |i, j| 6 - distance(i, j),
+        SlopeRule::Grow => distance,
+    }
+}
+
 impl PaperSystem {
     /// The FSMC of Sec. 4 / Table 1 on normalised inputs `s/Ns`, `ṡ/Nṡ` ∈ [−1, 1], output `uf ∈ [−1, 1]`.
     #[inline(always)]
     pub fn fsmc() -> Self {
-        let unit = Variable::uniform(-1.0, 1.0).expect("[-1, 1] is a valid range");
+        let (unit, table) = fsmc_parts();
         FuzzySystem::new(
             unit,
             unit,
             unit,
-            RuleBase::Table(RuleTable { rows: FSMC_TABLE }),
+            RuleBase::Table(table),
             TNorm::Min,
             Defuzzifier::CenterAverage,
             0.0,
@@ -73,41 +109,72 @@ impl PaperSystem {
     /// (`kmin` at zero error, `kmax` at the corners). Errors name `gain_range`.
     #[inline(always)]
     pub fn gain_tuner(kmin: f64, kmax: f64) -> Result<Self, Error> {
-        Self::tuner(kmin, kmax, "gain_range", distance)
+        Self::tuner(tuner_parts(kmin, kmax, "gain_range", distance)?, kmin)
     }
 
     /// The slope supervisor of Sec. 7: inputs `e`, `ė` on ±0.05, output `Λ ∈ [lmin, lmax]`.
     #[inline(always)]
     pub fn slope_tuner(lmin: f64, lmax: f64, rule: SlopeRule) -> Result<Self, Error> {
-        match rule {
-            SlopeRule::Shrink => Self::tuner(lmin, lmax, "slope_range", |i, j| 6 - distance(i, j)),
-            SlopeRule::Grow => Self::tuner(lmin, lmax, "slope_range", distance),
-        }
+        Self::tuner(tuner_parts(lmin, lmax, "slope_range", slope_table(rule))?, lmin)
     }
 
     #[inline(always)]
     fn tuner(
-        lo: f64,
-        hi: f64,
-        field: &'static str,
-        f: impl FnMut(usize, usize) -> u8,
+        (input, output, table): (Variable<7>, Variable<7>, RuleTable<7, 7>),
+        default: f64,
     ) -> Result<Self, Error> {
-        if !(lo.is_finite() && lo > 0.0) {
-            return Err(Error::invalid_at(field, 0, lo, "must be finite and > 0"));
-        }
-        if !(hi.is_finite() && hi > lo) {
-            return Err(Error::invalid_at(field, 1, hi, "must be finite and > the lower bound"));
-        }
-        let input = Variable::uniform(-TUNER_INPUT_RANGE, TUNER_INPUT_RANGE)?;
-        let output = Variable::uniform(lo, hi)?;
         FuzzySystem::new(
             input,
             input,
             output,
-            RuleBase::Table(RuleTable::from_fn(f)),
+            RuleBase::Table(table),
             TNorm::Min,
             Defuzzifier::CenterAverage,
-            lo,
+            default,
         )
+    }
+}
+
+/// The same three systems as [`TableSystem`](crate::fuzzy::TableSystem)s: what the laws hold
+/// (the same numbers as the [`PaperSystem`]s' fast path, without a rule list).
+impl PaperTable {
+    /// [`PaperSystem::fsmc`] as a table.
+    pub fn fsmc() -> Self {
+        Self::fsmc_in()
+    }
+
+    /// [`PaperSystem::gain_tuner`] as a table. Errors name `gain_range`.
+    pub fn gain_tuner(kmin: f64, kmax: f64) -> Result<Self, Error> {
+        Self::gain_tuner_in(kmin, kmax)
+    }
+
+    /// [`PaperSystem::slope_tuner`] as a table. Errors name `slope_range`.
+    pub fn slope_tuner(lmin: f64, lmax: f64, rule: SlopeRule) -> Result<Self, Error> {
+        Self::slope_tuner_in(lmin, lmax, rule)
+    }
+}
+
+/// The three tables in scalar `T`, built straight from their f64 definition (no f64 copy on the
+/// way: a firmware builds its law with little stack).
+impl<T: Real> PaperTable<T> {
+    /// [`PaperTable::fsmc`] in scalar `T`.
+    #[inline(always)]
+    pub fn fsmc_in() -> Self {
+        let (unit, table) = fsmc_parts();
+        Self::new(unit, unit, unit.centres(), &table, TNorm::Min, 0.0).expect("Table 1 is a valid table")
+    }
+
+    /// [`PaperTable::gain_tuner`] in scalar `T`.
+    #[inline(always)]
+    pub fn gain_tuner_in(kmin: f64, kmax: f64) -> Result<Self, Error> {
+        let (input, output, table) = tuner_parts(kmin, kmax, "gain_range", distance)?;
+        Self::new(input, input, output.centres(), &table, TNorm::Min, kmin)
+    }
+
+    /// [`PaperTable::slope_tuner`] in scalar `T`.
+    #[inline(always)]
+    pub fn slope_tuner_in(lmin: f64, lmax: f64, rule: SlopeRule) -> Result<Self, Error> {
+        let (input, output, table) = tuner_parts(lmin, lmax, "slope_range", slope_table(rule))?;
+        Self::new(input, input, output.centres(), &table, TNorm::Min, lmin)
     }
 }
