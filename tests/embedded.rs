@@ -160,14 +160,9 @@ fn encode(blocks: &[Block]) -> Vec<u8> {
     b
 }
 
+/// The fault of the last call as its telemetry code (0: none).
 fn fault_code(f: Option<Fault>) -> u8 {
-    match f {
-        None => 0,
-        Some(Fault::NonFiniteMeasurement) => 1,
-        Some(Fault::NonFiniteReference) => 2,
-        Some(Fault::NonFiniteOutput) => 3,
-        Some(_) => 9,
-    }
+    f.map_or(0, Fault::code)
 }
 
 /// The host's answer for one block, law and scalar: `(fault, torque)` per step. With `via_f32` the

@@ -149,14 +149,9 @@ fn sample<T: Real>(v: &[T; WIDTH]) -> (State<3, T>, RefSample<3, T>) {
     (x, r)
 }
 
+/// The fault of the last call as its telemetry code (0: none).
 fn fault_code(f: Option<Fault>) -> u8 {
-    match f {
-        None => 0,
-        Some(Fault::NonFiniteMeasurement) => 1,
-        Some(Fault::NonFiniteReference) => 2,
-        Some(Fault::NonFiniteOutput) => 3,
-        Some(_) => 9,
-    }
+    f.map_or(0, Fault::code)
 }
 
 /// The timed loop: one `control` per step.

@@ -74,6 +74,17 @@ pub enum Fault {
     NonFiniteOutput,
 }
 
+impl Fault {
+    /// A stable number for telemetry: 1 measurement, 2 reference, 3 output (0 is left for "no fault").
+    pub const fn code(self) -> u8 {
+        match self {
+            Fault::NonFiniteMeasurement => 1,
+            Fault::NonFiniteReference => 2,
+            Fault::NonFiniteOutput => 3,
+        }
+    }
+}
+
 /// A control law for firmware: built once, then one call per control period.
 ///
 /// The configuration is validated in f64 and rounded to `T` when the law is built; a call costs no
