@@ -8,6 +8,14 @@ Setup and run (the peers are optional: `pip install 'rafsmc_rs[bench]'`, or as b
     /tmp/bench/bin/python python/benchmarks/compare_peers.py
 
 Every figure is a median of repeated timings; ratios are taken between numbers of the same run.
+
+A peer is timed only after it has given our answer on the same input (see PEERS): a peer that is
+missing, older than the version this script was written against, or that computes something else
+stops the run with a message naming it (exit status 2) instead of printing a number. Options:
+`--only SECTION` (repeatable: memory, dynamics, fuzzy, mujoco, python, reproduce), `--skip-missing`
+(leave out peers that are not installed, with a row saying so), `--no-write` (print, do not rewrite
+benches/RESULTS.md).
+
 How each peer is timed:
 - Pinocchio `aba` is timed through its Python binding in a loop; the call overhead is estimated as
   the time of `aba` on a one-joint model and subtracted. Our native figure comes from criterion
@@ -27,9 +35,13 @@ import os
 # 2-thread rollouts; nothing measured here uses BLAS.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import argparse
+import dataclasses
+import importlib
 import json
 import pathlib
 import platform
+import re
 import resource
 import statistics
 import subprocess
@@ -41,6 +53,77 @@ import rafsmc_rs
 from bench_step import median_time  # the same timing helper as the step benchmark
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+class PeerError(Exception):
+    """A peer that cannot be compared: missing, too old, or computing something else."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Peer:
+    module: str  # what `import` takes
+    dist: str  # the PyPI name, for the install hint
+    minimum: tuple  # oldest version whose answers were checked against ours
+    check: str  # what is compared before timing
+
+
+PEERS = {
+    "pinocchio": Peer("pinocchio", "pin", (2, 6), "aba on the paper's arm vs rafsmc forward_dynamics, |Δq̈| ≤ 1e-9 rad/s²"),
+    "fuzzylite": Peer("fuzzylite", "pyfuzzylite", (8, 0), "the Table-1 system on 20 000 points vs rafsmc evaluate_many, |Δ| ≤ 1e-12"),
+    "mujoco": Peer("mujoco", "mujoco", (3, 1), "mj_forward's qacc of the same arm vs rafsmc forward_dynamics, relative ≤ 1e-8"),
+}
+
+#: Peers left out by --skip-missing (set in main()).
+SKIP_MISSING = False
+
+
+def version_tuple(text):
+    """`"8.0.6"` → (8, 0, 6), `"2.7.0rc1"` → (2, 7, 0): the leading number of each part, up to the
+    first part that has none."""
+    parts = []
+    for p in str(text).split("."):
+        m = re.match(r"\d+", p)
+        if not m:
+            break
+        parts.append(int(m.group()))
+    return tuple(parts)
+
+
+def peer_version(module):
+    v = getattr(module, "__version__", None)
+    if v is None:
+        try:
+            import importlib.metadata as md
+
+            v = md.version(module.__name__)
+        except Exception:  # noqa: BLE001 - any failure means "unknown"
+            v = "unknown"
+    return str(v)
+
+
+def require(name):
+    """The peer's module, or None when it is missing and --skip-missing was given; raises PeerError
+    when it is missing otherwise, or older than PEERS[name].minimum."""
+    peer = PEERS[name]
+    try:
+        module = importlib.import_module(peer.module)
+    except ImportError as e:
+        if SKIP_MISSING:
+            return None
+        raise PeerError(f"{name}: not installed ({e}); `pip install '{peer.dist}>={'.'.join(map(str, peer.minimum))}'`, "
+                        "or run with --skip-missing to leave it out") from e
+    version = peer_version(module)
+    if version_tuple(version) < peer.minimum:
+        raise PeerError(f"{name} {version} is older than {'.'.join(map(str, peer.minimum))}, the oldest version whose "
+                        f"answers were checked against ours ({peer.check}); install a newer {peer.dist}")
+    return module
+
+
+def agree_or_fail(name, difference, tolerance, what):
+    """Raises PeerError unless |difference| ≤ tolerance (NaN fails)."""
+    if not (difference <= tolerance):
+        raise PeerError(f"{name} gives another answer than rafsmc on {what}: max difference {difference:.3e} > "
+                        f"{tolerance:.0e}; not timed (wrong version, or a different system?)")
 
 
 def criterion_ns(group, name):
@@ -77,16 +160,16 @@ def bench_forward_dynamics(rows):
     ours_py, _, _ = median_time(lambda: [arm.forward_dynamics(q, qd, tau) for _ in range(n)])
     ours_py /= n
     ours_native = criterion_ns("model", "forward_dynamics")
-    try:
-        import pinocchio as pin
-    except ImportError:
-        rows.append(("forward_dynamics", "Pinocchio not installed", "", ""))
+    pin = require("pinocchio")
+    if pin is None:
+        rows.append(("forward_dynamics", "Pinocchio not installed (skipped)", "", ""))
         return
     model, model1 = pinocchio_arm(3), pinocchio_arm(1)
     data, data1 = model.createData(), model1.createData()
-    ref = pin.aba(model, data, q, qd, tau)
+    ref = np.asarray(pin.aba(model, data, q, qd, tau), dtype=float)
     ours = arm.forward_dynamics(q, qd, tau)
-    agree = float(np.max(np.abs(ref - ours)))
+    agree = float(np.max(np.abs(ref - ours))) if ref.shape == ours.shape else float("nan")
+    agree_or_fail("pinocchio", agree, 1e-9, "aba of the paper's arm")
     t3, _, _ = median_time(lambda: [pin.aba(model, data, q, qd, tau) for _ in range(n)])
     q1, v1, t1_ = np.array([0.3]), np.array([0.5]), np.array([1.0])
     t1, _, _ = median_time(lambda: [pin.aba(model1, data1, q1, v1, t1_) for _ in range(n)])
@@ -100,8 +183,7 @@ def bench_forward_dynamics(rows):
     rows.append(("forward_dynamics: |rafsmc − Pinocchio|", f"{agree:.1e} rad/s²", "", "same arm, same answer"))
 
 
-def fuzzylite_fsmc():
-    import fuzzylite as fl
+def fuzzylite_fsmc(fl):
 
     names = ["T0", "T1", "T2", "T3", "T4", "T5", "T6"]
     c = [-1.0 + i / 3.0 for i in range(7)]
@@ -127,18 +209,23 @@ def bench_fuzzy(rows):
     ours = rafsmc_rs.FuzzySystem.fsmc()
     t_ours, _, _ = median_time(lambda: ours.evaluate_many(x1, x2))
     native = criterion_ns("fuzzy", "fsmc_7x7/fast")
-    try:
-        eng = fuzzylite_fsmc()
-    except ImportError:
-        rows.append(("fuzzy", "pyfuzzylite not installed", "", ""))
+    fl = require("fuzzylite")
+    if fl is None:
+        rows.append(("fuzzy", "pyfuzzylite not installed (skipped)", "", ""))
         return
+    eng = fuzzylite_fsmc(fl)
+
     def run_fl():
         eng.input_variable("s").value = x1
         eng.input_variable("sd").value = x2
         eng.process()
-        return np.asarray(eng.output_variable("u").value)
+        return np.asarray(eng.output_variable("u").value, dtype=float)
+
     y = run_fl()
-    agree = float(np.max(np.abs(y - ours.evaluate_many(x1, x2))))
+    want = ours.evaluate_many(x1, x2)
+    # A scalar or a short array (an older pyfuzzylite evaluates one point) is a different answer.
+    agree = float(np.max(np.abs(y - want))) if y.shape == want.shape else float("nan")
+    agree_or_fail("fuzzylite", agree, 1e-12, f"the Table-1 system at {n} points (shape {y.shape} vs {want.shape})")
     t_fl, _, _ = median_time(run_fl, repeat=3)
     rows.append(("7×7 inference: fuzzylite vectorised, per point", f"{t_fl / n * 1e9:.0f} ns", "", ""))
     rows.append(("7×7 inference: rafsmc evaluate_many, per point", f"{t_ours / n * 1e9:.1f} ns", "",
@@ -185,17 +272,26 @@ def bench_mujoco(rows, pairs=9):
         rafsmc_rs.rollouts([s], threads=1)
         return steps / (time.perf_counter() - t0)
 
-    try:
-        import mujoco
-        import mujoco.rollout as rollout
-    except ImportError:
+    mujoco = require("mujoco")
+    if mujoco is None:
         rate = statistics.median(ours() for _ in range(pairs))
         rows.append(("closed-loop rafsmc-k-lambda, 1 RK4 substep, one thread", f"{rate / 1e6:.2f} M steps/s",
                      "≥ 4 M steps/s", f"{1e9 / rate:.0f} ns/step (target ≤ 250 ns)"))
-        rows.append(("MuJoCo", "not installed", "", ""))
+        rows.append(("MuJoCo", "not installed (skipped)", "", ""))
         return rate
+    import mujoco.rollout as rollout
+
     model = mujoco.MjModel.from_xml_string(MJCF)
     data = mujoco.MjData(model)
+    # Same arm, same answer: q̈ at one state and torque, before anything is timed.
+    q, qd, tau = np.array([0.3, -0.7, 1.1]), np.array([0.5, -1.0, 2.0]), np.array([100.0, -20.0, 5.0])
+    data.qpos[:], data.qvel[:], data.ctrl[:] = q, qd, tau
+    mujoco.mj_forward(model, data)
+    want = rafsmc_rs.Arm().forward_dynamics(q, qd, tau)
+    got = np.asarray(data.qacc, dtype=float).copy()
+    rel = float(np.max(np.abs(got - want)) / np.max(np.abs(want))) if got.shape == want.shape else float("nan")
+    agree_or_fail("mujoco", rel, 1e-8, "q̈ of the paper's arm (relative)")
+    mujoco.mj_resetData(model, data)
     state = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     nstep = 10_000
     ctrl = np.zeros((1, nstep, model.nu))
@@ -220,6 +316,7 @@ def bench_mujoco(rows, pairs=9):
                  f"min–max {min(mj_rates) / 1e6:.3f}–{max(mj_rates) / 1e6:.3f}"))
     rows.append(("rafsmc closed loop / MuJoCo open loop, median of interleaved pairs", f"{ratio:.0f}×", "≥ 30×",
                  f"pairs {min(ratios):.0f}–{max(ratios):.0f}×"))
+    rows.append(("q̈ of the same arm: |rafsmc − MuJoCo| / |q̈|", f"{rel:.1e}", "", "checked before timing (≤ 1e-8)"))
     return rate
 
 
@@ -308,24 +405,42 @@ KEPT_SECTIONS = ("## Logging", "## Gymnasium", "## Embedded")
 
 def versions():
     v = {"rafsmc_rs": rafsmc_rs.__version__, "numpy": np.__version__, "python": platform.python_version()}
-    for mod, name in [("pinocchio", "pin"), ("mujoco", "mujoco"), ("fuzzylite", "pyfuzzylite")]:
+    for name, peer in PEERS.items():
         try:
-            v[name] = __import__(mod).__version__
+            v[peer.dist] = peer_version(importlib.import_module(peer.module))
         except ImportError:
-            v[name] = "not installed"
+            v[peer.dist] = "not installed"
     return v
 
 
-def main():
-    rows = []
+SECTIONS = {
     # Memory first, in a fresh child, before this process has grown (a large parent under memory
     # pressure gets the child's pages reclaimed and understates its peak RSS).
-    bench_memory(rows)
-    bench_forward_dynamics(rows)
-    bench_fuzzy(rows)
-    bench_mujoco(rows)
-    bench_python(rows)
-    bench_reproduce(rows)
+    "memory": lambda rows: bench_memory(rows),
+    "dynamics": lambda rows: bench_forward_dynamics(rows),
+    "fuzzy": lambda rows: bench_fuzzy(rows),
+    "mujoco": lambda rows: bench_mujoco(rows),
+    "python": lambda rows: bench_python(rows),
+    "reproduce": lambda rows: bench_reproduce(rows),
+}
+
+
+def main(argv=None):
+    global SKIP_MISSING
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", action="append", choices=sorted(SECTIONS), help="run only this section (repeatable)")
+    ap.add_argument("--skip-missing", action="store_true", help="leave out peers that are not installed")
+    ap.add_argument("--no-write", action="store_true", help="print the table; do not rewrite benches/RESULTS.md")
+    args = ap.parse_args(argv)
+    SKIP_MISSING = args.skip_missing
+    rows = []
+    try:
+        for name, run in SECTIONS.items():
+            if not args.only or name in args.only:
+                run(rows)
+    except PeerError as e:
+        print(f"compare_peers: ERROR: {e}", file=sys.stderr)
+        return 2
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
     lines = [
         "# Benchmarks against peers",
@@ -334,7 +449,9 @@ def main():
         + ", ".join(f"{k} {v}" for k, v in versions().items()) + ".",
         "",
         "Command: `python python/benchmarks/compare_peers.py` (after `cargo bench --bench rafsmc` for the native "
-        "figures). Medians of repeated timings in one process on a shared, noisy machine: read the ratios.",
+        "figures). Medians of repeated timings in one process on a shared, noisy machine: read the ratios. "
+        "Each peer was checked before it was timed: "
+        + "; ".join(f"{n} ≥ {'.'.join(map(str, p.minimum))}: {p.check}" for n, p in PEERS.items()) + ".",
         "",
         "| what | measured | target | note |",
         "|---|---|---|---|",
@@ -352,9 +469,11 @@ def main():
     starts = [old.index(h) for h in KEPT_SECTIONS if h in old]
     if starts:
         text += "\n" + old[min(starts):]
-    results.write_text(text)
+    if not args.no_write:
+        results.write_text(text)
     print(text)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
