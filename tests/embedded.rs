@@ -204,10 +204,13 @@ struct Device {
     instructions_per_tick: f64,
     runs: BTreeMap<(usize, usize, String), RunRecord>,
     steps: BTreeMap<(usize, usize, String), Vec<(u8, [u64; 3])>>,
+    /// The interrupt-driven loop: its block, the periods it ran, and the torque bits per period.
+    isr: Option<(usize, usize, Vec<[u64; 3]>)>,
 }
 
 fn parse(stdout: &str) -> Device {
-    let mut dev = Device { instructions_per_tick: f64::NAN, runs: BTreeMap::new(), steps: BTreeMap::new() };
+    let mut dev =
+        Device { instructions_per_tick: f64::NAN, runs: BTreeMap::new(), steps: BTreeMap::new(), isr: None };
     let mut ended = false;
     for line in stdout.lines() {
         let f: Vec<&str> = line.split_whitespace().collect();
@@ -236,6 +239,15 @@ fn parse(stdout: &str) -> Device {
                 let steps = dev.steps.entry(key).or_default();
                 assert_eq!(steps.len() as u64, num(4), "steps out of order: {line:?}");
                 steps.push((num(5) as u8, [hex(6), hex(7), hex(8)]));
+            }
+            Some("I") => dev.isr = Some((num(1) as usize, num(2) as usize, Vec::new())),
+            Some("J") => {
+                let hex = |i: usize| {
+                    u64::from_str_radix(f[i], 16).unwrap_or_else(|_| panic!("bad hex in {line:?}"))
+                };
+                let isr = dev.isr.as_mut().expect("J lines follow the I line");
+                assert_eq!(isr.2.len() as u64, num(1), "periods out of order: {line:?}");
+                isr.2.push([hex(2), hex(3), hex(4)]);
             }
             Some("END") => ended = true,
             _ => {}
@@ -369,6 +381,18 @@ fn embedded_firmware_matches_host() {
             checked += compare::<f32>(&dev, b, law, blk, &mut worst);
         }
     }
+    // The interrupt-driven loop ran the tracking sequence of rafsmc-k-lambda (law 5), one sample
+    // per SysTick period, and wrote what the host's f32 law computes.
+    let (isr_block, periods, torques) = dev.isr.as_ref().expect("the firmware ran its interrupt-driven loop");
+    let blk = &blocks[*isr_block];
+    assert_eq!(blk.law, Some(5), "interrupt-driven loop on {}", blk.name);
+    assert_eq!((*periods, torques.len()), (blk.rows.len(), blk.rows.len()));
+    let want = host_run::<f32>(blk, 5, false);
+    for (k, (got, (_, w))) in torques.iter().zip(&want).enumerate() {
+        assert_eq!(*got, w.map(|v| v.to_bits_u64()), "interrupt-driven loop, period {k}");
+    }
+    checked += torques.len();
+
     // The fault block: every bad row flagged on both scalars, the 1e300 row only in f32.
     let fault_block = blocks.len() - 1;
     for law in 0..LAWS.len() {
@@ -382,7 +406,8 @@ fn embedded_firmware_matches_host() {
         assert_eq!(f64s[0].0, 0, "{}: a valid row flagged", LAWS[law]);
     }
 
-    println!("\nFirmware on QEMU mps2-an386 (Cortex-M4F), {checked} control steps compared with the host.");
+    println!("\nFirmware on QEMU mps2-an386 (Cortex-M4F), {checked} control steps compared with the host");
+    println!("(incl. {periods} periods of the SysTick-driven control loop at 50 kHz of virtual time).");
     println!("f64 and f32: every torque bit-identical to the host's FirmwareLaw. f32 vs the host's f64 law");
     println!("on the same (f32) measurements: worst {:.2e} of the step's largest torque", worst.rel);
     println!("({}); vs the f64 law on the unrounded f64 inputs: {:.2e}.", worst.at, worst.rel_exact);

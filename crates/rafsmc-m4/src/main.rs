@@ -4,16 +4,24 @@
 //! of instructions, calibrated here) and the stack each run needed. `tests/embedded.rs` writes the
 //! vectors, runs this under QEMU and compares with the host.
 //!
+//! Last, an interrupt-driven control loop: the SysTick exception, every 20 µs of virtual time (the
+//! paper's 50 kHz), reads the next measurement of one closed-loop sequence, runs the f32
+//! `rafsmc-k-lambda` law held in a critical-section `static`, and writes the torque out, while the
+//! main loop sleeps in `wfi` — the pattern of [`FirmwareLaw`]'s module docs, run for real.
+//!
 //! Output lines (space-separated):
 //! `K ticks instructions` (calibration), `B block law scalar n ticks null_ticks stack build_stack
-//! law_bytes` per run, `R block law scalar i fault u0 u1 u2` per step (bits in hex), `END`.
+//! law_bytes` per run, `R block law scalar i fault u0 u1 u2` per step (bits in hex), `I block
+//! periods` and `J i u0 u1 u2` for the interrupt-driven loop, `END`.
 #![no_std]
 #![no_main]
 
+use core::cell::RefCell;
 use core::fmt::Write as _;
 use core::hint::black_box;
-use core::sync::atomic::{AtomicU32, Ordering};
+use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
+use cortex_m::interrupt::Mutex;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::{entry, exception};
@@ -35,12 +43,75 @@ const WIDTH: usize = 15;
 const PAINT_BYTES: usize = 32 * 1024;
 const PAINT: u32 = 0x5AA5_C33C;
 
-/// SysTick wrap-arounds (the counter is 24 bits).
+/// SysTick wrap-arounds (the counter is 24 bits), while SysTick measures time.
 static WRAPS: AtomicU32 = AtomicU32::new(0);
+/// True once SysTick paces the interrupt-driven control loop instead.
+static PACING: AtomicBool = AtomicBool::new(false);
+/// SysTick ticks per control period in the interrupt-driven loop: 500 at the 25 MHz SysTick clock
+/// is 20 µs (50 kHz), 20 000 instructions of virtual time.
+const PERIOD_TICKS: u32 = 500;
+/// The law index the interrupt-driven loop runs (`rafsmc-k-lambda`).
+const LOOP_LAW: usize = 5;
+
+/// What the control interrupt owns: the law, its measurements (here, one recorded closed-loop
+/// sequence standing in for the encoders) and where its torques go (standing in for the drives).
+struct ControlLoop {
+    law: FirmwareLaw<f32>,
+    measured: &'static [[f32; WIDTH]; MAX_STEPS],
+    drives: &'static mut [[f32; 3]; MAX_STEPS],
+    n: usize,
+    k: usize,
+}
+
+static CONTROL: Mutex<RefCell<Option<ControlLoop>>> = Mutex::new(RefCell::new(None));
 
 #[exception]
 fn SysTick() {
-    WRAPS.fetch_add(1, Ordering::Relaxed);
+    if !PACING.load(Ordering::Relaxed) {
+        WRAPS.fetch_add(1, Ordering::Relaxed);
+        return;
+    }
+    // One control period: read the measurement, run the law, write the torque.
+    cortex_m::interrupt::free(|cs| {
+        if let Some(c) = CONTROL.borrow(cs).borrow_mut().as_mut() {
+            if c.k < c.n {
+                let (measured, reference) = sample(&c.measured[c.k]);
+                c.drives[c.k] = c.law.control(&measured, &reference);
+                c.k += 1;
+            }
+        }
+    });
+}
+
+/// Runs block `b`'s sequence through the f32 law from the SysTick interrupt, one sample per
+/// period, and prints the torques.
+fn interrupt_loop(out: &mut Out, syst: &mut SYST, b: &Block, index: usize, buf: Buffers<f32>) {
+    let mut c = Cursor { at: b.data };
+    for row in buf.x[..b.n].iter_mut() {
+        for v in row.iter_mut() {
+            *v = c.f64() as f32;
+        }
+    }
+    let config = ControllerConfig::paper(b.exp, LAWS[LOOP_LAW]).expect("a known law id");
+    let law = build::<f32>(&config, b.period);
+    cortex_m::interrupt::free(|cs| {
+        CONTROL.borrow(cs).replace(Some(ControlLoop { law, measured: buf.x, drives: buf.u, n: b.n, k: 0 }))
+    });
+    PACING.store(true, Ordering::Relaxed);
+    syst.set_reload(PERIOD_TICKS - 1);
+    syst.clear_current();
+    let done =
+        || cortex_m::interrupt::free(|cs| CONTROL.borrow(cs).borrow().as_ref().is_some_and(|c| c.k >= c.n));
+    while !done() {
+        cortex_m::asm::wfi();
+    }
+    syst.disable_interrupt();
+    let c = cortex_m::interrupt::free(|cs| CONTROL.borrow(cs).take()).expect("the loop is there");
+    out.line(format_args!("I {index} {}", c.k));
+    for (k, u) in c.drives[..c.n].iter().enumerate() {
+        let [u0, u1, u2] = u.map(f32::to_bits);
+        out.line(format_args!("J {k} {u0:08x} {u1:08x} {u2:08x}"));
+    }
 }
 
 /// Ticks since the counter started (monotone across wraps).
@@ -278,6 +349,7 @@ fn main() -> ! {
     assert!(&c.bytes::<4>() == b"RFMV", "vectors: bad magic");
     assert!(c.u32() == 1, "vectors: unknown version");
     let blocks = c.u32() as usize;
+    let mut loop_block = None;
     for index in 0..blocks {
         let b = read_block(&mut c);
         let laws = if b.law == 255 { 0..LAWS.len() } else { b.law as usize..b.law as usize + 1 };
@@ -285,6 +357,12 @@ fn main() -> ! {
             run::<f64>(&mut out, &b, index, law, &mut b64);
             run::<f32>(&mut out, &b, index, law, &mut b32);
         }
+        if loop_block.is_none() && b.law as usize == LOOP_LAW && !b.reset_each {
+            loop_block = Some((index, b));
+        }
+    }
+    if let Some((index, b)) = loop_block {
+        interrupt_loop(&mut out, &mut cp.SYST, &b, index, b32);
     }
     out.line(format_args!("END"));
     debug::exit(debug::EXIT_SUCCESS);

@@ -25,8 +25,9 @@
 //! ```
 //!
 //! In firmware the law lives in a `static` guarded by a critical section and runs in the timer
-//! interrupt of the control period (sketch for `cortex-m`; sensor and driver calls are the
-//! application's):
+//! interrupt of the control period. A sketch for `cortex-m` follows (sensor and driver calls are the
+//! application's); `crates/rafsmc-m4/src/main.rs` runs the same pattern from its `SysTick` handler
+//! under QEMU at 50 kHz, checked against the host by `./scripts/embedded`:
 //!
 //! ```ignore
 //! #![no_std]
