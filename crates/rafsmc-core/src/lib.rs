@@ -43,6 +43,7 @@ pub mod sim;
 /// Re-exported: the fixed-capacity vectors used in configuration types.
 pub use heapless;
 
+pub use control::firmware::{Fault, FirmwareLaw};
 pub use control::{AnyController, ControlOutput, Controller, ControllerConfig};
 pub use error::Error;
 pub use metrics::{Metrics, MetricsAccumulator};
