@@ -71,3 +71,37 @@ fn invalid_values_in_files_name_the_field() {
     let e = scenario_io::from_json(r#"{"sim": {"substeps": 0}}"#).unwrap_err();
     assert!(e.to_string().contains("sim.substeps"), "{e}");
 }
+
+/// A scenario's `plant` is the true plant; absent, the plant is the nominal `arm` (issue 15).
+#[test]
+fn the_true_plant_can_differ_from_the_nominal_arm() {
+    let base = Scenario::paper("tracking", "rafsmc-k-lambda").unwrap();
+    let mut short = base.clone();
+    short.sim.duration = 0.5;
+    let same = Scenario { plant: Some(short.arm), ..short.clone() };
+    let (a, b) = (short.build().unwrap().run(), same.build().unwrap().run());
+    assert_eq!(a.metrics.iae.map(f64::to_bits), b.metrics.iae.map(f64::to_bits));
+    assert_eq!(a.trajectory.q.last(), b.trajectory.q.last());
+
+    let mut heavy = short.clone();
+    let mut p = short.arm;
+    p.link_mass = [15.0; 3];
+    heavy.plant = Some(p);
+    let c = heavy.build().unwrap().run();
+    // The controller still uses the nominal arm: against 50 % heavier links it tracks worse.
+    let total = |m: &rafsmc::core::Metrics| m.iae.iter().sum::<f64>();
+    assert!(total(&c.metrics) > total(&a.metrics), "{:?} vs {:?}", c.metrics.iae, a.metrics.iae);
+
+    // Serialised only when given; read back from TOML.
+    let text = rafsmc::scenario_io::to_toml(&heavy);
+    assert!(text.contains("[plant]"), "{text}");
+    assert!(!rafsmc::scenario_io::to_toml(&short).contains("[plant]"));
+    assert_eq!(rafsmc::scenario_io::from_toml(&text).unwrap(), heavy);
+
+    let mut bad = short.clone();
+    let mut p = short.arm;
+    p.link_mass[1] = -2.0;
+    bad.plant = Some(p);
+    let e = bad.build().unwrap_err().to_string();
+    assert!(e.contains("plant.link_mass[1]") && e.contains("-2"), "{e}");
+}

@@ -1,4 +1,5 @@
 """Type stubs of the compiled module rafsmc_rs._rafsmc_rs."""
+import os
 from typing import Any, Literal, Optional, Sequence, Union
 
 import numpy as np
@@ -12,6 +13,9 @@ CONTROLLERS: tuple[str, str, str, str, str, str]
 
 def paper_scenario(experiment: str, controller: str) -> dict[str, Any]:
     """The paper's run `experiment` ("tracking" | "pick-and-place") x `controller` as a dict."""
+
+def load_scenario(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:
+    """The scenario in a TOML or JSON file as a dict (defaults filled in, every field checked)."""
 
 def paper_arm(link3_changed: bool = False) -> dict[str, Any]:
     """Arm parameters: link_length, com_distance, link_mass, link_inertia, rotor_mass,

@@ -169,3 +169,26 @@ def test_divergence_is_flagged_and_padded():
     run = sim.run()
     assert run.outcome["status"] == "diverged" and 0.0 < run.outcome["t"] < 0.5
     assert np.isfinite(run.q).all()
+
+
+def test_load_scenario_reads_toml_and_json_with_defaults_and_clear_errors(tmp_path):
+    toml_path = tmp_path / "s.toml"
+    toml_path.write_text('[controller]\nkind = "rasmc"\n[sim]\nduration = 0.01\n[plant]\nlink_mass = [12.0, 12.0, 12.0]\n')
+    s = rafsmc_rs.load_scenario(toml_path)
+    assert s["controller"]["kind"] == "rasmc" and s["sim"]["duration"] == 0.01
+    assert list(s["plant"]["link_mass"]) == [12.0] * 3 and list(s["arm"]["link_mass"]) == [10.0] * 3
+    assert list(s["controller"]["gain"]) == [5000.0] * 3  # defaults filled in
+    json_path = tmp_path / "s.json"
+    json_path.write_text(__import__("json").dumps(s))
+    assert rafsmc_rs.load_scenario(str(json_path)) == s
+    # The true plant differs from the nominal arm: the run differs from the same scenario without it.
+    run = rafsmc_rs.Simulation(s).run()
+    nominal = dict(s)
+    del nominal["plant"]
+    assert not np.array_equal(run.q, rafsmc_rs.Simulation(nominal).run().q)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant]\nlink_mass = [1.0, -1.0, 1.0]\n")
+    with pytest.raises(ValueError, match=r"plant\.link_mass\[1\]"):
+        rafsmc_rs.load_scenario(bad)
+    with pytest.raises(OSError, match="missing.toml"):
+        rafsmc_rs.load_scenario(tmp_path / "missing.toml")

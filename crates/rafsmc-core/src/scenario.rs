@@ -207,8 +207,13 @@ impl Experiment {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct Scenario {
-    /// Nominal arm (what the controller knows; the plant starts from it).
+    /// Nominal arm (what the controller knows; the true plant too, unless `plant` is given).
     pub arm: ArmParams,
+    /// The true plant's parameters, when they differ from the nominal `arm` in more than
+    /// `uncertainty` says (e.g. every link's mass off by a few per cent); the link-3 change at the
+    /// onset, friction and the disturbance apply to it as usual. Absent: the plant is `arm`.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub plant: Option<ArmParams>,
     /// How the true plant differs.
     pub uncertainty: UncertaintyConfig,
     /// Desired trajectory.
@@ -233,6 +238,7 @@ impl Scenario {
     pub fn paper_for(exp: Experiment, controller: ControllerConfig) -> Self {
         Scenario {
             arm: ArmParams::paper(),
+            plant: None,
             uncertainty: UncertaintyConfig::paper(exp.onset()),
             reference: exp.reference(),
             controller,
@@ -254,6 +260,9 @@ impl Scenario {
     /// Checks every field; errors name the field path and the value.
     pub fn validate(&self) -> Result<(), Error> {
         self.arm.validate()?;
+        if let Some(p) = &self.plant {
+            p.validate_as(crate::model::arm::ParamsRole::Plant)?;
+        }
         self.uncertainty.validate()?;
         self.reference.validate()?;
         self.controller.validate()?;
@@ -287,7 +296,7 @@ impl Scenario {
     pub fn build(&self) -> Result<Simulation, Error> {
         self.validate()?;
         let nominal = Arm::new(self.arm)?;
-        let plant = Plant::new(self.arm, self.uncertainty)?;
+        let plant = Plant::new(self.plant.unwrap_or(self.arm), self.uncertainty)?;
         let controller = self.controller.build(nominal, self.sim.dt)?;
         let initial = self.initial.resolve(&self.reference);
         Simulation::new(plant, controller, self.reference.clone(), self.sim, initial)

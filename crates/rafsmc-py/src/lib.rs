@@ -67,6 +67,15 @@ fn rollouts<'py>(
     simulation::rollouts_into_arrays(py, &parsed, n_threads)
 }
 
+/// The scenario in a TOML or JSON file (`.json` by extension, TOML otherwise) as a dict, with every
+/// default filled in and every field checked: a bad value raises `ValueError` naming the field, an
+/// unreadable file `OSError` naming the path.
+#[pyfunction]
+fn load_scenario<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    let s = rafsmc::scenario_io::read(&path).map_err(BindingError::from)?;
+    convert::to_py(py, &s)
+}
+
 /// Writes a valid MCAP file `output` from a truncated or damaged log `input` (everything up to
 /// its last whole chunk); returns a dict: `messages`, `samples`, `t_last` [s], `problem` (None when
 /// the input was complete).
@@ -110,6 +119,7 @@ fn _rafsmc_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROLLERS", pyo3::types::PyTuple::new(m.py(), ControllerConfig::PAPER_IDS)?)?;
     m.add_function(wrap_pyfunction!(paper_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(paper_arm, m)?)?;
+    m.add_function(wrap_pyfunction!(load_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(rollouts, m)?)?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
     m.add_function(wrap_pyfunction!(recover_log, m)?)?;

@@ -84,21 +84,63 @@ impl ArmParams {
     }
 
     /// Checks every field: lengths, masses and inertias finite and > 0 (rotor masses and inertias
-    /// may be 0), gear ratios finite and non-zero, gravity finite and >= 0.
+    /// may be 0), gear ratios finite and non-zero, gravity finite and >= 0. Errors name `arm.<field>`.
     pub fn validate(&self) -> Result<(), Error> {
-        check::all_positive("arm.link_length", &self.link_length)?;
-        check::all_positive("arm.com_distance", &self.com_distance)?;
-        check::all_positive("arm.link_mass", &self.link_mass)?;
-        check::all_positive("arm.link_inertia", &self.link_inertia)?;
-        check::all_non_negative("arm.rotor_mass", &self.rotor_mass)?;
-        check::all_non_negative("arm.rotor_inertia", &self.rotor_inertia)?;
-        check::all_finite("arm.gear_ratio", &self.gear_ratio)?;
+        self.validate_as(ParamsRole::Arm)
+    }
+
+    /// [`validate`](Self::validate) with errors naming `plant.<field>` or `arm.<field>`.
+    pub fn validate_as(&self, role: ParamsRole) -> Result<(), Error> {
+        let f = role.fields();
+        check::all_positive(f[0], &self.link_length)?;
+        check::all_positive(f[1], &self.com_distance)?;
+        check::all_positive(f[2], &self.link_mass)?;
+        check::all_positive(f[3], &self.link_inertia)?;
+        check::all_non_negative(f[4], &self.rotor_mass)?;
+        check::all_non_negative(f[5], &self.rotor_inertia)?;
+        check::all_finite(f[6], &self.gear_ratio)?;
         for (i, &k) in self.gear_ratio.iter().enumerate() {
             if k == 0.0 {
-                return Err(Error::invalid_at("arm.gear_ratio", i, k, "must be non-zero"));
+                return Err(Error::invalid_at(f[6], i, k, "must be non-zero"));
             }
         }
-        check::non_negative("arm.gravity", self.gravity)
+        check::non_negative(f[7], self.gravity)
+    }
+}
+
+/// Which scenario section a set of [`ArmParams`] fills, for error messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamsRole {
+    /// `arm`: the nominal model.
+    Arm,
+    /// `plant`: the true plant.
+    Plant,
+}
+
+impl ParamsRole {
+    fn fields(self) -> [&'static str; 8] {
+        match self {
+            ParamsRole::Arm => [
+                "arm.link_length",
+                "arm.com_distance",
+                "arm.link_mass",
+                "arm.link_inertia",
+                "arm.rotor_mass",
+                "arm.rotor_inertia",
+                "arm.gear_ratio",
+                "arm.gravity",
+            ],
+            ParamsRole::Plant => [
+                "plant.link_length",
+                "plant.com_distance",
+                "plant.link_mass",
+                "plant.link_inertia",
+                "plant.rotor_mass",
+                "plant.rotor_inertia",
+                "plant.gear_ratio",
+                "plant.gravity",
+            ],
+        }
     }
 }
 
