@@ -93,10 +93,10 @@ fn the_true_plant_can_differ_from_the_nominal_arm() {
     assert!(total(&c.metrics) > total(&a.metrics), "{:?} vs {:?}", c.metrics.iae, a.metrics.iae);
 
     // Serialised only when given; read back from TOML.
-    let text = rafsmc::scenario_io::to_toml(&heavy);
+    let text = scenario_io::to_toml(&heavy);
     assert!(text.contains("[plant]"), "{text}");
-    assert!(!rafsmc::scenario_io::to_toml(&short).contains("[plant]"));
-    assert_eq!(rafsmc::scenario_io::from_toml(&text).unwrap(), heavy);
+    assert!(!scenario_io::to_toml(&short).contains("[plant]"));
+    assert_eq!(scenario_io::from_toml(&text).unwrap(), heavy);
 
     let mut bad = short.clone();
     let mut p = short.arm;
