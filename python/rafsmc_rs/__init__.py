@@ -23,6 +23,7 @@ from ._rafsmc_rs import (
     recover_log,
     rollouts,
 )
+from . import study  # Monte-Carlo and sweeps (numpy only)
 
 __all__ = [
     "CONTROLLERS",
@@ -37,6 +38,7 @@ __all__ = [
     "read_log",
     "recover_log",
     "rollouts",
+    "study",
 ]
 
 # Gymnasium (≥ 1.0) has no plugin hook: the rafsmc/… ids are registered by `import rafsmc_rs.gym`,

@@ -25,3 +25,13 @@ def test_gymnasium_snippet_runs(capsys):
     exec(compile(code, "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "(256, 22) float64 [0.001 0.001]" in out
+
+
+def test_study_snippet_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Studies (Monte-Carlo and sweeps)", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert out.splitlines()[0] == "(16, 3) ['diverged', 'exceed', 'mean', 'median', 'metric', 'n', 'p95', 'p99', 'worst']"
+    assert "[ 8. 10. 12.] (3,)" in out

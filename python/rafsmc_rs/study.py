@@ -1,0 +1,439 @@
+"""Studies at scale: Monte-Carlo robustness and full-factorial sweeps over scenario fields.
+
+A study is many closed-loop runs of one base scenario whose fields are drawn from distributions
+(`monte_carlo`) or taken from a grid (`sweep`); both return a `Study` with the drawn parameters,
+every run's metrics (the same dict of `(n, 3)` arrays as `rollouts()["metrics"]`) and a summary.
+
+Fields are addressed by path into the scenario dict: ``"plant.link_mass[2]"``,
+``"uncertainty.disturbance.waves[0][3].omega"``. A path under ``plant`` works on a base without a
+``plant`` section: the true plant starts as a copy of the nominal ``arm``. Every path and
+distribution is checked before any run starts.
+
+Run ``i`` of a study draws its values from its own generator, ``numpy.random.default_rng([seed, i])``,
+in the sorted order of the paths, so a study's numbers do not depend on how its runs are split
+into chunks or threads.
+
+>>> from rafsmc_rs import paper_scenario, study
+>>> base = paper_scenario("tracking", "rafsmc-k-lambda"); base["sim"]["duration"] = 0.05
+>>> s = study.monte_carlo(base, 4, uncertainty={"plant.link_mass[0]": study.Scale(study.Uniform(0.8, 1.2))}, seed=1)
+>>> s.metrics["iae"].shape
+(4, 3)
+"""
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import itertools
+import math
+import re
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ._rafsmc_rs import rollouts
+
+__all__ = [
+    "Choice",
+    "Distribution",
+    "LogUniform",
+    "Normal",
+    "Scale",
+    "Study",
+    "Uniform",
+    "monte_carlo",
+    "paper_uncertainty",
+    "sweep",
+]
+
+# Fields that must stay > 0 (a distribution that can reach 0 or below is refused up front).
+_POSITIVE = re.compile(
+    r"(^|\.)(link_length|com_distance|link_mass|link_inertia|mass|inertia|duration|dt|omega)(\[\d+\])*$"
+)
+# Fields that must stay >= 0.
+_NON_NEGATIVE = re.compile(r"(^|\.)(rotor_mass|rotor_inertia|viscous|coulomb|gravity|time)(\[\d+\])*$")
+
+
+class Distribution:
+    """A distribution of one scenario value."""
+
+    def draw(self, rng: np.random.Generator, base: float) -> float:
+        """One value; `base` is the field's value in the base scenario."""
+        raise NotImplementedError
+
+    def support(self, base: float) -> tuple[float, float]:
+        """The smallest and largest value it can give."""
+        raise NotImplementedError
+
+    def check(self) -> None:
+        """Raises ValueError for invalid parameters."""
+
+
+def _finite(name: str, **values: float) -> None:
+    for k, v in values.items():
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            raise ValueError(f"{name}: {k} = {v!r} must be a finite number")
+
+
+@dataclasses.dataclass(frozen=True)
+class Uniform(Distribution):
+    """Uniform on `[lo, hi]`."""
+
+    lo: float
+    hi: float
+
+    def check(self) -> None:
+        _finite("Uniform", lo=self.lo, hi=self.hi)
+        if self.lo > self.hi:
+            raise ValueError(f"Uniform: lo = {self.lo} > hi = {self.hi}")
+
+    def draw(self, rng, base):
+        return float(rng.uniform(self.lo, self.hi))
+
+    def support(self, base):
+        return (self.lo, self.hi)
+
+
+@dataclasses.dataclass(frozen=True)
+class Normal(Distribution):
+    """Normal with `mean` and standard deviation `std` (unbounded support)."""
+
+    mean: float
+    std: float
+
+    def check(self) -> None:
+        _finite("Normal", mean=self.mean, std=self.std)
+        if self.std < 0:
+            raise ValueError(f"Normal: std = {self.std} must be >= 0")
+
+    def draw(self, rng, base):
+        return float(rng.normal(self.mean, self.std))
+
+    def support(self, base):
+        return (self.mean, self.mean) if self.std == 0 else (-math.inf, math.inf)
+
+
+@dataclasses.dataclass(frozen=True)
+class LogUniform(Distribution):
+    """`exp(U(log lo, log hi))`, `0 < lo <= hi`."""
+
+    lo: float
+    hi: float
+
+    def check(self) -> None:
+        _finite("LogUniform", lo=self.lo, hi=self.hi)
+        if not 0 < self.lo <= self.hi:
+            raise ValueError(f"LogUniform: needs 0 < lo <= hi, got lo = {self.lo}, hi = {self.hi}")
+
+    def draw(self, rng, base):
+        return float(math.exp(rng.uniform(math.log(self.lo), math.log(self.hi))))
+
+    def support(self, base):
+        return (self.lo, self.hi)
+
+
+@dataclasses.dataclass(frozen=True)
+class Choice(Distribution):
+    """One of `values` (with probabilities `p`, uniform when None)."""
+
+    values: Sequence[float]
+    p: Sequence[float] | None = None
+
+    def check(self) -> None:
+        if len(self.values) == 0:
+            raise ValueError("Choice: values is empty")
+        for v in self.values:
+            _finite("Choice", value=v)
+        if self.p is not None:
+            if len(self.p) != len(self.values):
+                raise ValueError(f"Choice: {len(self.p)} probabilities for {len(self.values)} values")
+            if any(not math.isfinite(q) or q < 0 for q in self.p) or not math.isclose(sum(self.p), 1.0):
+                raise ValueError(f"Choice: p = {list(self.p)} must be >= 0 and sum to 1")
+
+    def draw(self, rng, base):
+        i = int(rng.choice(len(self.values), p=None if self.p is None else np.asarray(self.p, float)))
+        return float(self.values[i])
+
+    def support(self, base):
+        vals = [v for v, q in zip(self.values, self.p or [1.0] * len(self.values)) if q > 0]
+        return (min(vals), max(vals))
+
+
+@dataclasses.dataclass(frozen=True)
+class Scale(Distribution):
+    """The base scenario's value times a factor drawn from `factor`."""
+
+    factor: Distribution
+
+    def check(self) -> None:
+        if not isinstance(self.factor, Distribution):
+            raise ValueError(f"Scale: factor must be a Distribution, got {self.factor!r}")
+        self.factor.check()
+
+    def draw(self, rng, base):
+        return base * self.factor.draw(rng, 1.0)
+
+    def support(self, base):
+        lo, hi = self.factor.support(1.0)
+        ends = [base * lo, base * hi]
+        return (min(ends), max(ends))
+
+
+def paper_uncertainty() -> dict[str, Distribution]:
+    """The randomised uncertainty `U`, each value independent per run:
+
+    true link masses 1–2 × U(0.8, 1.2); the link-3 change to mass U(10, 40) kg, inertia
+    U(1, 4) kg·m², centre of mass U(0.5, 0.8) m; onset time U(0.5, 3.0) s; each joint's disturbance
+    offset and amplitude × U(0.5, 1.5); each of the twelve disturbance frequencies × U(0.5, 2);
+    each joint's viscous and Coulomb friction U(2, 8).
+    """
+    u: dict[str, Distribution] = {
+        "plant.link_mass[0]": Scale(Uniform(0.8, 1.2)),
+        "plant.link_mass[1]": Scale(Uniform(0.8, 1.2)),
+        "uncertainty.link3_change.to.mass": Uniform(10.0, 40.0),
+        "uncertainty.link3_change.to.inertia": Uniform(1.0, 4.0),
+        "uncertainty.link3_change.to.com_distance": Uniform(0.5, 0.8),
+        "uncertainty.onset.time": Uniform(0.5, 3.0),
+    }
+    for j in range(3):
+        u[f"uncertainty.disturbance.offset[{j}]"] = Scale(Uniform(0.5, 1.5))
+        u[f"uncertainty.disturbance.amplitude[{j}]"] = Scale(Uniform(0.5, 1.5))
+        u[f"uncertainty.friction.viscous[{j}]"] = Uniform(2.0, 8.0)
+        u[f"uncertainty.friction.coulomb[{j}]"] = Uniform(2.0, 8.0)
+        for k in range(4):
+            u[f"uncertainty.disturbance.waves[{j}][{k}].omega"] = Scale(Uniform(0.5, 2.0))
+    return u
+
+
+_STEP = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+
+
+def _parse(path: str) -> list[str | int]:
+    if not isinstance(path, str) or not path:
+        raise ValueError(f"field path {path!r}: must be a non-empty string like 'plant.link_mass[2]'")
+    steps: list[str | int] = []
+    for part in path.split("."):
+        pos, found = 0, []
+        for m in _STEP.finditer(part):
+            if m.start() != pos:
+                break
+            found.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+            pos = m.end()
+        if pos != len(part) or not found or not isinstance(found[0], str):
+            raise ValueError(f"field path {path!r}: cannot read {part!r}")
+        steps += found
+    return steps
+
+
+def _thaw(x: Any) -> Any:
+    """A deep copy with tuples as lists (so values can be set by index)."""
+    if isinstance(x, Mapping):
+        return {k: _thaw(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_thaw(v) for v in x]
+    return copy.copy(x)
+
+
+def _prepare(base: Mapping[str, Any], paths: Iterable[str]) -> dict[str, Any]:
+    s = _thaw(base)
+    if any(_parse(p)[0] == "plant" for p in paths) and s.get("plant") is None:
+        s["plant"] = _thaw(s["arm"])  # the true plant starts as the nominal arm
+    return s
+
+
+def _locate(s: Any, path: str) -> tuple[Any, str | int]:
+    steps = _parse(path)
+    node = s
+    for i, key in enumerate(steps[:-1]):
+        node = _child(node, key, path, steps[: i + 1])
+    _child(node, steps[-1], path, steps)  # the leaf must exist
+    return node, steps[-1]
+
+
+def _child(node: Any, key: str | int, path: str, upto: list) -> Any:
+    where = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in upto).lstrip(".")
+    if isinstance(key, int):
+        if not isinstance(node, list) or not 0 <= key < len(node):
+            raise ValueError(f"field path {path!r}: {where} does not exist in the base scenario")
+        return node[key]
+    if not isinstance(node, dict) or key not in node:
+        raise ValueError(f"field path {path!r}: {where} does not exist in the base scenario")
+    return node[key]
+
+
+def _check_space(base: dict[str, Any], space: Mapping[str, Distribution]) -> None:
+    for path, dist in space.items():
+        if not isinstance(dist, Distribution):
+            raise TypeError(f"{path!r}: expected a rafsmc_rs.study distribution, got {type(dist).__name__}")
+        node, key = _locate(base, path)
+        value = node[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"field path {path!r}: is {value!r}, not a number")
+        try:
+            dist.check()
+        except ValueError as e:
+            raise ValueError(f"{path!r}: {e}") from None
+        lo, hi = dist.support(float(value))
+        if _POSITIVE.search(path) and not lo > 0:
+            raise ValueError(f"{path!r}: must stay > 0, but {dist} can reach {lo}")
+        if _NON_NEGATIVE.search(path) and not lo >= 0:
+            raise ValueError(f"{path!r}: must stay >= 0, but {dist} can reach {lo}")
+
+
+@dataclasses.dataclass
+class Study:
+    """The runs of a study: `params` (field path → `(n,)` array of the values used), `metrics`
+    (name → `(n, 3)` array per joint, as `rollouts()["metrics"]`), `diverged` (`(n,)` bool), the
+    `seed` (None for a sweep) and the `scenarios` run."""
+
+    params: dict[str, np.ndarray]
+    metrics: dict[str, np.ndarray]
+    diverged: np.ndarray
+    seed: int | None
+    scenarios: list[dict[str, Any]]
+
+    def __len__(self) -> int:
+        return len(self.diverged)
+
+    def total(self, metric: str = "iae") -> np.ndarray:
+        """`metric` summed over the joints, `(n,)`."""
+        return self.metrics[metric].sum(axis=1)
+
+    def summary(self, spec: float | None = None, metric: str = "iae") -> dict[str, Any]:
+        """Mean, median, p95, p99 and the worst run (its value, index and seed) of the total
+        `metric`; with `spec`, the fraction of runs whose total exceeds it and its 95 % (Wilson)
+        interval."""
+        x = self.total(metric)
+        n = len(x)
+        worst = int(np.nanargmax(x))
+        out: dict[str, Any] = {
+            "metric": metric,
+            "n": n,
+            "diverged": int(self.diverged.sum()),
+            "mean": float(np.mean(x)),
+            "median": float(np.median(x)),
+            "p95": float(np.quantile(x, 0.95)),
+            "p99": float(np.quantile(x, 0.99)),
+            "worst": {"value": float(x[worst]), "index": worst, "seed": None if self.seed is None else [self.seed, worst]},
+        }
+        if spec is not None:
+            k = int(np.sum(x > spec))
+            p = k / n
+            z = 1.959963984540054
+            centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+            half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+            out["exceed"] = {"spec": spec, "count": k, "p": p, "ci95": [max(0.0, centre - half), min(1.0, centre + half)]}
+        return out
+
+    def to_csv(self, path) -> None:
+        """One row per run: the drawn parameters, then every metric per joint."""
+        names = sorted(self.params)
+        cols = [f"{m}[{j}]" for m in sorted(self.metrics) for j in range(3)]
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["run", *names, "diverged", *cols])
+            for i in range(len(self)):
+                row = [i, *(repr(float(self.params[p][i])) for p in names), int(self.diverged[i])]
+                row += [repr(float(self.metrics[m][i, j])) for m in sorted(self.metrics) for j in range(3)]
+                w.writerow(row)
+
+    def plot(self, metric: str = "iae", ax=None):
+        """A histogram of the total `metric` (needs matplotlib); returns the axes."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6, 3.5))
+        x = self.total(metric)
+        ax.hist(x[np.isfinite(x)], bins=max(10, int(np.sqrt(len(x)))))
+        ax.set_xlabel(f"total {metric} (sum over joints)")
+        ax.set_ylabel("runs")
+        ax.set_title(f"{len(x)} runs")
+        return ax
+
+
+def _run(scenarios: list[dict[str, Any]], backend: str, threads: int | None, address: str | None, chunk: int | None):
+    if backend != "threads":
+        raise ValueError(f"backend = {backend!r}: this build runs studies on 'threads' (a Ray backend is planned)")
+    size = len(scenarios) if chunk is None else chunk
+    if size < 1:
+        raise ValueError(f"chunk = {chunk}: must be >= 1")
+    metrics: dict[str, list[np.ndarray]] = {}
+    diverged = []
+    for start in range(0, len(scenarios), size):
+        out = rollouts(scenarios[start : start + size], threads=threads)
+        for k, v in out["metrics"].items():
+            metrics.setdefault(k, []).append(np.asarray(v))
+        diverged.append(np.asarray(out["diverged"], dtype=bool))
+    return {k: np.concatenate(v) for k, v in metrics.items()}, np.concatenate(diverged)
+
+
+def monte_carlo(
+    base: Mapping[str, Any],
+    n: int,
+    *,
+    uncertainty: Mapping[str, Distribution] | None = None,
+    seed: int = 0,
+    backend: str = "threads",
+    threads: int | None = None,
+    address: str | None = None,
+    chunk: int | None = None,
+) -> Study:
+    """`n` runs of `base` with the fields of `uncertainty` (default `paper_uncertainty()`) drawn
+    independently per run. `threads`: rayon threads (None: all cores); `chunk`: runs per
+    `rollouts` call (None: one call). Results do not depend on `threads` or `chunk`."""
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"n = {n!r}: must be an integer >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
+    space = dict(paper_uncertainty() if uncertainty is None else uncertainty)
+    template = _prepare(base, space)
+    _check_space(template, space)
+    paths = sorted(space)
+    params = {p: np.empty(n) for p in paths}
+    scenarios = []
+    for i in range(n):
+        rng = np.random.default_rng([seed, i])
+        s = _thaw(template)
+        for p in paths:
+            node, key = _locate(s, p)
+            v = space[p].draw(rng, float(node[key]))
+            node[key] = v
+            params[p][i] = v
+        scenarios.append(s)
+    metrics, diverged = _run(scenarios, backend, threads, address, chunk)
+    return Study(params=params, metrics=metrics, diverged=diverged, seed=seed, scenarios=scenarios)
+
+
+def sweep(
+    base: Mapping[str, Any],
+    grid: Mapping[str, Sequence[float]],
+    *,
+    backend: str = "threads",
+    threads: int | None = None,
+    chunk: int | None = None,
+) -> Study:
+    """Every combination of the `grid`'s values (field path → values; the first path varies
+    slowest)."""
+    if not grid:
+        raise ValueError("grid is empty")
+    paths = list(grid)
+    template = _prepare(base, paths)
+    for p in paths:
+        values = list(grid[p])
+        if not values:
+            raise ValueError(f"{p!r}: no values")
+        node, key = _locate(template, p)
+        for v in values:
+            _finite(p, value=v)
+        _check_space(template, {p: Choice(values)})
+    combos = list(itertools.product(*(list(grid[p]) for p in paths)))
+    params = {p: np.array([c[i] for c in combos], dtype=float) for i, p in enumerate(paths)}
+    scenarios = []
+    for c in combos:
+        s = _thaw(template)
+        for p, v in zip(paths, c):
+            node, key = _locate(s, p)
+            node[key] = float(v)
+        scenarios.append(s)
+    metrics, diverged = _run(scenarios, backend, threads, None, chunk)
+    return Study(params=params, metrics=metrics, diverged=diverged, seed=None, scenarios=scenarios)

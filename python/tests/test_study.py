@@ -1,0 +1,109 @@
+"""rafsmc_rs.study: Monte-Carlo and sweeps over scenario fields, deterministic, checked up front."""
+import math
+
+import numpy as np
+import pytest
+
+import rafsmc_rs
+from rafsmc_rs import study
+
+
+def short(exp="tracking", law="rafsmc-k-lambda", duration=0.05):
+    s = rafsmc_rs.paper_scenario(exp, law)
+    s["sim"]["duration"] = duration
+    return s
+
+
+def test_paper_uncertainty_draws_every_field_in_its_range():
+    u = study.paper_uncertainty()
+    assert len(u) == 6 + 3 * 4 + 12
+    s = study.monte_carlo(short(), 40, seed=3)
+    p = s.params
+    base_arm = rafsmc_rs.paper_arm()
+    for j in range(2):
+        m = p[f"plant.link_mass[{j}]"] / base_arm["link_mass"][j]
+        assert m.min() >= 0.8 and m.max() <= 1.2
+    assert np.all(p["plant.link_mass[0]"] != p["plant.link_mass[1]"])  # independent draws
+    assert 10 <= p["uncertainty.link3_change.to.mass"].min() and p["uncertainty.link3_change.to.mass"].max() <= 40
+    assert 0.5 <= p["uncertainty.onset.time"].min() and p["uncertainty.onset.time"].max() <= 3.0
+    w = p["uncertainty.disturbance.waves[2][3].omega"] / math.sqrt(2.0)
+    assert w.min() >= 0.5 and w.max() <= 2.0
+    v = p["uncertainty.friction.coulomb[1]"]
+    assert v.min() >= 2 and v.max() <= 8
+    # The drawn values are the ones run.
+    assert s.scenarios[7]["plant"]["link_mass"][1] == p["plant.link_mass[1]"][7]
+    assert s.scenarios[7]["uncertainty"]["onset"]["time"] == p["uncertainty.onset.time"][7]
+    assert s.metrics["iae"].shape == (40, 3) and s.diverged.shape == (40,)
+
+
+def test_same_seed_same_bits_whatever_the_threads_and_chunks():
+    base = short()
+    a = study.monte_carlo(base, 9, seed=11, threads=1)
+    b = study.monte_carlo(base, 9, seed=11, threads=2, chunk=4)
+    c = study.monte_carlo(base, 9, seed=12, threads=2)
+    for k in a.metrics:
+        assert np.array_equal(a.metrics[k], b.metrics[k]), k
+    assert not np.array_equal(a.metrics["iae"], c.metrics["iae"])
+    # Run i's values depend on (seed, i) only: the first 5 of a 9-run study are a 5-run study.
+    d = study.monte_carlo(base, 5, seed=11)
+    assert np.array_equal(d.metrics["iae"], a.metrics["iae"][:5])
+    # And each run is the plain Simulation of its scenario.
+    one = rafsmc_rs.Simulation(a.scenarios[4]).run()
+    assert np.array_equal(one.metrics["iae"], a.metrics["iae"][4])
+
+
+def test_summary_csv_and_spec_probability(tmp_path):
+    s = study.monte_carlo(short(), 12, seed=0, uncertainty={"uncertainty.onset.time": study.Uniform(0.0, 0.04)})
+    total = s.metrics["iae"].sum(axis=1)
+    summ = s.summary(spec=float(np.median(total)))
+    assert summ["n"] == 12 and summ["mean"] == pytest.approx(total.mean())
+    assert summ["worst"]["value"] == total.max() and summ["worst"]["seed"] == [0, int(np.argmax(total))]
+    ex = summ["exceed"]
+    assert ex["count"] == int(np.sum(total > np.median(total))) and ex["ci95"][0] <= ex["p"] <= ex["ci95"][1]
+    path = tmp_path / "s.csv"
+    s.to_csv(path)
+    rows = path.read_text().splitlines()
+    assert len(rows) == 13 and rows[0].startswith("run,uncertainty.onset.time,diverged,")
+    assert float(rows[1].split(",")[1]) == s.params["uncertainty.onset.time"][0]
+
+
+def test_sweep_is_full_factorial():
+    s = study.sweep(short(law="rasmc"), {"controller.gain[0]": [2000.0, 5000.0], "plant.link_mass[2]": [8.0, 10.0, 12.0]})
+    assert len(s) == 6
+    assert list(s.params["controller.gain[0]"]) == [2000.0] * 3 + [5000.0] * 3
+    assert list(s.params["plant.link_mass[2]"]) == [8.0, 10.0, 12.0] * 2
+    assert s.seed is None and s.summary()["worst"]["seed"] is None
+
+
+@pytest.mark.parametrize(
+    "space, message",
+    [
+        ({"plant.link_mass[0]": study.Uniform(2.0, 1.0)}, "lo = 2.0 > hi = 1.0"),
+        ({"plant.link_mass[5]": study.Uniform(1.0, 2.0)}, "plant.link_mass[5] does not exist"),
+        ({"controller.nope": study.Uniform(1.0, 2.0)}, "controller.nope does not exist"),
+        ({"plant.link_mass[0]": study.Normal(10.0, 1.0)}, "must stay > 0"),
+        ({"uncertainty.link3_change.to.mass": study.Uniform(-1.0, 5.0)}, "must stay > 0"),
+        ({"uncertainty.friction.viscous[0]": study.Scale(study.Uniform(-0.5, 1.0))}, "must stay >= 0"),
+        ({"plant.link_mass[0]": study.LogUniform(0.0, 1.0)}, "0 < lo <= hi"),
+        ({"plant.link_mass[0]": study.Choice([])}, "values is empty"),
+        ({"plant.link_mass[0]": study.Uniform(1.0, math.nan)}, "finite"),
+        ({"reference": study.Uniform(1.0, 2.0)}, "not a number"),
+        ({"plant..x": study.Uniform(1.0, 2.0)}, "cannot read"),
+    ],
+)
+def test_bad_spaces_are_errors_before_any_run(space, message):
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        study.monte_carlo(short(duration=20.0), 3, uncertainty=space)  # seconds, if it ran
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="n = 0"):
+        study.monte_carlo(short(), 0)
+    with pytest.raises(ValueError, match="seed"):
+        study.monte_carlo(short(), 2, seed=-1)
+    with pytest.raises(ValueError, match="backend = 'ray'"):
+        study.monte_carlo(short(), 2, backend="ray")
+    with pytest.raises(TypeError, match="distribution"):
+        study.monte_carlo(short(), 2, uncertainty={"plant.link_mass[0]": (0.8, 1.2)})
+    with pytest.raises(ValueError, match="grid is empty"):
+        study.sweep(short(), {})
