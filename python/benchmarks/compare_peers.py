@@ -400,7 +400,7 @@ def criterion_table():
     return out
 
 
-KEPT_SECTIONS = ("## Logging", "## Gymnasium", "## Embedded")
+KEPT_SECTIONS = ("## Logging", "## Gymnasium", "## Embedded", "## Studies")
 
 
 def versions():

@@ -226,11 +226,16 @@ def _parse(path: str) -> list[str | int]:
 
 
 def _thaw(x: Any) -> Any:
-    """A deep copy with tuples as lists (so values can be set by index)."""
+    """A deep copy with tuples and numpy arrays (read-only ones too) as lists, numpy scalars as
+    Python numbers (so values can be set by index, and the study never writes to the caller's data)."""
     if isinstance(x, Mapping):
         return {k: _thaw(v) for k, v in x.items()}
+    if isinstance(x, np.ndarray):
+        return _thaw(x.tolist())
     if isinstance(x, (list, tuple)):
         return [_thaw(v) for v in x]
+    if isinstance(x, np.generic):
+        return x.item()
     return copy.copy(x)
 
 
@@ -352,19 +357,58 @@ class Study:
 
 
 def _run(scenarios: list[dict[str, Any]], backend: str, threads: int | None, address: str | None, chunk: int | None):
-    if backend != "threads":
-        raise ValueError(f"backend = {backend!r}: this build runs studies on 'threads' (a Ray backend is planned)")
-    size = len(scenarios) if chunk is None else chunk
-    if size < 1:
-        raise ValueError(f"chunk = {chunk}: must be >= 1")
-    metrics: dict[str, list[np.ndarray]] = {}
-    diverged = []
-    for start in range(0, len(scenarios), size):
-        out = rollouts(scenarios[start : start + size], threads=threads)
-        for k, v in out["metrics"].items():
-            metrics.setdefault(k, []).append(np.asarray(v))
-        diverged.append(np.asarray(out["diverged"], dtype=bool))
-    return {k: np.concatenate(v) for k, v in metrics.items()}, np.concatenate(diverged)
+    """Every scenario's metrics and divergence flag, in order."""
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
+        raise ValueError(f"chunk = {chunk!r}: must be an integer >= 1 or None")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ValueError(f"threads = {threads!r}: must be an integer >= 1 or None")
+    if backend == "threads":
+        size = len(scenarios) if chunk is None else chunk
+        parts = [_run_chunk(scenarios[i : i + size], threads) for i in range(0, len(scenarios), size)]
+    elif backend == "ray":
+        parts = _run_ray(scenarios, threads, address, chunk)
+    else:
+        raise ValueError(f"backend = {backend!r}: must be 'threads' or 'ray'")
+    metrics = {k: np.concatenate([m[k] for m, _ in parts]) for k in parts[0][0]}
+    return metrics, np.concatenate([d for _, d in parts])
+
+
+def _run_chunk(scenarios: list[dict[str, Any]], threads: int | None):
+    out = rollouts(scenarios, threads=threads)
+    return {k: np.asarray(v) for k, v in out["metrics"].items()}, np.asarray(out["diverged"], dtype=bool)
+
+
+_RAY_TASK = None
+
+
+def _run_ray(scenarios, threads, address, chunk):
+    """Chunks as Ray tasks, each running `rollouts` with `threads` threads (default 1) and asking
+    Ray for that many CPUs, so tasks never oversubscribe a node. `address=None` starts a local Ray
+    (all cores) unless one is already running; otherwise joins that cluster."""
+    global _RAY_TASK
+    try:
+        import ray
+    except ImportError as e:
+        raise ImportError("backend='ray' needs Ray: pip install 'ray>=2.9' (or rafsmc_rs[ray])") from e
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    if _RAY_TASK is None:
+
+        @ray.remote
+        def run_chunk(chunk_scenarios, chunk_threads):
+            return _run_chunk(chunk_scenarios, chunk_threads)
+
+        _RAY_TASK = run_chunk
+    per_task = threads or 1
+    if chunk is None:
+        # A few tasks per CPU: enough to balance, few enough that Ray's ~ms per task is negligible.
+        cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        chunk = max(1, math.ceil(len(scenarios) / (2 * cpus)))
+    refs = [
+        _RAY_TASK.options(num_cpus=per_task).remote(scenarios[i : i + chunk], per_task)
+        for i in range(0, len(scenarios), chunk)
+    ]
+    return ray.get(refs)
 
 
 def monte_carlo(
@@ -379,8 +423,10 @@ def monte_carlo(
     chunk: int | None = None,
 ) -> Study:
     """`n` runs of `base` with the fields of `uncertainty` (default `paper_uncertainty()`) drawn
-    independently per run. `threads`: rayon threads (None: all cores); `chunk`: runs per
-    `rollouts` call (None: one call). Results do not depend on `threads` or `chunk`."""
+    independently per run, on `backend` `"threads"` (rayon in this process; `threads` None: all
+    cores) or `"ray"` (`address` None: a local Ray, else that cluster; `threads` per task, default
+    1). `chunk`: runs per `rollouts` call / Ray task (None: one call; for Ray a few tasks per CPU).
+    The results do not depend on the backend, `threads` or `chunk`."""
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"n = {n!r}: must be an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -410,10 +456,11 @@ def sweep(
     *,
     backend: str = "threads",
     threads: int | None = None,
+    address: str | None = None,
     chunk: int | None = None,
 ) -> Study:
     """Every combination of the `grid`'s values (field path → values; the first path varies
-    slowest)."""
+    slowest); `backend`, `threads`, `address`, `chunk` as for `monte_carlo`."""
     if not grid:
         raise ValueError("grid is empty")
     paths = list(grid)
@@ -435,5 +482,5 @@ def sweep(
             node, key = _locate(s, p)
             node[key] = float(v)
         scenarios.append(s)
-    metrics, diverged = _run(scenarios, backend, threads, None, chunk)
+    metrics, diverged = _run(scenarios, backend, threads, address, chunk)
     return Study(params=params, metrics=metrics, diverged=diverged, seed=None, scenarios=scenarios)

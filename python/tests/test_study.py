@@ -101,9 +101,23 @@ def test_bad_arguments():
         study.monte_carlo(short(), 0)
     with pytest.raises(ValueError, match="seed"):
         study.monte_carlo(short(), 2, seed=-1)
-    with pytest.raises(ValueError, match="backend = 'ray'"):
-        study.monte_carlo(short(), 2, backend="ray")
+    with pytest.raises(ValueError, match="backend = 'dask'"):
+        study.monte_carlo(short(), 2, backend="dask")
+    with pytest.raises(ValueError, match="chunk = 0"):
+        study.monte_carlo(short(), 2, chunk=0)
+    with pytest.raises(ValueError, match="threads = 0"):
+        study.monte_carlo(short(), 2, threads=0)
     with pytest.raises(TypeError, match="distribution"):
         study.monte_carlo(short(), 2, uncertainty={"plant.link_mass[0]": (0.8, 1.2)})
     with pytest.raises(ValueError, match="grid is empty"):
         study.sweep(short(), {})
+
+
+def test_read_only_numpy_inputs_are_accepted_and_left_alone():
+    base = short()
+    masses = np.array([10.0, 10.0, 10.0])
+    masses.flags.writeable = False
+    base["arm"]["link_mass"] = masses
+    s = study.monte_carlo(base, 3, uncertainty={"plant.link_mass[0]": study.Scale(study.Uniform(0.9, 1.1))}, seed=2)
+    assert list(masses) == [10.0] * 3 and s.metrics["iae"].shape == (3, 3)
+    assert s.scenarios[0]["arm"]["link_mass"] == [10.0] * 3
