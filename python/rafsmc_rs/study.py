@@ -35,6 +35,7 @@ from ._rafsmc_rs import rollouts
 
 __all__ = [
     "Choice",
+    "TuneResult",
     "Distribution",
     "LogUniform",
     "Normal",
@@ -44,6 +45,7 @@ __all__ = [
     "monte_carlo",
     "paper_uncertainty",
     "sweep",
+    "tune",
 ]
 
 # Fields that must stay > 0 (a distribution that can reach 0 or below is refused up front).
@@ -434,20 +436,26 @@ def monte_carlo(
     space = dict(paper_uncertainty() if uncertainty is None else uncertainty)
     template = _prepare(base, space)
     _check_space(template, space)
+    params, scenarios = _draw(template, space, n, [seed])
+    metrics, diverged = _run(scenarios, backend, threads, address, chunk)
+    return Study(params=params, metrics=metrics, diverged=diverged, seed=seed, scenarios=scenarios)
+
+
+def _draw(template: dict[str, Any], space: Mapping[str, Distribution], n: int, key: list[int]):
+    """`n` scenarios from `template` with `space` drawn; run `i` from `default_rng([*key, i])`."""
     paths = sorted(space)
     params = {p: np.empty(n) for p in paths}
     scenarios = []
     for i in range(n):
-        rng = np.random.default_rng([seed, i])
+        rng = np.random.default_rng([*key, i])
         s = _thaw(template)
         for p in paths:
-            node, key = _locate(s, p)
-            v = space[p].draw(rng, float(node[key]))
-            node[key] = v
+            node, k = _locate(s, p)
+            v = space[p].draw(rng, float(node[k]))
+            node[k] = v
             params[p][i] = v
         scenarios.append(s)
-    metrics, diverged = _run(scenarios, backend, threads, address, chunk)
-    return Study(params=params, metrics=metrics, diverged=diverged, seed=seed, scenarios=scenarios)
+    return params, scenarios
 
 
 def sweep(
@@ -484,3 +492,175 @@ def sweep(
         scenarios.append(s)
     metrics, diverged = _run(scenarios, backend, threads, address, chunk)
     return Study(params=params, metrics=metrics, diverged=diverged, seed=None, scenarios=scenarios)
+
+
+@dataclasses.dataclass
+class TuneResult:
+    """What `tune` found: `best` (field path → value), `scenario` (the base with `best` applied),
+    the training figures of the base and of `best` (`train`: objective, rms_u, chattering — means of
+    the joint totals over the training set), the held-out `validation` and `base_validation`
+    studies, the number of `evaluations` and the `history` of (evaluations, best objective)."""
+
+    best: dict[str, float]
+    scenario: dict[str, Any]
+    train: dict[str, dict[str, float]]
+    validation: Study
+    base_validation: Study
+    evaluations: int
+    history: list[tuple[int, float]]
+
+
+def _set(s: dict[str, Any], values: Mapping[str, float]) -> dict[str, Any]:
+    s = _thaw(s)
+    for p, v in values.items():
+        node, k = _locate(s, p)
+        node[k] = float(v)
+    return s
+
+
+def tune(
+    base: Mapping[str, Any],
+    space: Mapping[str, tuple[float, float]],
+    *,
+    objective: str = "iae",
+    train: int = 16,
+    validate: int = 64,
+    budget: int = 200,
+    seed: int = 0,
+    uncertainty: Mapping[str, Distribution] | None = None,
+    sigma: float = 0.3,
+    popsize: int | None = None,
+    backend: str = "threads",
+    threads: int | None = None,
+    address: str | None = None,
+) -> TuneResult:
+    """CMA-ES (the `cma` package) over `space` (field path → `(lo, hi)`, e.g. gains and ranges of
+    `controller`), minimising the mean total `objective` over `train` plants drawn from
+    `uncertainty` (default `paper_uncertainty()`), subject to the mean total `rms_u` and
+    `chattering` staying no higher than the base controller's on the same plants; `budget`
+    candidate evaluations (the base itself is the first). The best feasible candidate is re-scored,
+    with the base, on `validate` held-out plants (another stream of the same `seed`). A candidate the
+    scenario rejects (e.g. a range with `hi <= lo`) or that diverges is infeasible. Deterministic for
+    a seed, whatever the backend or threads."""
+    try:
+        import cma
+    except ImportError as e:
+        raise ImportError("tune needs the cma package: pip install 'cma>=3.3'") from e
+    for name, v, lo in [("train", train, 1), ("validate", validate, 1), ("budget", budget, 2), ("seed", seed, 0)]:
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ValueError(f"{name} = {v!r}: must be an integer >= {lo}")
+    if not space:
+        raise ValueError("space is empty")
+    unc = dict(paper_uncertainty() if uncertainty is None else uncertainty)
+    paths = list(space)
+    template = _prepare(base, list(unc) + paths)
+    _check_space(template, unc)
+    bounds = []
+    for p in paths:
+        if p in unc:
+            raise ValueError(f"{p!r}: is both tuned and drawn from the uncertainty")
+        try:
+            lo, hi = (float(x) for x in space[p])
+        except (TypeError, ValueError):
+            raise ValueError(f"{p!r}: expected (lo, hi), got {space[p]!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"{p!r}: bounds ({lo}, {hi}) must be finite with lo < hi")
+        node, k = _locate(template, p)
+        if isinstance(node[k], bool) or not isinstance(node[k], (int, float)):
+            raise ValueError(f"field path {p!r}: is {node[k]!r}, not a number")
+        _check_space(template, {p: Uniform(lo, hi)})
+        bounds.append((lo, hi))
+    _, train_set = _draw(template, unc, train, [seed, 1])
+    _, valid_set = _draw(template, unc, validate, [seed, 2])
+
+    def values(x):
+        return {p: lo + float(np.clip(xi, 0.0, 1.0)) * (hi - lo) for p, xi, (lo, hi) in zip(paths, x, bounds)}
+
+    def score(candidates):
+        """(objective, rms_u, chattering) per candidate, all candidates' runs in one batch."""
+        batch, ok = [], []
+        for c in candidates:
+            runs = [_set(t, c) for t in train_set]
+            try:
+                _check_scenario(runs[0])
+            except ValueError:
+                ok.append(False)
+                continue
+            ok.append(True)
+            batch += runs
+        out = []
+        if batch:
+            metrics, diverged = _run(batch, backend, threads, address, None)
+        j = 0
+        for good in ok:
+            if not good:
+                out.append((math.inf, math.inf, math.inf))
+                continue
+            sl = slice(j * train, (j + 1) * train)
+            j += 1
+            if diverged[sl].any():
+                out.append((math.inf, math.inf, math.inf))
+                continue
+            tot = {m: float(metrics[m][sl].sum(axis=1).mean()) for m in (objective, "rms_u", "chattering")}
+            out.append((tot[objective], tot["rms_u"], tot["chattering"]))
+        return out
+
+    base_values = {}
+    for p, (lo, hi) in zip(paths, bounds):
+        node, k = _locate(template, p)
+        base_values[p] = float(node[k])
+    (b_obj, b_rms, b_chat), = score([base_values])
+    if not math.isfinite(b_obj):
+        raise ValueError("the base scenario diverges on the training plants")
+    best, best_obj, evals, history = dict(base_values), b_obj, 1, [(1, b_obj)]
+    best_fig = (b_obj, b_rms, b_chat)
+    x0 = [min(1.0, max(0.0, (base_values[p] - lo) / (hi - lo))) for p, (lo, hi) in zip(paths, bounds)]
+    opts = {"bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9, "maxfevals": budget - 1}
+    if popsize is not None:
+        opts["popsize"] = popsize
+    es = cma.CMAEvolutionStrategy(x0, sigma, opts)
+    while not es.stop() and evals < budget:
+        xs = es.ask()
+        xs = xs[: budget - evals]
+        cands = [values(x) for x in xs]
+        figs = score(cands)
+        penalised = []
+        for c, (o, r, ch) in zip(cands, figs):
+            feasible = r <= b_rms and ch <= b_chat
+            if feasible and o < best_obj:
+                best, best_obj, best_fig = c, o, (o, r, ch)
+            excess = max(0.0, r / b_rms - 1.0) + max(0.0, ch / b_chat - 1.0) if math.isfinite(o) else 0.0
+            penalised.append(o * (1.0 + 10.0 * excess) if math.isfinite(o) else 1e300)
+        evals += len(cands)
+        history.append((evals, best_obj))
+        if len(xs) == len(penalised) and len(xs) == es.popsize:
+            es.tell(xs, penalised)
+        else:
+            break
+    tuned = _set(template, best)
+    tuned_valid = [_set(t, best) for t in valid_set]
+    v_tuned = _run(tuned_valid, backend, threads, address, None)
+    v_base = _run(valid_set, backend, threads, address, None)
+
+    def mk(result, scenarios):
+        return Study(params={}, metrics=result[0], diverged=result[1], seed=seed, scenarios=scenarios)
+
+    return TuneResult(
+        best=best,
+        scenario=tuned,
+        train={
+            "base": {"objective": b_obj, "rms_u": b_rms, "chattering": b_chat},
+            "best": {"objective": best_fig[0], "rms_u": best_fig[1], "chattering": best_fig[2]},
+        },
+        validation=mk(v_tuned, tuned_valid),
+        base_validation=mk(v_base, valid_set),
+        evaluations=evals,
+        history=history,
+    )
+
+
+def _check_scenario(scenario: dict[str, Any]) -> None:
+    """Raises ValueError when the scenario is invalid (building a Simulation checks every field)."""
+    from ._rafsmc_rs import Simulation
+
+    Simulation(scenario)

@@ -121,3 +121,45 @@ def test_read_only_numpy_inputs_are_accepted_and_left_alone():
     s = study.monte_carlo(base, 3, uncertainty={"plant.link_mass[0]": study.Scale(study.Uniform(0.9, 1.1))}, seed=2)
     assert list(masses) == [10.0] * 3 and s.metrics["iae"].shape == (3, 3)
     assert s.scenarios[0]["arm"]["link_mass"] == [10.0] * 3
+
+
+def tiny_tune(**kw):
+    base = short(law="rasmc", duration=0.1)
+    space = {"controller.slope[0]": (1.0, 10.0), "controller.gain[0]": (1000.0, 20000.0)}
+    args = dict(train=3, validate=4, budget=13, popsize=6, seed=4,
+                uncertainty={"plant.link_mass[0]": study.Scale(study.Uniform(0.9, 1.1))})
+    args.update(kw)
+    return study.tune(base, space, **args)
+
+
+def test_tune_is_deterministic_never_worse_than_the_base_and_keeps_the_constraints():
+    pytest.importorskip("cma")
+    r = tiny_tune()
+    again = tiny_tune(threads=1)
+    assert r.best == again.best and r.history == again.history
+    assert r.evaluations == 13 and r.history[0][0] == 1
+    assert 1.0 <= r.best["controller.slope[0]"] <= 10.0 and 1000.0 <= r.best["controller.gain[0]"] <= 20000.0
+    tb, tr = r.train["base"], r.train["best"]
+    assert tr["objective"] <= tb["objective"]
+    assert tr["rms_u"] <= tb["rms_u"] and tr["chattering"] <= tb["chattering"]
+    assert r.scenario["controller"]["slope"][0] == r.best["controller.slope[0]"]
+    # Held-out plants: 4 runs of the tuned and of the base law, on the same plants.
+    assert r.validation.metrics["iae"].shape == (4, 3) == r.base_validation.metrics["iae"].shape
+    assert r.validation.scenarios[2]["plant"] == r.base_validation.scenarios[2]["plant"]
+    assert r.validation.scenarios[2]["controller"]["gain"][0] == r.best["controller.gain[0]"]
+
+
+def test_tune_rejects_bad_spaces():
+    pytest.importorskip("cma")
+    base = short(law="rasmc")
+    unc = {"plant.link_mass[0]": study.Scale(study.Uniform(0.9, 1.1))}
+    with pytest.raises(ValueError, match="lo < hi"):
+        study.tune(base, {"controller.gain[0]": (5.0, 1.0)}, uncertainty=unc)
+    with pytest.raises(ValueError, match="does not exist"):
+        study.tune(base, {"controller.nope": (1.0, 2.0)}, uncertainty=unc)
+    with pytest.raises(ValueError, match="both tuned and drawn"):
+        study.tune(base, {"plant.link_mass[0]": (5.0, 15.0)}, uncertainty=unc)
+    with pytest.raises(ValueError, match="space is empty"):
+        study.tune(base, {}, uncertainty=unc)
+    with pytest.raises(ValueError, match="budget"):
+        study.tune(base, {"controller.gain[0]": (1.0, 2.0)}, budget=1, uncertainty=unc)
