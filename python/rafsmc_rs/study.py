@@ -303,24 +303,30 @@ class Study:
         return len(self.diverged)
 
     def total(self, metric: str = "iae") -> np.ndarray:
-        """`metric` summed over the joints, `(n,)`."""
-        return self.metrics[metric].sum(axis=1)
+        """`metric` summed over the joints, `(n,)`; `inf` for a run that diverged (its metrics cover
+        only the samples before it stopped, and would look good)."""
+        x = self.metrics[metric].sum(axis=1).astype(float)
+        x[self.diverged] = math.inf
+        return x
 
     def summary(self, spec: float | None = None, metric: str = "iae") -> dict[str, Any]:
-        """Mean, median, p95, p99 and the worst run (its value, index and seed) of the total
-        `metric`; with `spec`, the fraction of runs whose total exceeds it and its 95 % (Wilson)
-        interval."""
+        """Mean, median, p95 and p99 of the total `metric` over the runs that finished, the number
+        that diverged, the worst run (its value — `inf` if one diverged —, index and seed); with
+        `spec`, the fraction of runs whose total exceeds it (a diverged run does) and its 95 %
+        Wilson interval."""
         x = self.total(metric)
         n = len(x)
-        worst = int(np.nanargmax(x))
+        done = x[np.isfinite(x)]
+        worst = int(np.argmax(x))
+        stat = (lambda f: float(f(done))) if len(done) else (lambda f: math.nan)
         out: dict[str, Any] = {
             "metric": metric,
             "n": n,
             "diverged": int(self.diverged.sum()),
-            "mean": float(np.mean(x)),
-            "median": float(np.median(x)),
-            "p95": float(np.quantile(x, 0.95)),
-            "p99": float(np.quantile(x, 0.99)),
+            "mean": stat(np.mean),
+            "median": stat(np.median),
+            "p95": stat(lambda d: np.quantile(d, 0.95)),
+            "p99": stat(lambda d: np.quantile(d, 0.99)),
             "worst": {"value": float(x[worst]), "index": worst, "seed": None if self.seed is None else [self.seed, worst]},
         }
         if spec is not None:

@@ -163,3 +163,14 @@ def test_tune_rejects_bad_spaces():
         study.tune(base, {}, uncertainty=unc)
     with pytest.raises(ValueError, match="budget"):
         study.tune(base, {"controller.gain[0]": (1.0, 2.0)}, budget=1, uncertainty=unc)
+
+
+def test_a_diverged_run_counts_as_the_worst_and_exceeds_any_spec():
+    # Kr = 1e9 makes the sampled SMC loop blow up at once; its partial metrics are tiny.
+    s = study.sweep(short(law="smc"), {"controller.gain[2]": [15000.0, 1e9]})
+    assert list(s.diverged) == [False, True]
+    assert s.metrics["iae"][1].sum() < s.metrics["iae"][0].sum()  # what the partial run reports
+    assert math.isinf(s.total()[1])
+    summ = s.summary(spec=1e9)
+    assert summ["diverged"] == 1 and summ["worst"]["index"] == 1 and math.isinf(summ["worst"]["value"])
+    assert summ["mean"] == s.metrics["iae"][0].sum() and summ["exceed"]["count"] == 1
