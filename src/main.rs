@@ -58,6 +58,15 @@ enum Command {
         /// The file to write.
         output: PathBuf,
     },
+    /// Run a Monte-Carlo study from a TOML/JSON file (rafsmc_rs.study in Python: needs the wheel
+    /// installed in $RAFSMC_PYTHON, default python3); writes report.json, runs.csv, iae.png.
+    Study {
+        /// The study file (see `python -m rafsmc_rs.study_cli --help` and the README).
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "study-out")]
+        out: PathBuf,
+    },
     /// Re-run the Scenario stored in an MCAP log and check every logged sample is reproduced bit for bit.
     Replay {
         /// The log.
@@ -312,6 +321,29 @@ fn run(cli: Cli, stop: &rafsmc::Interrupt) -> Result<ExitCode, Error> {
                 r.t_last
             );
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Study { file, out } => {
+            // The study engine is the Python package's (one implementation, the same draws as
+            // `rafsmc_rs.study.monte_carlo`); this command runs it.
+            let python = std::env::var_os("RAFSMC_PYTHON").unwrap_or_else(|| "python3".into());
+            let status = std::process::Command::new(&python)
+                .args(["-m", "rafsmc_rs.study_cli"])
+                .arg(&file)
+                .arg("--out")
+                .arg(&out)
+                .status();
+            match status {
+                Ok(s) if s.success() => Ok(ExitCode::SUCCESS),
+                Ok(s) => Ok(ExitCode::from(s.code().map_or(2, |c| c.clamp(1, 255) as u8))),
+                Err(e) => {
+                    eprintln!(
+                        "error: rafsmc study runs `{} -m rafsmc_rs.study_cli` (set RAFSMC_PYTHON to a Python with \
+                         the rafsmc_rs wheel installed): {e}",
+                        python.to_string_lossy()
+                    );
+                    Ok(ExitCode::from(2))
+                }
+            }
         }
         Command::Replay { file } => {
             let r = rafsmc::log::replay(&file)?;

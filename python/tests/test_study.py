@@ -174,3 +174,22 @@ def test_a_diverged_run_counts_as_the_worst_and_exceeds_any_spec():
     summ = s.summary(spec=1e9)
     assert summ["diverged"] == 1 and summ["worst"]["index"] == 1 and math.isinf(summ["worst"]["value"])
     assert summ["mean"] == s.metrics["iae"][0].sum() and summ["exceed"]["count"] == 1
+
+
+def test_the_committed_robustness_study_reproduces():
+    """studies/robustness/runs.csv: a few of its runs, recomputed from the command's seed."""
+    import csv
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[2] / "studies" / "robustness" / "runs.csv"
+    rows = {(r["experiment"], r["law"], int(r["run"])): r for r in csv.DictReader(open(path))}
+    assert len(rows) == 2 * 7 * 500
+    space = study.paper_uncertainty()
+    for exp, law, i in [("tracking", "rafsmc-k-lambda", 0), ("tracking", "smc", 499), ("pick-and-place", "ctc", 123)]:
+        template = study._prepare(rafsmc_rs.paper_scenario(exp, law), space)
+        _, scenarios = study._draw(template, space, i + 1, [2011])
+        out = rafsmc_rs.rollouts([scenarios[i]])
+        row = rows[exp, law, i]
+        assert float(row["iae_total"]) == out["metrics"]["iae"][0].sum(), (exp, law, i)
+        assert float(row["rms_u_total"]) == out["metrics"]["rms_u"][0].sum(), (exp, law, i)
+        assert int(row["diverged"]) == int(out["diverged"][0])
