@@ -502,16 +502,19 @@ def sweep(
 
 @dataclasses.dataclass
 class TuneResult:
-    """What `tune` found: `best` (field path → value), `scenario` (the base with `best` applied),
-    the training figures of the base and of `best` (`train`: objective, rms_u, chattering — means of
-    the joint totals over the training set), the held-out `validation` and `base_validation`
-    studies, the number of `evaluations` and the `history` of (evaluations, best objective)."""
+    """What `tune` found: `best` (field path → value), `scenarios` (each base with `best` applied),
+    `train` (per base: the reference law's and the best candidate's mean totals of the objective,
+    `rms_u` and `chattering` over the training plants), the held-out studies `validation` (the tuned
+    law on each base) and `reference_validation` (each reference law, same plants), whether a
+    candidate met the constraints (`feasible`; if none did, `best` is the bases' own values), the
+    number of `evaluations` and the `history` of (evaluations, best objective)."""
 
     best: dict[str, float]
-    scenario: dict[str, Any]
-    train: dict[str, dict[str, float]]
-    validation: Study
-    base_validation: Study
+    scenarios: list[dict[str, Any]]
+    train: list[dict[str, dict[str, float]]]
+    validation: list[Study]
+    reference_validation: list[Study]
+    feasible: bool
     evaluations: int
     history: list[tuple[int, float]]
 
@@ -525,9 +528,10 @@ def _set(s: dict[str, Any], values: Mapping[str, float]) -> dict[str, Any]:
 
 
 def tune(
-    base: Mapping[str, Any],
+    base: Mapping[str, Any] | Sequence[Mapping[str, Any]],
     space: Mapping[str, tuple[float, float]],
     *,
+    reference: Sequence[Mapping[str, Any]] | None = None,
     objective: str = "iae",
     train: int = 16,
     validate: int = 64,
@@ -541,13 +545,17 @@ def tune(
     address: str | None = None,
 ) -> TuneResult:
     """CMA-ES (the `cma` package) over `space` (field path → `(lo, hi)`, e.g. gains and ranges of
-    `controller`), minimising the mean total `objective` over `train` plants drawn from
-    `uncertainty` (default `paper_uncertainty()`), subject to the mean total `rms_u` and
-    `chattering` staying no higher than the base controller's on the same plants; `budget`
-    candidate evaluations (the base itself is the first). The best feasible candidate is re-scored,
-    with the base, on `validate` held-out plants (another stream of the same `seed`). A candidate the
-    scenario rejects (e.g. a range with `hi <= lo`) or that diverges is infeasible. Deterministic for
-    a seed, whatever the backend or threads."""
+    `controller`) applied to every scenario of `base` (one, or several, e.g. both experiments).
+
+    Each base has a reference law (`reference[i]`, default the base itself). A candidate is scored
+    on `train` plants drawn from `uncertainty` (default `paper_uncertainty()`): its objective is
+    the sum over the bases of its mean total `objective` divided by the reference's on the same
+    plants; it is feasible when on every base its mean total `rms_u` and `chattering` are no higher
+    than the reference's. The bases' own values are the first candidate; `budget` evaluations in
+    all. The best feasible candidate and the references are re-run on `validate` held-out plants
+    (another stream of the same `seed`). A candidate the scenario rejects (e.g. a range with
+    `hi <= lo`) or that diverges is infeasible. Deterministic for a seed, whatever the backend or
+    threads."""
     try:
         import cma
     except ImportError as e:
@@ -557,10 +565,16 @@ def tune(
             raise ValueError(f"{name} = {v!r}: must be an integer >= {lo}")
     if not space:
         raise ValueError("space is empty")
+    bases = [base] if isinstance(base, Mapping) else list(base)
+    refs = bases if reference is None else list(reference)
+    if not bases or len(refs) != len(bases):
+        raise ValueError(f"{len(bases)} base scenario(s) and {len(refs)} reference(s): give one reference per base")
     unc = dict(paper_uncertainty() if uncertainty is None else uncertainty)
     paths = list(space)
-    template = _prepare(base, list(unc) + paths)
-    _check_space(template, unc)
+    templates = [_prepare(b, list(unc) + paths) for b in bases]
+    ref_templates = [_prepare(r, list(unc)) for r in refs]
+    for t in templates + ref_templates:
+        _check_space(t, unc)
     bounds = []
     for p in paths:
         if p in unc:
@@ -571,95 +585,107 @@ def tune(
             raise ValueError(f"{p!r}: expected (lo, hi), got {space[p]!r}") from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ValueError(f"{p!r}: bounds ({lo}, {hi}) must be finite with lo < hi")
-        node, k = _locate(template, p)
-        if isinstance(node[k], bool) or not isinstance(node[k], (int, float)):
-            raise ValueError(f"field path {p!r}: is {node[k]!r}, not a number")
-        _check_space(template, {p: Uniform(lo, hi)})
+        for t in templates:
+            node, k = _locate(t, p)
+            if isinstance(node[k], bool) or not isinstance(node[k], (int, float)):
+                raise ValueError(f"field path {p!r}: is {node[k]!r}, not a number")
+            _check_space(t, {p: Uniform(lo, hi)})
         bounds.append((lo, hi))
-    _, train_set = _draw(template, unc, train, [seed, 1])
-    _, valid_set = _draw(template, unc, validate, [seed, 2])
+    train_sets = [_draw(t, unc, train, [seed, 1])[1] for t in templates]
+    ref_train = [_draw(t, unc, train, [seed, 1])[1] for t in ref_templates]
+    valid_sets = [_draw(t, unc, validate, [seed, 2])[1] for t in templates]
+    ref_valid = [_draw(t, unc, validate, [seed, 2])[1] for t in ref_templates]
 
     def values(x):
         return {p: lo + float(np.clip(xi, 0.0, 1.0)) * (hi - lo) for p, xi, (lo, hi) in zip(paths, x, bounds)}
 
-    def score(candidates):
-        """(objective, rms_u, chattering) per candidate, all candidates' runs in one batch."""
-        batch, ok = [], []
-        for c in candidates:
-            runs = [_set(t, c) for t in train_set]
-            try:
-                _check_scenario(runs[0])
-            except ValueError:
-                ok.append(False)
-                continue
-            ok.append(True)
-            batch += runs
-        out = []
-        if batch:
-            metrics, diverged = _run(batch, backend, threads, address, None)
-        j = 0
-        for good in ok:
-            if not good:
-                out.append((math.inf, math.inf, math.inf))
-                continue
-            sl = slice(j * train, (j + 1) * train)
-            j += 1
+    def totals(runs_per_item):
+        """Mean totals (objective, rms_u, chattering) per item of runs, all runs in one batch;
+        None for an item that diverged."""
+        batch = [r for runs in runs_per_item for r in runs]
+        metrics, diverged = _run(batch, backend, threads, address, None)
+        out, j = [], 0
+        for runs in runs_per_item:
+            sl = slice(j, j + len(runs))
+            j += len(runs)
             if diverged[sl].any():
-                out.append((math.inf, math.inf, math.inf))
-                continue
-            tot = {m: float(metrics[m][sl].sum(axis=1).mean()) for m in (objective, "rms_u", "chattering")}
-            out.append((tot[objective], tot["rms_u"], tot["chattering"]))
+                out.append(None)
+            else:
+                out.append(tuple(float(metrics[m][sl].sum(axis=1).mean()) for m in (objective, "rms_u", "chattering")))
         return out
 
-    base_values = {}
+    ref_figs = totals(ref_train)
+    if any(f is None for f in ref_figs):
+        raise ValueError("a reference law diverges on the training plants")
+
+    def score(candidates):
+        """(objective, feasible, figures per base) per candidate."""
+        items, index = [], []
+        for c in candidates:
+            runs = [[_set(t, c) for t in ts] for ts in train_sets]
+            try:
+                for r in runs:
+                    _check_scenario(r[0])
+            except ValueError:
+                index.append(None)
+                continue
+            index.append(len(items))
+            items += runs
+        figs = totals(items) if items else []
+        out = []
+        for at in index:
+            per = None if at is None else figs[at : at + len(bases)]
+            if per is None or any(f is None for f in per):
+                out.append((math.inf, False, per))
+                continue
+            obj = sum(f[0] / r[0] for f, r in zip(per, ref_figs))
+            feasible = all(f[1] <= r[1] and f[2] <= r[2] for f, r in zip(per, ref_figs))
+            excess = sum(max(0.0, f[1] / r[1] - 1.0) + max(0.0, f[2] / r[2] - 1.0) for f, r in zip(per, ref_figs))
+            out.append((obj * (1.0 + 10.0 * excess), feasible, per))
+        return out
+
+    start = {}
     for p, (lo, hi) in zip(paths, bounds):
-        node, k = _locate(template, p)
-        base_values[p] = float(node[k])
-    (b_obj, b_rms, b_chat), = score([base_values])
-    if not math.isfinite(b_obj):
-        raise ValueError("the base scenario diverges on the training plants")
-    best, best_obj, evals, history = dict(base_values), b_obj, 1, [(1, b_obj)]
-    best_fig = (b_obj, b_rms, b_chat)
-    x0 = [min(1.0, max(0.0, (base_values[p] - lo) / (hi - lo))) for p, (lo, hi) in zip(paths, bounds)]
+        node, k = _locate(templates[0], p)
+        start[p] = min(hi, max(lo, float(node[k])))
+    (obj0, feas0, per0), = score([start])
+    best, best_obj, best_per, feasible = dict(start), (obj0 if feas0 else math.inf), per0, feas0
+    evals, history = 1, [(1, best_obj)]
+    x0 = [(start[p] - lo) / (hi - lo) for p, (lo, hi) in zip(paths, bounds)]
+    if len(x0) == 1:
+        x0.append(0.5)  # CMA-ES needs two dimensions; the second one is ignored
     opts = {"bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9, "maxfevals": budget - 1}
     if popsize is not None:
         opts["popsize"] = popsize
     es = cma.CMAEvolutionStrategy(x0, sigma, opts)
     while not es.stop() and evals < budget:
-        xs = es.ask()
-        xs = xs[: budget - evals]
+        xs = es.ask()[: budget - evals]
         cands = [values(x) for x in xs]
-        figs = score(cands)
-        penalised = []
-        for c, (o, r, ch) in zip(cands, figs):
-            feasible = r <= b_rms and ch <= b_chat
-            if feasible and o < best_obj:
-                best, best_obj, best_fig = c, o, (o, r, ch)
-            excess = max(0.0, r / b_rms - 1.0) + max(0.0, ch / b_chat - 1.0) if math.isfinite(o) else 0.0
-            penalised.append(o * (1.0 + 10.0 * excess) if math.isfinite(o) else 1e300)
+        scored = score(cands)
+        for c, (o, ok, per) in zip(cands, scored):
+            if ok and o < best_obj:
+                best, best_obj, best_per, feasible = c, o, per, True
         evals += len(cands)
         history.append((evals, best_obj))
-        if len(xs) == len(penalised) and len(xs) == es.popsize:
-            es.tell(xs, penalised)
-        else:
+        if len(xs) != es.popsize:
             break
-    tuned = _set(template, best)
-    tuned_valid = [_set(t, best) for t in valid_set]
-    v_tuned = _run(tuned_valid, backend, threads, address, None)
-    v_base = _run(valid_set, backend, threads, address, None)
-
-    def mk(result, scenarios):
-        return Study(params={}, metrics=result[0], diverged=result[1], seed=seed, scenarios=scenarios)
-
+        es.tell(xs, [o if math.isfinite(o) else 1e300 for o, _, _ in scored])
+    tuned_valid = [[_set(t, best) for t in vs] for vs in valid_sets]
+    studies = []
+    for runs in tuned_valid + ref_valid:
+        m, d = _run(runs, backend, threads, address, None)
+        studies.append(Study(params={}, metrics=m, diverged=d, seed=seed, scenarios=runs))
+    names = ("objective", "rms_u", "chattering")
     return TuneResult(
         best=best,
-        scenario=tuned,
-        train={
-            "base": {"objective": b_obj, "rms_u": b_rms, "chattering": b_chat},
-            "best": {"objective": best_fig[0], "rms_u": best_fig[1], "chattering": best_fig[2]},
-        },
-        validation=mk(v_tuned, tuned_valid),
-        base_validation=mk(v_base, valid_set),
+        scenarios=[_set(t, best) for t in templates],
+        train=[
+            {"reference": dict(zip(names, r)), "best": dict(zip(names, f)) if f else None}
+            for r, f in zip(ref_figs, best_per or [None] * len(bases))
+        ],
+        validation=studies[: len(bases)],
+        reference_validation=studies[len(bases) :],
+        feasible=feasible,
         evaluations=evals,
         history=history,
     )

@@ -137,16 +137,35 @@ def test_tune_is_deterministic_never_worse_than_the_base_and_keeps_the_constrain
     r = tiny_tune()
     again = tiny_tune(threads=1)
     assert r.best == again.best and r.history == again.history
-    assert r.evaluations == 13 and r.history[0][0] == 1
+    assert r.evaluations == 13 and r.history[0][0] == 1 and r.feasible
     assert 1.0 <= r.best["controller.slope[0]"] <= 10.0 and 1000.0 <= r.best["controller.gain[0]"] <= 20000.0
-    tb, tr = r.train["base"], r.train["best"]
+    (t,) = r.train
+    tb, tr = t["reference"], t["best"]
     assert tr["objective"] <= tb["objective"]
     assert tr["rms_u"] <= tb["rms_u"] and tr["chattering"] <= tb["chattering"]
-    assert r.scenario["controller"]["slope"][0] == r.best["controller.slope[0]"]
-    # Held-out plants: 4 runs of the tuned and of the base law, on the same plants.
-    assert r.validation.metrics["iae"].shape == (4, 3) == r.base_validation.metrics["iae"].shape
-    assert r.validation.scenarios[2]["plant"] == r.base_validation.scenarios[2]["plant"]
-    assert r.validation.scenarios[2]["controller"]["gain"][0] == r.best["controller.gain[0]"]
+    assert r.scenarios[0]["controller"]["slope"][0] == r.best["controller.slope[0]"]
+    # Held-out plants: 4 runs of the tuned and of the reference (here the base) law, same plants.
+    (v,), (vb,) = r.validation, r.reference_validation
+    assert v.metrics["iae"].shape == (4, 3) == vb.metrics["iae"].shape
+    assert v.scenarios[2]["plant"] == vb.scenarios[2]["plant"]
+    assert v.scenarios[2]["controller"]["gain"][0] == r.best["controller.gain[0]"]
+
+
+def test_tune_over_two_experiments_against_other_reference_laws():
+    pytest.importorskip("cma")
+    bases = [short("tracking", "rafsmc-k-lambda", 0.1), short("pick-and-place", "rafsmc-k-lambda", 0.1)]
+    refs = [short("tracking", "rafsmc-k", 0.1), short("pick-and-place", "rasmc", 0.1)]
+    r = study.tune(bases, {"controller.slope_range[1]": (5.0, 30.0)}, reference=refs, train=2, validate=2,
+                   budget=7, popsize=6, seed=1,
+                   uncertainty={"uncertainty.onset.time": study.Uniform(0.01, 0.05)})
+    assert len(r.scenarios) == len(r.train) == len(r.validation) == 2
+    assert r.scenarios[1]["reference"] == bases[1]["reference"]
+    assert r.reference_validation[0].scenarios[0]["controller"]["kind"] == "rafsmc-k"
+    if r.feasible:
+        for t in r.train:
+            assert t["best"]["rms_u"] <= t["reference"]["rms_u"] and t["best"]["chattering"] <= t["reference"]["chattering"]
+    with pytest.raises(ValueError, match="one reference per base"):
+        study.tune(bases, {"controller.slope_range[1]": (5.0, 30.0)}, reference=refs[:1])
 
 
 def test_tune_rejects_bad_spaces():
@@ -193,3 +212,26 @@ def test_the_committed_robustness_study_reproduces():
         assert float(row["iae_total"]) == out["metrics"]["iae"][0].sum(), (exp, law, i)
         assert float(row["rms_u_total"]) == out["metrics"]["rms_u"][0].sum(), (exp, law, i)
         assert int(row["diverged"]) == int(out["diverged"][0])
+
+
+def test_the_committed_tuned_law_is_a_controller_section_and_reproduces():
+    """studies/tuned: tuned.toml's [controller] replaces either paper scenario's; a few held-out
+    runs of runs.csv recomputed."""
+    import csv
+    import pathlib
+    import tomllib
+
+    here = pathlib.Path(__file__).resolve().parents[2] / "studies" / "tuned"
+    controller = tomllib.loads((here / "tuned.toml").read_text())["controller"]
+    assert controller["kind"] == "rafsmc-k-lambda"
+    rows = {(r["experiment"], int(r["run"])): r for r in csv.DictReader(open(here / "runs.csv"))}
+    assert len(rows) == 2 * 500
+    space = study.paper_uncertainty()
+    for exp, i in [("tracking", 3), ("pick-and-place", 250)]:
+        s = rafsmc_rs.paper_scenario(exp, "rafsmc-k-lambda")
+        s["controller"] = controller
+        rafsmc_rs.Simulation(s)  # a valid scenario
+        _, scenarios = study._draw(study._prepare(s, space), space, i + 1, [2011])
+        out = rafsmc_rs.rollouts([scenarios[i]])
+        assert float(rows[exp, i]["iae_total"]) == out["metrics"]["iae"][0].sum(), (exp, i)
+        assert float(rows[exp, i]["chattering_total"]) == out["metrics"]["chattering"][0].sum(), (exp, i)
