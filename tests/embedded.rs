@@ -314,9 +314,10 @@ fn compare<T: Real>(dev: &Device, b: usize, law: usize, blk: &Block, worst: &mut
         .get(&key)
         .unwrap_or_else(|| panic!("no output for {} / {} / {}", blk.name, LAWS[law], T::NAME));
     let want = host_run::<T>(blk, law, false);
-    // The f64 law on the f32 firmware's measurements, and on the exact ones.
-    let want64 = host_run::<f64>(blk, law, true);
-    let want64_exact = host_run::<f64>(blk, law, false);
+    // For f32: the f64 law on the f32 firmware's measurements, and on the exact ones (not after
+    // non-finite inputs: the two scalars overflow at different magnitudes).
+    let f64_refs = (T::BYTES == 4 && !blk.faulty)
+        .then(|| (host_run::<f64>(blk, law, true), host_run::<f64>(blk, law, false)));
     assert_eq!(got.len(), want.len(), "{} / {}: step count", blk.name, LAWS[law]);
     for (i, ((gf, gu), (wf, wu))) in got.iter().zip(&want).enumerate() {
         let wbits = wu.map(|v| v.to_bits_u64());
@@ -333,10 +334,10 @@ fn compare<T: Real>(dev: &Device, b: usize, law: usize, blk: &Block, worst: &mut
         if *gf != 0 {
             assert_eq!(*gu, [0; 3], "{} step {i}: a fault must give zero torque", blk.name);
         }
-        // f32 against the host's f64, where both returned a torque (not after non-finite inputs:
-        // the two scalars overflow at different magnitudes).
+        // f32 against the host's f64, where both returned a torque.
+        let Some((want64, want64_exact)) = &f64_refs else { continue };
         let (f64_fault, u64) = want64[i];
-        if T::BYTES == 4 && *wf == 0 && f64_fault == 0 && !blk.faulty {
+        if *wf == 0 && f64_fault == 0 {
             let exact = want64_exact[i].1;
             let scale = |u: &[f64; 3]| u.iter().fold(0.0_f64, |m, v| m.max(v.abs())).max(1.0);
             for j in 0..3 {

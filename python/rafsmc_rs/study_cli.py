@@ -30,6 +30,7 @@ import csv
 import json
 import pathlib
 import sys
+import tempfile
 from typing import Any
 
 import numpy as np
@@ -82,16 +83,11 @@ def bases(cfg: dict[str, Any], here: pathlib.Path) -> dict[str, dict[str, Any]]:
         elif not isinstance(b, dict):
             raise ValueError(f"base: expected a scenario table or a file name, got {b!r}")
         else:
-            # Through the scenario parser: defaults filled, every field checked.
-            tmp = json.dumps(b)
-            import tempfile
-
-            with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
-                f.write(tmp)
-            try:
-                b = load_scenario(f.name)
-            finally:
-                pathlib.Path(f.name).unlink()
+            # Through the scenario file parser: defaults filled, every field checked.
+            with tempfile.TemporaryDirectory() as d:
+                path = pathlib.Path(d) / "base.json"
+                path.write_text(json.dumps(b))
+                b = load_scenario(path)
         return {b["controller"]["kind"]: b}
     exp = cfg.get("experiment")
     if exp not in ("tracking", "pick-and-place"):

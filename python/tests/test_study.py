@@ -161,9 +161,12 @@ def test_tune_over_two_experiments_against_other_reference_laws():
     assert len(r.scenarios) == len(r.train) == len(r.validation) == 2
     assert r.scenarios[1]["reference"] == bases[1]["reference"]
     assert r.reference_validation[0].scenarios[0]["controller"]["kind"] == "rafsmc-k"
-    if r.feasible:
-        for t in r.train:
-            assert t["best"]["rms_u"] <= t["reference"]["rms_u"] and t["best"]["chattering"] <= t["reference"]["chattering"]
+    # No candidate keeps the pick-and-place reference's RMS torque here: the result is the start,
+    # flagged infeasible, with the start's figures.
+    assert not r.feasible and r.best == {"controller.slope_range[1]": 5.0}
+    pick = r.train[1]
+    assert pick["best"]["rms_u"] > pick["reference"]["rms_u"]
+    assert r.history == [(1, math.inf), (7, math.inf)]
     with pytest.raises(ValueError, match="one reference per base"):
         study.tune(bases, {"controller.slope_range[1]": (5.0, 30.0)}, reference=refs[:1])
 

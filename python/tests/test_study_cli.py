@@ -90,3 +90,15 @@ def test_bad_study_files_are_errors_before_any_run(tmp_path, text, message):
     assert p.returncode == 2, p.stdout + p.stderr
     assert message in p.stderr and str(f) in p.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_base_scenario_table_gets_its_defaults(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('n = 2\nseed = 4\nuncertainty = "paper"\n[base.controller]\nkind = "ctc"\n[base.sim]\nduration = 0.1\n')
+    p = cli(f, "--out", tmp_path / "out")
+    assert p.returncode == 0, p.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    (tmp_path / "base.toml").write_text('[controller]\nkind = "ctc"\n[sim]\nduration = 0.1\n')
+    base = rafsmc_rs.load_scenario(tmp_path / "base.toml")  # what the same scenario file gives
+    want = study.monte_carlo(base, 2, seed=4)
+    assert list(report["laws"]) == ["ctc"] and report["laws"]["ctc"]["mean"] == want.summary()["mean"]

@@ -293,19 +293,16 @@ fn run<T: Real>(out: &mut Out, b: &Block, index: usize, law: usize, buf: &mut Bu
     let lo = paint();
     let mut fw = build::<T>(&config, b.period);
     let build_stack = used_below(lo, top);
+    // The loop without the law first, so the law's outputs are what is left in the buffers.
+    let t2 = ticks();
+    drive_null(&buf.x[..n], &mut buf.u[..n], &mut buf.f[..n]);
+    let t3 = ticks();
     let lo = paint();
     let t0 = ticks();
     drive(&mut fw, &buf.x[..n], &mut buf.u[..n], &mut buf.f[..n], b.reset_each);
     let t1 = ticks();
     let stack = used_below(lo, top);
-    let t2 = ticks();
-    drive_null(&buf.x[..n], &mut buf.u[..n], &mut buf.f[..n]);
-    let t3 = ticks();
     let law_bytes = core::mem::size_of::<FirmwareLaw<T>>();
-    // The null loop overwrote the outputs: run the law again from its initial state to print them
-    // (same inputs, same state: the same results).
-    fw.reset();
-    drive(&mut fw, &buf.x[..n], &mut buf.u[..n], &mut buf.f[..n], b.reset_each);
     out.line(format_args!(
         "B {index} {law} {} {n} {} {} {stack} {build_stack} {law_bytes}",
         T::NAME,
