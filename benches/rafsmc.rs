@@ -116,6 +116,47 @@ fn rollouts(c: &mut Criterion) {
     g.finish();
 }
 
+/// 64 mixed scenarios (both experiments, the seven laws, each 0.05 s = 2 500 steps past the
+/// onset), one thread: one at a time on the scalar loop, and on each lane path this CPU has.
+fn lanes(c: &mut Criterion) {
+    use rafsmc::batch::{run_batch_on, Isa};
+    let mut g = c.benchmark_group("lanes");
+    g.sample_size(10).measurement_time(Duration::from_secs(6));
+    let sims: Vec<_> = (0..64)
+        .map(|i| {
+            let exp = if i % 2 == 0 { "tracking" } else { "pick-and-place" };
+            let mut s = Scenario::paper(exp, LAWS[(i / 2) % 7]).expect("paper scenario");
+            s.sim.duration = 0.05;
+            s.uncertainty.onset.time = 0.01;
+            s.build().expect("valid")
+        })
+        .collect();
+    g.throughput(criterion::Throughput::Elements(64 * 2500));
+    g.bench_function("64_mixed/scalar", |b| {
+        b.iter(|| {
+            let mut v = sims.clone();
+            for s in &mut v {
+                s.run_observed(|_| ());
+            }
+            v
+        })
+    });
+    let best = Isa::detect();
+    for isa in [Isa::Portable, Isa::Avx2, Isa::Avx512] {
+        if isa == Isa::Avx512 && best != Isa::Avx512 || isa == Isa::Avx2 && best == Isa::Portable {
+            continue;
+        }
+        g.bench_function(format!("64_mixed/{}x{}", isa.name(), isa.lanes()), |b| {
+            b.iter(|| {
+                let mut v = sims.clone();
+                run_batch_on(isa, &mut v, |_, _| ());
+                v
+            })
+        });
+    }
+    g.finish();
+}
+
 /// A whole short run with and without MCAP logging (logging must add little to the run itself).
 fn log(c: &mut Criterion) {
     let mut sc = Scenario::paper("tracking", "rafsmc-k-lambda").expect("paper scenario");
@@ -151,5 +192,5 @@ fn log(c: &mut Criterion) {
     let _ = std::fs::remove_file(&path);
 }
 
-criterion_group!(benches, model, fuzzy, control, firmware, sim, experiment, rollouts, log);
+criterion_group!(benches, model, fuzzy, control, firmware, sim, experiment, rollouts, lanes, log);
 criterion_main!(benches);

@@ -20,6 +20,7 @@
 //! ```
 pub use rafsmc_core as core;
 
+pub mod batch;
 pub mod error;
 pub mod figures;
 pub mod interrupt;

@@ -320,6 +320,103 @@ def bench_mujoco(rows, pairs=9):
     return rate
 
 
+# Floating-point operations of one closed-loop step of the lane loop, counted by hand from the source
+# (`sim/lanes.rs`): four RK4 stages of ≈ 150 each (model 45, friction 9, right-hand side 6, solve 41,
+# stage sines/cosines 36, state updates 12), the RK4 combination 24, the surface and equivalent control
+# ≈ 75, τd ≈ 240 (12 waves × 14 plus three stages × 24), the law ≈ 30. Divisions count as one.
+FLOPS_PER_STEP = 4 * 150 + 24 + 75 + 240 + 30
+
+
+def core_peak_gflops():
+    """The f64 FMA peak of one core: 2 FMA units × vector width × 2 flops × clock (nominal)."""
+    flags = next((l for l in open("/proc/cpuinfo") if l.startswith("flags")), "")
+    width = 8 if " avx512f" in flags else 4 if " avx2" in flags else 2
+    mhz = next((float(l.split(":")[1]) for l in open("/proc/cpuinfo") if l.startswith("cpu MHz")), 2000.0)
+    return 2 * width * 2 * mhz / 1e3, width, mhz
+
+
+def bench_lanes(rows, pairs=7):
+    """`rollouts` on one thread, lane-batched (the default) against the scalar loop (`RAFSMC_ISA=scalar`,
+    one scenario after another, as before the lanes), on 64 mixed scenarios, interleaved in one
+    process; then the same batch against MuJoCo's RK4."""
+    import time
+
+    laws = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc"]
+    batch = []
+    for i in range(64):
+        b = rafsmc_rs.paper_scenario("tracking" if i % 2 == 0 else "pick-and-place", laws[(i // 2) % 7])
+        b["sim"]["duration"] = 0.1
+        b["uncertainty"]["onset"]["time"] = 0.05
+        batch.append(b)
+    steps = 64 * 5000
+
+    def rate(isa):
+        old = os.environ.get("RAFSMC_ISA")
+        if isa is None:
+            os.environ.pop("RAFSMC_ISA", None)
+        else:
+            os.environ["RAFSMC_ISA"] = isa
+        try:
+            t0 = time.perf_counter()
+            out = rafsmc_rs.rollouts(batch, threads=1)
+            return steps / (time.perf_counter() - t0), out
+        finally:
+            if old is None:
+                os.environ.pop("RAFSMC_ISA", None)
+            else:
+                os.environ["RAFSMC_ISA"] = old
+
+    (_, a), (_, b) = rate(None), rate("scalar")
+    # Same bits before anything is timed.
+    for key in ("q", "u", "s"):
+        if not np.array_equal(a[key], b[key], equal_nan=True):
+            raise PeerError(f"lanes: rollouts differ from the scalar loop in {key!r}")
+    lanes, scalar, ratios = [], [], []
+    for _ in range(pairs):
+        x, _ = rate(None)
+        y, _ = rate("scalar")
+        lanes.append(x)
+        scalar.append(y)
+        ratios.append(x / y)
+    r_l, r_s, ratio = (statistics.median(v) for v in (lanes, scalar, ratios))
+    peak, width, mhz = core_peak_gflops()
+    achieved = r_l * FLOPS_PER_STEP / 1e9
+    rows.append(("rollouts 64 mixed (tracking / pick-and-place, 7 laws), one thread, lanes", f"{r_l / 1e6:.2f} M steps/s",
+                 "", f"{1e9 / r_l:.0f} ns/step"))
+    rows.append(("  same batch on the scalar loop (RAFSMC_ISA=scalar)", f"{r_s / 1e6:.2f} M steps/s", "",
+                 f"{1e9 / r_s:.0f} ns/step"))
+    rows.append(("  lanes / scalar, median of interleaved pairs", f"{ratio:.2f}×", "≥ 2.5×",
+                 f"pairs {min(ratios):.2f}–{max(ratios):.2f}×; bit-identical (checked first)"))
+    rows.append(("  lane loop against the core's f64 FMA peak", f"{achieved:.1f} GFLOP/s", "",
+                 f"≈ {FLOPS_PER_STEP} flops/step (hand count) × steps/s; peak {peak:.0f} GFLOP/s "
+                 f"(2 FMA × {width} f64 × 2 × {mhz:.0f} MHz) → {100 * achieved / peak:.1f} %"))
+    mujoco = require("mujoco")
+    if mujoco is None:
+        rows.append(("  vs MuJoCo", "not installed (skipped)", "", ""))
+        return
+    import mujoco.rollout as rollout
+
+    model = mujoco.MjModel.from_xml_string(MJCF)
+    data = mujoco.MjData(model)
+    state = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    nstep = 10_000
+    ctrl = np.zeros((1, nstep, model.nu))
+    rollout.rollout(model, data, state[None, :], ctrl, nstep=nstep)
+
+    def theirs():
+        t0 = time.perf_counter()
+        rollout.rollout(model, data, state[None, :], ctrl, nstep=nstep)
+        return nstep / (time.perf_counter() - t0)
+
+    mj = []
+    for _ in range(pairs):
+        x, _ = rate(None)
+        m = theirs()
+        mj.append(x / m)
+    rows.append(("  lanes (64 mixed, closed loop) / MuJoCo RK4 (open loop), one thread, interleaved pairs",
+                 f"{statistics.median(mj):.0f}×", "≥ 50×", f"pairs {min(mj):.0f}–{max(mj):.0f}×"))
+
+
 def bench_python(rows):
     s = rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda")
     s["sim"]["duration"] = 1.0
@@ -400,7 +497,7 @@ def criterion_table():
     return out
 
 
-KEPT_SECTIONS = ("## Logging", "## Gymnasium", "## Embedded", "## Studies")
+KEPT_SECTIONS = ("## Lanes", "## Logging", "## Gymnasium", "## Embedded", "## Studies")
 
 
 def versions():
@@ -420,6 +517,7 @@ SECTIONS = {
     "dynamics": lambda rows: bench_forward_dynamics(rows),
     "fuzzy": lambda rows: bench_fuzzy(rows),
     "mujoco": lambda rows: bench_mujoco(rows),
+    "lanes": lambda rows: bench_lanes(rows),
     "python": lambda rows: bench_python(rows),
     "reproduce": lambda rows: bench_reproduce(rows),
 }

@@ -117,6 +117,50 @@ def test_rollouts_equal_separate_runs_bit_for_bit():
     np.testing.assert_array_equal(default["u"], rafsmc_rs.rollouts(scenarios, threads=1)["u"])
 
 
+def _random_mixed(rng, n):
+    """Mixed scenarios for the lane-batched loop: all laws, both experiments, random plants, initial
+    states, dt, substeps, durations, onsets, log rates; about one in eight diverges."""
+    ids = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc"]
+    out = []
+    for _ in range(n):
+        s = rafsmc_rs.paper_scenario(str(rng.choice(["tracking", "pick-and-place"])), str(rng.choice(ids)))
+        s["sim"].update(dt=float(rng.choice([2e-5, 5e-5, 1e-4])), substeps=int(rng.integers(1, 4)),
+                        duration=float(rng.uniform(0.002, 0.02)), log_every=int(rng.integers(1, 30)))
+        s["uncertainty"]["onset"]["time"] = float(rng.uniform(0.0, s["sim"]["duration"]))
+        plant = dict(s["arm"])
+        plant["link_mass"] = [m * float(rng.uniform(0.8, 1.2)) for m in plant["link_mass"]]
+        s["plant"] = plant
+        if rng.random() < 0.5:
+            s["initial"] = {"kind": "given", "q": rng.uniform(-0.5, 0.5, 3).tolist(), "qd": rng.uniform(-0.5, 0.5, 3).tolist()}
+        if rng.random() < 0.125:
+            s["sim"]["dt"] = 2e-3  # far above the sampled loop's stability bound: diverges
+        out.append(s)
+    return out
+
+
+@pytest.mark.filterwarnings("ignore:sim.dt")
+def test_rollouts_of_mixed_batches_equal_separate_runs_at_any_size_and_thread_count():
+    rng = np.random.default_rng(5)
+    pool = _random_mixed(rng, 67)
+    singles = [rafsmc_rs.Simulation(s).run() for s in pool]
+    assert 3 <= sum(r.outcome["status"] == "diverged" for r in singles) < 30
+    for size in (1, 3, 4, 9, 33, 67):
+        picks = rng.choice(len(pool), size=size, replace=False)
+        for threads in (1, 2):
+            batch = rafsmc_rs.rollouts([pool[i] for i in picks], threads=threads)
+            for row, i in enumerate(picks):
+                run = singles[i]
+                n = len(run)
+                assert batch["n_samples"][row] == n
+                assert batch["diverged"][row] == (run.outcome["status"] == "diverged")
+                np.testing.assert_array_equal(batch["t"][row, :n], run.t)
+                assert np.isnan(batch["t"][row, n:]).all()
+                for f in FIELDS_3:
+                    np.testing.assert_array_equal(batch[f][row, :n], getattr(run, f))
+                for m in ("iae", "ise", "rms_u", "chattering", "max_abs_e"):
+                    np.testing.assert_array_equal(batch["metrics"][m][row], run.metrics[m])
+
+
 @pytest.mark.parametrize("mutate, exc, needle", [
     (lambda s: s["sim"].update(dt=-1e-3), ValueError, "sim.dt"),
     (lambda s: s["sim"].update(dt=float("nan")), ValueError, "sim.dt"),

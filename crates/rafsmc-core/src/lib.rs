@@ -25,6 +25,7 @@
 //! ```
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
+#![forbid(unsafe_code)]
 
 #[cfg(all(feature = "serde", not(feature = "std")))]
 extern crate alloc;
@@ -32,6 +33,7 @@ extern crate alloc;
 pub mod control;
 mod error;
 pub mod fuzzy;
+pub mod lane;
 mod math;
 pub mod metrics;
 pub mod model;

@@ -1,5 +1,7 @@
 //! The Python module `rafsmc_rs._rafsmc_rs`: the whole core behind numpy, the GIL released for
 //! simulation and batches. Errors cross the boundary only through [`error::BindingError`].
+#![forbid(unsafe_code)]
+
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyList;

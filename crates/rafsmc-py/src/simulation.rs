@@ -275,7 +275,8 @@ const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "l
 /// Runs `scenarios` in parallel on `threads` (0 = rayon's default) with the GIL released, each
 /// writing its logged samples straight into its rows of preallocated numpy arrays (B, T, 3); rows
 /// past a diverged run's end stay NaN. Peak memory is the output arrays plus one simulation per
-/// worker. Bit-identical whatever the thread count: each run is independent and sequential.
+/// worker. The runs go through the lane-batched loop (`rafsmc::batch`), several scenarios per
+/// core at once; bit-identical to one-at-a-time runs whatever the thread count or batch.
 /// The rayon pool with `threads` workers (0: one per CPU), built on first use and kept: spawning
 /// threads on every `rollouts` call cost ~0.15 ms, a tenth of a short batch.
 fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
@@ -327,20 +328,25 @@ pub fn rollouts_into_arrays<'py>(
                 core::array::from_fn(|f| field_chunks[f].next().unwrap_or(&mut []));
             slots.push(Slot { t, fields });
         }
-        let work: Vec<(Simulation, Slot<'_>)> = sims.into_iter().zip(slots).collect();
         py.detach(|| {
             let pool = thread_pool(threads)?;
             Ok::<_, String>(pool.install(|| {
-                work.into_par_iter()
-                    .map(|(mut sim, mut slot)| {
-                        slot.t.fill(f64::NAN);
-                        for f in slot.fields.iter_mut() {
-                            f.fill(f64::NAN);
+                // Chunks of a few lane groups: rayon balances them over the threads, and inside a
+                // chunk a lane that finishes takes the chunk's next scenario.
+                let chunk = 4 * rafsmc::batch::Isa::detect().lanes();
+                sims.par_chunks_mut(chunk)
+                    .zip(slots.par_chunks_mut(chunk))
+                    .flat_map_iter(|(sims, slots)| {
+                        for slot in slots.iter_mut() {
+                            slot.t.fill(f64::NAN);
+                            for f in slot.fields.iter_mut() {
+                                f.fill(f64::NAN);
+                            }
                         }
-                        let mut written = 0;
-                        let outcome = sim.run_observed(|smp| {
-                            let row = written;
-                            written += 1;
+                        let mut written = vec![0usize; sims.len()];
+                        rafsmc::batch::run_batch(sims, |i, smp| {
+                            let (slot, row) = (&mut slots[i], written[i]);
+                            written[i] += 1;
                             slot.t[row] = smp.t;
                             let c = &smp.control;
                             let values = [
@@ -359,7 +365,10 @@ pub fn rollouts_into_arrays<'py>(
                                 dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
                             }
                         });
-                        (outcome, sim.metrics(), written)
+                        sims.iter()
+                            .zip(written)
+                            .map(|(sim, n)| (sim.outcome(), sim.metrics(), n))
+                            .collect::<Vec<_>>()
                     })
                     .collect::<Vec<_>>()
             }))

@@ -27,6 +27,33 @@ impl<T: Real> Ctc<T> {
     }
 }
 
+impl<T: Real> Ctc<T> {
+    /// The nominal model.
+    pub(crate) fn nominal(&self) -> &Arm<T> {
+        &self.nominal
+    }
+
+    /// Λ `[1/s]`.
+    pub(crate) fn slope(&self) -> &Vector3<T> {
+        &self.lam
+    }
+
+    /// The law from its surface terms (shared by the scalar and the lane loop).
+    #[inline(always)]
+    pub(crate) fn finish(&self, st: &SurfaceTerms<T>) -> ControlOutput<3, T> {
+        let reach = -(st.b * self.k.component_mul(&st.s));
+        ControlOutput {
+            u: st.ueq + reach,
+            s: st.s,
+            ueq: st.ueq,
+            reach,
+            k: self.k,
+            lam: self.lam,
+            d_est: Vector3::zeros(),
+        }
+    }
+}
+
 impl<T: Real> Controller<3, T> for Ctc<T> {
     control_via_trig!();
 
@@ -39,16 +66,7 @@ impl<T: Real> Controller<3, T> for Ctc<T> {
         trig: &JointTrig<3, T>,
     ) -> ControlOutput<3, T> {
         let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
-        let reach = -(st.b * self.k.component_mul(&st.s));
-        ControlOutput {
-            u: st.ueq + reach,
-            s: st.s,
-            ueq: st.ueq,
-            reach,
-            k: self.k,
-            lam: self.lam,
-            d_est: Vector3::zeros(),
-        }
+        self.finish(&st)
     }
 
     fn reset(&mut self) {}

@@ -42,18 +42,21 @@ impl<T: Real> Fsmc<T> {
     }
 }
 
-impl<T: Real> Controller<3, T> for Fsmc<T> {
-    control_via_trig!();
+impl<T: Real> Fsmc<T> {
+    /// The nominal model.
+    pub(crate) fn nominal(&self) -> &Arm<T> {
+        &self.nominal
+    }
 
-    #[inline]
-    fn control_with_trig(
-        &mut self,
-        _t: T,
-        x: &State<3, T>,
-        r: &RefSample<3, T>,
-        trig: &JointTrig<3, T>,
-    ) -> ControlOutput<3, T> {
-        let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
+    /// Λ `[1/s]`.
+    pub(crate) fn slope(&self) -> &Vector3<T> {
+        &self.lam
+    }
+
+    /// The law from its surface terms (shared by the scalar and the lane loop); advances `ṡ`'s
+    /// backward difference.
+    #[inline(always)]
+    pub(crate) fn finish(&mut self, st: &SurfaceTerms<T>) -> ControlOutput<3, T> {
         let sd = match self.prev_s {
             Some(p) => (st.s - p) / self.dt,
             None => Vector3::zeros(),
@@ -70,6 +73,22 @@ impl<T: Real> Controller<3, T> for Fsmc<T> {
             lam: self.lam,
             d_est: Vector3::zeros(),
         }
+    }
+}
+
+impl<T: Real> Controller<3, T> for Fsmc<T> {
+    control_via_trig!();
+
+    #[inline]
+    fn control_with_trig(
+        &mut self,
+        _t: T,
+        x: &State<3, T>,
+        r: &RefSample<3, T>,
+        trig: &JointTrig<3, T>,
+    ) -> ControlOutput<3, T> {
+        let st = SurfaceTerms::with_trig(&self.nominal, x, r, &self.lam, trig);
+        self.finish(&st)
     }
 
     fn reset(&mut self) {

@@ -103,6 +103,43 @@ impl<T: Real> Rasmc<T> {
         }
     }
 
+    /// The nominal model.
+    pub(crate) fn nominal(&self) -> &Arm<T> {
+        &self.nominal
+    }
+
+    /// `(K, Λ)` in force at `(x, r)`: fixed, or from the supervisors at `(e_i, ė_i)`.
+    #[inline(always)]
+    pub(crate) fn gains(&self, x: &State<3, T>, r: &RefSample<3, T>) -> (Vector3<T>, Vector3<T>) {
+        let e = x.q - r.q;
+        let ed = x.qd - r.qd;
+        match (&self.gain, &self.slope) {
+            (Tuned::Fuzzy(g), Tuned::Fuzzy(l)) => {
+                let mut k = Vector3::zeros();
+                let mut lam = Vector3::zeros();
+                for i in 0..3 {
+                    (k[i], lam[i]) = g.evaluate_pair_with(l, self.shared_firing, e[i], ed[i]);
+                }
+                (k, lam)
+            }
+            (gain, slope) => (gain.at(&e, &ed), slope.at(&e, &ed)),
+        }
+    }
+
+    /// The law from its surface terms (shared by the scalar and the lane loop); advances `Dest`.
+    #[inline(always)]
+    pub(crate) fn finish(
+        &mut self,
+        st: &SurfaceTerms<T>,
+        k: &Vector3<T>,
+        lam: &Vector3<T>,
+    ) -> ControlOutput<3, T> {
+        let d_est = self.d_est;
+        let reach = -(st.b * (k.component_mul(&st.s) + d_est));
+        self.d_est += self.h_gamma.component_mul(&st.s);
+        ControlOutput { u: st.ueq + reach, s: st.s, ueq: st.ueq, reach, k: *k, lam: *lam, d_est }
+    }
+
     /// The current estimate `Dest` `[rad/s²]`.
     pub fn d_est(&self) -> &Vector3<T> {
         &self.d_est
@@ -120,24 +157,9 @@ impl<T: Real> Controller<3, T> for Rasmc<T> {
         r: &RefSample<3, T>,
         trig: &JointTrig<3, T>,
     ) -> ControlOutput<3, T> {
-        let e = x.q - r.q;
-        let ed = x.qd - r.qd;
-        let (k, lam) = match (&self.gain, &self.slope) {
-            (Tuned::Fuzzy(g), Tuned::Fuzzy(l)) => {
-                let mut k = Vector3::zeros();
-                let mut lam = Vector3::zeros();
-                for i in 0..3 {
-                    (k[i], lam[i]) = g.evaluate_pair_with(l, self.shared_firing, e[i], ed[i]);
-                }
-                (k, lam)
-            }
-            (gain, slope) => (gain.at(&e, &ed), slope.at(&e, &ed)),
-        };
+        let (k, lam) = self.gains(x, r);
         let st = SurfaceTerms::with_trig(&self.nominal, x, r, &lam, trig);
-        let d_est = self.d_est;
-        let reach = -(st.b * (k.component_mul(&st.s) + d_est));
-        self.d_est += self.h_gamma.component_mul(&st.s);
-        ControlOutput { u: st.ueq + reach, s: st.s, ueq: st.ueq, reach, k, lam, d_est }
+        self.finish(&st, &k, &lam)
     }
 
     fn reset(&mut self) {

@@ -275,6 +275,15 @@ impl<T: Real> Arm<T> {
         &self.params
     }
 
+    /// The model's coefficients for the lane loop, in the order `p11 p22 p33 p12 p13 p23 gq1 gq2
+    /// gq3 b11c b12c b13c b22c b23c b33c`.
+    pub(crate) fn coefficients(&self) -> [T; 15] {
+        [
+            self.p11, self.p22, self.p33, self.p12, self.p13, self.p23, self.gq1, self.gq2, self.gq3,
+            self.b11c, self.b12c, self.b13c, self.b22c, self.b23c, self.b33c,
+        ]
+    }
+
     /// `∂B/∂q2` and `∂B/∂q3` (B does not depend on q1).
     #[inline]
     fn mass_matrix_partials(&self, t: &Trig<T>) -> [Matrix3<T>; 2] {

@@ -406,18 +406,36 @@ impl WaveTable {
         t
     }
 
+    /// Moves the anchor to `t_a = ⌊t0 / T⌋ T` if it is elsewhere; true when it moved.
+    #[inline]
+    pub(crate) fn refresh_anchor(&mut self, t0: f64) -> bool {
+        // T is a power of two, so t_a is exact.
+        let ta = math::floor(t0 / self.period) * self.period;
+        if ta == self.anchor_t {
+            return false;
+        }
+        self.anchor_t = ta;
+        for i in 0..self.n {
+            self.anchor_arg[i] = self.omegas[i] * ta;
+            self.anchor_sc[i] = math::sin_cos(self.anchor_arg[i]);
+        }
+        true
+    }
+
+    /// Per joint and wave: the index of its ω and its per-stage coefficients (the lane loop).
+    pub(crate) fn slots(&self) -> &[[(usize, [(f64, f64); 3]); 4]; 3] {
+        &self.slots
+    }
+
+    /// ω number `i`, `ω t_a` and `sin_cos(ω t_a)` at the anchor in use (the lane loop).
+    pub(crate) fn anchor(&self, i: usize) -> (f64, f64, (f64, f64)) {
+        (self.omegas[i], self.anchor_arg[i], self.anchor_sc[i])
+    }
+
     /// `sin_cos(ω t0)` for every distinct ω.
     #[inline]
     fn phases(&mut self, t0: f64) -> [(f64, f64); MAX_OMEGAS] {
-        // T is a power of two, so t_a is exact.
-        let ta = math::floor(t0 / self.period) * self.period;
-        if ta != self.anchor_t {
-            self.anchor_t = ta;
-            for i in 0..self.n {
-                self.anchor_arg[i] = self.omegas[i] * ta;
-                self.anchor_sc[i] = math::sin_cos(self.anchor_arg[i]);
-            }
-        }
+        self.refresh_anchor(t0);
         let mut p = [(0.0, 1.0); MAX_OMEGAS];
         for (i, out) in p.iter_mut().enumerate().take(self.n) {
             let arg = self.omegas[i] * t0;

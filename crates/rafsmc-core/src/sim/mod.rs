@@ -6,6 +6,8 @@
 //! friction at the stage states. [`Simulation::step`] allocates nothing.
 use nalgebra::Vector3;
 
+pub mod lanes;
+
 use crate::control::{AnyController, ControlOutput, Controller};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::model::plant::{Plant, WaveTable};

@@ -1,0 +1,723 @@
+//! The lane-batched closed loop: `L` independent [`Simulation`]s advance together, their
+//! arithmetic-heavy parts — the nominal model and sliding surface of every law, and the true
+//! plant's four RK4 stages (model, friction, the 3 × 3 solve, the stage sines and cosines) — as
+//! structure-of-arrays [`Lanes`] arithmetic the compiler vectorises.
+//!
+//! **Same bits.** Each lane performs exactly the IEEE operations, in exactly the order, of
+//! [`Simulation::step`] for its scenario: the lane functions below are the scalar ones written
+//! over [`Lanes`] expression for expression (nalgebra's generic matrix products run the same
+//! loops for either scalar), and everything else — the laws' own terms (fuzzy supervisors, sign,
+//! the estimator), τd, the reference, the joint `sin_cos`, the metrics, divergence — is the scalar
+//! code itself, called per lane. A result therefore does not depend on which lanes, which batch or
+//! which thread a scenario ran in.
+//!
+//! Scenarios in a group may differ in anything: controller kind, gains, plant, reference, initial
+//! state, `dt`, `substeps`, duration. A lane whose run ends (completed or diverged) takes the next
+//! scenario at once; a diverging lane stops on its own and its NaNs never reach another lane.
+use nalgebra::{Matrix3, Vector3};
+
+use super::{Outcome, Sample, Simulation};
+use crate::control::surface::SurfaceTerms;
+use crate::control::{AnyController, ControlOutput};
+use crate::lane::Lanes;
+use crate::math;
+use crate::model::arm::Arm;
+use crate::model::plant::WaveTable;
+use crate::model::trig::{JointTrig, SMALL_ANGLE};
+use crate::model::State;
+use crate::reference::Reference;
+
+type V<const L: usize> = Vector3<Lanes<L>>;
+type M<const L: usize> = Matrix3<Lanes<L>>;
+
+/// An [`Arm`]'s coefficients, one model per lane.
+#[derive(Debug, Clone, Copy)]
+struct ArmLanes<const L: usize> {
+    p11: Lanes<L>,
+    p22: Lanes<L>,
+    p33: Lanes<L>,
+    p12: Lanes<L>,
+    p13: Lanes<L>,
+    p23: Lanes<L>,
+    gq1: Lanes<L>,
+    gq2: Lanes<L>,
+    gq3: Lanes<L>,
+    b11c: Lanes<L>,
+    b12c: Lanes<L>,
+    b13c: Lanes<L>,
+    b22c: Lanes<L>,
+    b23c: Lanes<L>,
+    b33c: Lanes<L>,
+}
+
+/// The model's sines and cosines (`Trig` of `model::arm`), per lane.
+#[derive(Debug, Clone, Copy)]
+struct TrigLanes<const L: usize> {
+    c1: Lanes<L>,
+    s2: Lanes<L>,
+    c2: Lanes<L>,
+    s3: Lanes<L>,
+    c3: Lanes<L>,
+    s23: Lanes<L>,
+    c23: Lanes<L>,
+    c12: Lanes<L>,
+    c123: Lanes<L>,
+}
+
+/// [`JointTrig`] per lane.
+#[derive(Debug, Clone, Copy)]
+struct JointTrigLanes<const L: usize> {
+    sin: [Lanes<L>; 3],
+    cos: [Lanes<L>; 3],
+}
+
+impl<const L: usize> JointTrigLanes<L> {
+    fn set(&mut self, l: usize, t: &JointTrig<3>) {
+        for i in 0..3 {
+            self.sin[i].0[l] = t.sin[i];
+            self.cos[i].0[l] = t.cos[i];
+        }
+    }
+
+    /// [`JointTrig::advanced`] per lane; a lane whose move is not small is evaluated directly.
+    #[inline(always)]
+    fn advanced(&self, q_new: &V<L>, dq: &V<L>) -> Self {
+        let mut t = *self;
+        for i in 0..3 {
+            let d = dq[i];
+            let (sd, cm1) = sin_cos_small(d);
+            let (s, c) = (self.sin[i], self.cos[i]);
+            t.sin[i] = s + (s * cm1 + c * sd);
+            t.cos[i] = c + (c * cm1 - s * sd);
+            // `!(|d| <= small)`, as the scalar test, so NaN takes the direct path too.
+            if !all_small(&d) {
+                direct(&d, &q_new[i], &mut t.sin[i], &mut t.cos[i]);
+            }
+        }
+        t
+    }
+}
+
+/// True when every lane's `|d| ≤ SMALL_ANGLE` (false for NaN), i.e. no lane needs `sin_cos`.
+#[inline(always)]
+fn all_small<const L: usize>(d: &Lanes<L>) -> bool {
+    d.0.iter().fold(true, |ok, x| ok & (x.abs() <= SMALL_ANGLE))
+}
+
+/// The rare lanes whose move is not small: `sin_cos(arg)` directly (kept out of the hot loop, so
+/// the vector registers need not be saved around a call there).
+#[cold]
+#[inline(never)]
+fn direct<const L: usize>(d: &Lanes<L>, arg: &Lanes<L>, s: &mut Lanes<L>, c: &mut Lanes<L>) {
+    for l in 0..L {
+        // Not `|d| <= small`, as the scalar test: NaN takes this path too.
+        let small = d.0[l].abs() <= SMALL_ANGLE;
+        if !small {
+            (s.0[l], c.0[l]) = math::sin_cos(arg.0[l]);
+        }
+    }
+}
+
+/// [`sin_cos_small`](crate::model::trig::sin_cos_small) per lane.
+#[inline(always)]
+fn sin_cos_small<const L: usize>(d: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
+    let c = Lanes::<L>::splat;
+    let d2 = d * d;
+    let s = d + d * d2 * (c(-1.0 / 6.0) + d2 * c(1.0 / 120.0));
+    let cm1 = d2 * (c(-0.5) + d2 * (c(1.0 / 24.0) + d2 * c(-1.0 / 720.0)));
+    (s, cm1)
+}
+
+impl<const L: usize> TrigLanes<L> {
+    #[inline(always)]
+    fn new(j: &JointTrigLanes<L>) -> Self {
+        let [s1, s2, s3] = j.sin;
+        let [c1, c2, c3] = j.cos;
+        let s23 = s2 * c3 + c2 * s3;
+        let c23 = c2 * c3 - s2 * s3;
+        let s12 = s1 * c2 + c1 * s2;
+        let c12 = c1 * c2 - s1 * s2;
+        let c123 = c12 * c3 - s12 * s3;
+        TrigLanes { c1, s2, c2, s3, c3, s23, c23, c12, c123 }
+    }
+}
+
+impl<const L: usize> ArmLanes<L> {
+    fn zero() -> Self {
+        let z = Lanes::splat(0.0);
+        ArmLanes {
+            p11: z,
+            p22: z,
+            p33: z,
+            p12: z,
+            p13: z,
+            p23: z,
+            gq1: z,
+            gq2: z,
+            gq3: z,
+            b11c: z,
+            b12c: z,
+            b13c: z,
+            b22c: z,
+            b23c: z,
+            b33c: z,
+        }
+    }
+
+    fn set(&mut self, l: usize, arm: &Arm) {
+        let c = arm.coefficients();
+        let fields = [
+            &mut self.p11,
+            &mut self.p22,
+            &mut self.p33,
+            &mut self.p12,
+            &mut self.p13,
+            &mut self.p23,
+            &mut self.gq1,
+            &mut self.gq2,
+            &mut self.gq3,
+            &mut self.b11c,
+            &mut self.b12c,
+            &mut self.b13c,
+            &mut self.b22c,
+            &mut self.b23c,
+            &mut self.b33c,
+        ];
+        for (f, v) in fields.into_iter().zip(c) {
+            f.0[l] = v;
+        }
+    }
+
+    /// `Arm::mass_matrix_trig`.
+    #[inline(always)]
+    fn mass_matrix_trig(&self, t: &TrigLanes<L>) -> M<L> {
+        let two = Lanes::splat(2.0);
+        let b11 = self.b11c + two * (self.p12 * t.c2 + self.p13 * t.c23 + self.p23 * t.c3);
+        let b12 = self.b12c + self.p12 * t.c2 + self.p13 * t.c23 + two * self.p23 * t.c3;
+        let b13 = self.b13c + self.p13 * t.c23 + self.p23 * t.c3;
+        let b22 = self.b22c + two * self.p23 * t.c3;
+        let b23 = self.b23c + self.p23 * t.c3;
+        Matrix3::new(b11, b12, b13, b12, b22, b23, b13, b23, self.b33c)
+    }
+
+    /// `Arm::gravity_trig`.
+    #[inline(always)]
+    fn gravity_trig(&self, t: &TrigLanes<L>) -> V<L> {
+        let g3 = self.gq3 * t.c123;
+        let g2 = self.gq2 * t.c12 + g3;
+        Vector3::new(self.gq1 * t.c1 + g2, g2, g3)
+    }
+
+    /// [`Arm::dynamics_terms_trig`].
+    #[inline(always)]
+    fn dynamics_terms_trig(&self, trig: &JointTrigLanes<L>, qd: &V<L>) -> (M<L>, V<L>) {
+        let t = TrigLanes::new(trig);
+        let b = self.mass_matrix_trig(&t);
+        let w1 = qd[0];
+        let w2 = w1 + qd[1];
+        let w3 = w2 + qd[2];
+        let (w1s, w2s, w3s) = (w1 * w1, w2 * w2, w3 * w3);
+        let a12 = self.p12 * t.s2;
+        let a13 = self.p13 * t.s23;
+        let a23 = self.p23 * t.s3;
+        let h1 = -(a12 * w2s + a13 * w3s);
+        let h2 = a12 * w1s - a23 * w3s;
+        let h3 = a13 * w1s + a23 * w2s;
+        let g = self.gravity_trig(&t);
+        let h23 = h2 + h3;
+        (b, Vector3::new(h1 + h23 + g[0], h23 + g[1], h3 + g[2]))
+    }
+}
+
+/// [`solve_spd3`](crate::model::arm::solve_spd3) per lane, NaN where `B` is not SPD.
+#[inline(always)]
+fn solve_spd3<const L: usize>(b: &M<L>, r: &V<L>) -> V<L> {
+    let (b11, b12, b13) = (b[(0, 0)], b[(0, 1)], b[(0, 2)]);
+    let (b22, b23, b33) = (b[(1, 1)], b[(1, 2)], b[(2, 2)]);
+    let a11 = b22 * b33 - b23 * b23;
+    let a12 = b13 * b23 - b12 * b33;
+    let a13 = b12 * b23 - b13 * b22;
+    let a22 = b11 * b33 - b13 * b13;
+    let a23 = b12 * b13 - b11 * b23;
+    let a33 = b11 * b22 - b12 * b12;
+    let det = b11 * a11 + b12 * a12 + b13 * a13;
+    let inv = Lanes::splat(1.0) / det;
+    let (r1, r2, r3) = (r[0], r[1], r[2]);
+    let x = Vector3::new(
+        (a11 * r1 + a12 * r2 + a13 * r3) * inv,
+        (a12 * r1 + a22 * r2 + a23 * r3) * inv,
+        (a13 * r1 + a23 * r2 + a33 * r3) * inv,
+    );
+    let ok: [bool; L] = core::array::from_fn(|l| b11.0[l] > 0.0 && a33.0[l] > 0.0 && det.0[l] > 0.0);
+    let nan = Lanes::splat(f64::NAN);
+    Vector3::new(Lanes::select(&ok, x[0], nan), Lanes::select(&ok, x[1], nan), Lanes::select(&ok, x[2], nan))
+}
+
+/// The true plant's per-lane constants that the RK4 stages read.
+#[derive(Debug, Clone, Copy)]
+struct PlantLanes<const L: usize> {
+    /// The rigid arm in force (before or after the link-3 change, per lane).
+    arm: ArmLanes<L>,
+    /// Which of the two each lane holds (`None`: not loaded yet).
+    arm_after: [Option<bool>; L],
+    friction_on: [bool; L],
+    viscous: [Lanes<L>; 3],
+    coulomb: [Lanes<L>; 3],
+}
+
+impl<const L: usize> PlantLanes<L> {
+    /// `Plant::friction`.
+    #[inline(always)]
+    fn friction(&self, qd: &V<L>) -> V<L> {
+        let zero = Lanes::splat(0.0);
+        let f = |i: usize| {
+            let f = self.viscous[i] * qd[i] + self.coulomb[i] * qd[i].map(math::sign);
+            Lanes::select(&self.friction_on, f, zero)
+        };
+        Vector3::new(f(0), f(1), f(2))
+    }
+
+    /// `Plant::acceleration_net_trig`.
+    #[inline(always)]
+    fn acceleration(&self, x: &LaneState<L>, trig: &JointTrigLanes<L>, tau_net: &V<L>) -> V<L> {
+        let (b, n) = self.arm.dynamics_terms_trig(trig, &x.qd);
+        let rhs = tau_net - n - self.friction(&x.qd);
+        solve_spd3(&b, &rhs)
+    }
+}
+
+/// The disturbance τd of each lane's plant (`Plant::stage_disturbances` with its `WaveTable`), one
+/// phase per joint and wave: a frequency shared by several waves gets the same bits for each, so
+/// this equals the table's deduplicated evaluation.
+#[derive(Debug, Clone, Copy)]
+struct WaveLanes<const L: usize> {
+    omega: [[Lanes<L>; 4]; 3],
+    anchor_arg: [[Lanes<L>; 4]; 3],
+    anchor_sin: [[Lanes<L>; 4]; 3],
+    anchor_cos: [[Lanes<L>; 4]; 3],
+    /// `(α, β)` per joint, wave and stage.
+    coef: [[[(Lanes<L>, Lanes<L>); 3]; 4]; 3],
+    offset: [Lanes<L>; 3],
+    enabled: [bool; L],
+    step_mode: [bool; L],
+}
+
+impl<const L: usize> WaveLanes<L> {
+    fn zero() -> Self {
+        let z = Lanes::splat(0.0);
+        WaveLanes {
+            omega: [[z; 4]; 3],
+            anchor_arg: [[z; 4]; 3],
+            anchor_sin: [[z; 4]; 3],
+            anchor_cos: [[z; 4]; 3],
+            coef: [[[(z, z); 3]; 4]; 3],
+            offset: [z; 3],
+            enabled: [false; L],
+            step_mode: [false; L],
+        }
+    }
+
+    fn load(&mut self, l: usize, plant: &crate::model::plant::Plant, waves: &WaveTable) {
+        let d = &plant.config().disturbance;
+        self.enabled[l] = d.enabled;
+        self.step_mode[l] = plant.config().onset.mode == crate::model::plant::OnsetMode::Step;
+        for j in 0..3 {
+            self.offset[j].0[l] = d.offset[j];
+            for (k, (_, ab)) in waves.slots()[j].iter().enumerate() {
+                for (b, &(a, bb)) in ab.iter().enumerate() {
+                    self.coef[j][k][b].0 .0[l] = a;
+                    self.coef[j][k][b].1 .0[l] = bb;
+                }
+            }
+        }
+        self.refresh(l, waves);
+    }
+
+    /// Copies lane `l`'s anchor from its table.
+    fn refresh(&mut self, l: usize, waves: &WaveTable) {
+        for j in 0..3 {
+            for (k, &(i, _)) in waves.slots()[j].iter().enumerate() {
+                let (omega, arg, (s, c)) = waves.anchor(i);
+                self.omega[j][k].0[l] = omega;
+                self.anchor_arg[j][k].0[l] = arg;
+                self.anchor_sin[j][k].0[l] = s;
+                self.anchor_cos[j][k].0[l] = c;
+            }
+        }
+    }
+
+    /// τd at `t0`, `t0 + h/2`, `t0 + h` per lane (`WaveTable::phases`, `waves`, then
+    /// `Plant::stage_disturbances`'s cases).
+    #[inline(always)]
+    fn stages(&self, t0: Lanes<L>, active: &[bool; L]) -> [V<L>; 3] {
+        let z = Lanes::splat(0.0);
+        let mut out = [Vector3::new(z, z, z); 3];
+        for j in 0..3 {
+            for k in 0..4 {
+                let arg = self.omega[j][k] * t0;
+                let d = arg - self.anchor_arg[j][k];
+                let (sd, cm1) = sin_cos_small(d);
+                let (sa, ca) = (self.anchor_sin[j][k], self.anchor_cos[j][k]);
+                let mut s = sa + (sa * cm1 + ca * sd);
+                let mut c = ca + (ca * cm1 - sa * sd);
+                if !all_small(&d) {
+                    direct(&d, &arg, &mut s, &mut c);
+                }
+                for (o, (a, b)) in out.iter_mut().zip(self.coef[j][k]) {
+                    o[j] += a * s + b * c;
+                }
+            }
+        }
+        let on: [bool; L] = core::array::from_fn(|l| self.enabled[l] && (active[l] || self.step_mode[l]));
+        let offset = [0, 1, 2].map(|j| Lanes::select(active, self.offset[j], z));
+        out.map(|w| {
+            let v = |j: usize| Lanes::select(&on, offset[j] + w[j], z);
+            Vector3::new(v(0), v(1), v(2))
+        })
+    }
+}
+
+/// [`State`] per lane.
+#[derive(Debug, Clone, Copy)]
+struct LaneState<const L: usize> {
+    q: V<L>,
+    qd: V<L>,
+}
+
+/// `sim::rk4` per lane (`h` per lane).
+#[inline(always)]
+fn rk4<const L: usize>(
+    plant: &PlantLanes<L>,
+    h: Lanes<L>,
+    x: &LaneState<L>,
+    trig: &JointTrigLanes<L>,
+    u: &V<L>,
+    tau_d: &[V<L>; 3],
+) -> LaneState<L> {
+    let accel = |s: &LaneState<L>, tr: &JointTrigLanes<L>, tau_net: &V<L>| plant.acceleration(s, tr, tau_net);
+    let [d1, d23, d4] = tau_d;
+    let (u1, u23, u4) = (u - d1, u - d23, u - d4);
+    let half = Lanes::splat(0.5) * h;
+    let k1v = accel(x, trig, &u1);
+    let k1q = x.qd;
+    let dq2 = k1q * half;
+    let x2 = LaneState { q: x.q + dq2, qd: x.qd + k1v * half };
+    let k2v = accel(&x2, &trig.advanced(&x2.q, &dq2), &u23);
+    let k2q = x2.qd;
+    let dq3 = k2q * half;
+    let x3 = LaneState { q: x.q + dq3, qd: x.qd + k2v * half };
+    let k3v = accel(&x3, &trig.advanced(&x3.q, &dq3), &u23);
+    let k3q = x3.qd;
+    let dq4 = k3q * h;
+    let x4 = LaneState { q: x.q + dq4, qd: x.qd + k3v * h };
+    let k4v = accel(&x4, &trig.advanced(&x4.q, &dq4), &u4);
+    let k4q = x4.qd;
+    let h6 = h / Lanes::splat(6.0);
+    let two = Lanes::splat(2.0);
+    LaneState {
+        q: x.q + (k1q + (k2q + k3q) * two + k4q) * h6,
+        qd: x.qd + (k1v + (k2v + k3v) * two + k4v) * h6,
+    }
+}
+
+/// `a.component_mul(b)` (`a_i b_i`), written out so that it is inlined into the lane loop.
+#[inline(always)]
+fn cmul<const L: usize>(a: &V<L>, b: &V<L>) -> V<L> {
+    Vector3::new(a[0] * b[0], a[1] * b[1], a[2] * b[2])
+}
+
+fn set3<const L: usize>(v: &mut V<L>, l: usize, x: &Vector3<f64>) {
+    for i in 0..3 {
+        v[i].0[l] = x[i];
+    }
+}
+
+fn get3<const L: usize>(v: &V<L>, l: usize) -> Vector3<f64> {
+    Vector3::new(v[0].0[l], v[1].0[l], v[2].0[l])
+}
+
+/// What a law computed before its surface: `(K, Λ)` for RASMC (its supervisors), `Λ` otherwise.
+#[derive(Debug, Clone, Copy)]
+struct Prelude {
+    k: Vector3<f64>,
+    lam: Vector3<f64>,
+}
+
+#[inline(always)]
+fn prelude(c: &AnyController, x: &State<3>, r: &crate::reference::RefSample<3>) -> Prelude {
+    match c {
+        AnyController::Rasmc(c) => {
+            let (k, lam) = c.gains(x, r);
+            Prelude { k, lam }
+        }
+        AnyController::Smc(c) => Prelude { k: Vector3::zeros(), lam: *c.slope() },
+        AnyController::Fsmc(c) => Prelude { k: Vector3::zeros(), lam: *c.slope() },
+        AnyController::Ctc(c) => Prelude { k: Vector3::zeros(), lam: *c.slope() },
+    }
+}
+
+#[inline(always)]
+fn nominal(c: &AnyController) -> &Arm {
+    match c {
+        AnyController::Rasmc(c) => c.nominal(),
+        AnyController::Smc(c) => c.nominal(),
+        AnyController::Fsmc(c) => c.nominal(),
+        AnyController::Ctc(c) => c.nominal(),
+    }
+}
+
+#[inline(always)]
+fn finish(c: &mut AnyController, st: &SurfaceTerms, p: &Prelude) -> ControlOutput<3> {
+    match c {
+        AnyController::Rasmc(c) => c.finish(st, &p.k, &p.lam),
+        AnyController::Smc(c) => c.finish(st),
+        AnyController::Fsmc(c) => c.finish(st),
+        AnyController::Ctc(c) => c.finish(st),
+    }
+}
+
+/// Runs every simulation in `sims` to its end, `L` at a time, as
+/// [`Simulation::run_observed`] would one by one: `observe(i, sample)` receives simulation `i`'s
+/// every `log_every`-th sample and its final sample, in order for each `i` (the samples of
+/// different simulations interleave). Afterwards each simulation holds its final state, metrics
+/// and outcome, bit for bit what [`Simulation::run_observed`] leaves. Simulations already done are
+/// skipped (a completed one still reports its final sample, as `run_observed` does).
+///
+/// ```
+/// use rafsmc_core::{Scenario, sim::lanes::run_lanes};
+/// let mut a = Vec::new();
+/// for id in ["smc", "rafsmc-k-lambda", "ctc"] {
+///     let mut s = Scenario::paper("tracking", id)?;
+///     s.sim.duration = 0.01;
+///     a.push(s.build()?);
+/// }
+/// let mut b = a.clone();
+/// run_lanes::<4>(&mut a, |_, _| {});
+/// for (x, y) in a.iter().zip(b.iter_mut()) {
+///     y.run_observed(|_| {});
+///     assert_eq!(x.metrics(), y.metrics());
+///     assert_eq!(x.state(), y.state());
+/// }
+/// # Ok::<(), rafsmc_core::Error>(())
+/// ```
+#[inline(always)]
+pub fn run_lanes<const L: usize>(sims: &mut [Simulation], mut observe: impl FnMut(usize, &Sample)) {
+    let mut group = Group::<L>::new();
+    let mut next = 0;
+    for l in 0..L {
+        group.fill(l, sims, &mut next, &mut observe);
+    }
+    while group.slot.iter().any(Option::is_some) {
+        group.step(sims, &mut observe);
+        for l in 0..L {
+            if let Some(i) = group.slot[l] {
+                if sims[i].is_done() {
+                    finalize(i, &mut sims[i], &mut observe);
+                    group.slot[l] = None;
+                    group.fill(l, sims, &mut next, &mut observe);
+                }
+            }
+        }
+    }
+}
+
+/// What `run_observed` does after the last step: the final sample of a completed run.
+fn finalize(i: usize, sim: &mut Simulation, observe: &mut impl FnMut(usize, &Sample)) {
+    if let Some(s) = sim.final_sample() {
+        observe(i, &s);
+    }
+}
+
+/// `L` lanes and the per-lane constants loaded with their scenarios.
+struct Group<const L: usize> {
+    slot: [Option<usize>; L],
+    nominal: ArmLanes<L>,
+    plant: PlantLanes<L>,
+    waves: WaveLanes<L>,
+    /// RK4 step `h / substeps` `[s]`.
+    hs: Lanes<L>,
+    substeps: [usize; L],
+    /// Lanes that leave the step before the plant (diverged torque): they keep their state.
+    moving: [bool; L],
+}
+
+impl<const L: usize> Group<L> {
+    fn new() -> Self {
+        let z = Lanes::splat(0.0);
+        Group {
+            slot: [None; L],
+            nominal: ArmLanes::zero(),
+            plant: PlantLanes {
+                arm: ArmLanes::zero(),
+                arm_after: [None; L],
+                friction_on: [false; L],
+                viscous: [z; 3],
+                coulomb: [z; 3],
+            },
+            waves: WaveLanes::zero(),
+            hs: Lanes::splat(1.0),
+            substeps: [1; L],
+            moving: [false; L],
+        }
+    }
+
+    /// Puts the next simulation that still has steps into lane `l` (or leaves it empty).
+    fn fill(
+        &mut self,
+        l: usize,
+        sims: &mut [Simulation],
+        next: &mut usize,
+        observe: &mut impl FnMut(usize, &Sample),
+    ) {
+        while *next < sims.len() {
+            let i = *next;
+            *next += 1;
+            let sim = &mut sims[i];
+            if sim.is_done() {
+                finalize(i, sim, observe);
+                continue;
+            }
+            self.slot[l] = Some(i);
+            self.nominal.set(l, nominal(&sim.controller));
+            let f = &sim.plant.config().friction;
+            self.plant.friction_on[l] = f.enabled;
+            for j in 0..3 {
+                self.plant.viscous[j].0[l] = f.viscous[j];
+                self.plant.coulomb[j].0[l] = f.coulomb[j];
+            }
+            self.plant.arm_after[l] = None;
+            self.waves.load(l, &sim.plant, &sim.waves);
+            let m = sim.cfg.substeps as usize;
+            self.substeps[l] = m;
+            self.hs.0[l] = sim.cfg.dt / m as f64;
+            return;
+        }
+    }
+
+    /// One control period of every occupied lane (`Simulation::step_inner` without an external
+    /// torque, lane by lane where it is scalar and across lanes where it is arithmetic).
+    #[inline(always)]
+    fn step(&mut self, sims: &mut [Simulation], observe: &mut impl FnMut(usize, &Sample)) {
+        let z = Lanes::<L>::splat(0.0);
+        let zv = Vector3::new(z, z, z);
+        // Per lane: the law's prelude and the surface's inputs.
+        let mut pre = [Prelude { k: Vector3::zeros(), lam: Vector3::zeros() }; L];
+        let (mut q, mut qd, mut rq, mut rqd, mut rqdd, mut lam) = (zv, zv, zv, zv, zv, zv);
+        let mut trig = JointTrigLanes { sin: [z; 3], cos: [z; 3] };
+        for l in 0..L {
+            let Some(i) = self.slot[l] else { continue };
+            let sim = &sims[i];
+            let (x, r) = (&sim.state, &sim.r_now);
+            pre[l] = prelude(&sim.controller, x, r);
+            set3(&mut q, l, &x.q);
+            set3(&mut qd, l, &x.qd);
+            set3(&mut rq, l, &r.q);
+            set3(&mut rqd, l, &r.qd);
+            set3(&mut rqdd, l, &r.qdd);
+            set3(&mut lam, l, &pre[l].lam);
+            trig.set(l, &sim.trig);
+        }
+        // SurfaceTerms::with_trig across lanes.
+        let e = q - rq;
+        let ed = qd - rqd;
+        let s = ed + cmul(&lam, &e);
+        let (b, n) = self.nominal.dynamics_terms_trig(&trig, &qd);
+        let ueq = b * (rqdd - cmul(&lam, &ed)) + n;
+
+        // Per lane: the law, the metrics, the sample, τd of the first substep.
+        let mut u = zv;
+        let mut active = [false; L];
+        for l in 0..L {
+            self.moving[l] = false;
+            let Some(i) = self.slot[l] else { continue };
+            let sim = &mut sims[i];
+            let st = SurfaceTerms {
+                e: get3(&e, l),
+                ed: get3(&ed, l),
+                s: get3(&s, l),
+                b: b.map(|v| v.0[l]),
+                ueq: get3(&ueq, l),
+            };
+            let control = finish(&mut sim.controller, &st, &pre[l]);
+            let (k, h, t, r) = (sim.k, sim.cfg.dt, sim.time(), sim.r_now);
+            let x0 = sim.state;
+            let e = x0.q - r.q;
+            sim.metrics.push_error(k, t, &e);
+            let every = sim.cfg.log_every as usize;
+            if let Some(j) = control.u.iter().position(|u| !u.is_finite()) {
+                sim.outcome = Outcome::Diverged { t, joint: j };
+                if k.is_multiple_of(every) {
+                    observe(i, &Sample { k, t, state: x0, reference: r, e, control });
+                }
+                continue;
+            }
+            sim.metrics.push_torque(&control.u);
+            active[l] = sim.plant.onset_active(t, h);
+            if self.plant.arm_after[l] != Some(active[l]) {
+                self.plant.arm.set(l, sim.plant.arm(active[l]));
+                self.plant.arm_after[l] = Some(active[l]);
+            }
+            set3(&mut u, l, &control.u);
+            self.moving[l] = true;
+            if k.is_multiple_of(every) {
+                observe(i, &Sample { k, t, state: x0, reference: r, e, control });
+            }
+        }
+
+        // The plant: `substeps` RK4 steps per lane.
+        let m_max = (0..L).filter(|&l| self.moving[l]).map(|l| self.substeps[l]).max().unwrap_or(0);
+        let mut x = LaneState { q, qd };
+        for j in 0..m_max {
+            let mut t0 = z;
+            let mut tr = trig;
+            let mut run = [false; L];
+            for l in 0..L {
+                if !self.moving[l] || j >= self.substeps[l] {
+                    continue;
+                }
+                run[l] = true;
+                let Some(i) = self.slot[l] else { continue };
+                let sim = &mut sims[i];
+                t0.0[l] = sim.time() + j as f64 * self.hs.0[l];
+                if sim.waves.refresh_anchor(t0.0[l]) {
+                    self.waves.refresh(l, &sim.waves);
+                }
+                if j > 0 {
+                    tr.set(l, &JointTrig::new(&get3(&x.q, l)));
+                }
+            }
+            let tau_d = self.waves.stages(t0, &active);
+            let next = rk4(&self.plant, self.hs, &x, &tr, &u, &tau_d);
+            let pick = |new: &V<L>, old: &V<L>| {
+                Vector3::new(
+                    Lanes::select(&run, new[0], old[0]),
+                    Lanes::select(&run, new[1], old[1]),
+                    Lanes::select(&run, new[2], old[2]),
+                )
+            };
+            x = LaneState { q: pick(&next.q, &x.q), qd: pick(&next.qd, &x.qd) };
+        }
+
+        // Per lane: the new state, its sines and cosines, the reference, bounds and the end.
+        for l in 0..L {
+            if !self.moving[l] {
+                continue;
+            }
+            let Some(i) = self.slot[l] else { continue };
+            let sim = &mut sims[i];
+            let xl = State { q: get3(&x.q, l), qd: get3(&x.qd, l) };
+            sim.k += 1;
+            sim.state = xl;
+            let t1 = sim.time();
+            sim.trig = JointTrig::new(&xl.q);
+            sim.r_now = sim.reference.sample(t1);
+            if let Some(j) = sim.cfg.out_of_bounds(&xl) {
+                sim.outcome = Outcome::Diverged { t: t1, joint: j };
+            } else if sim.k == sim.n_steps {
+                let e1 = xl.q - sim.r_now.q;
+                sim.metrics.push_error(sim.k, t1, &e1);
+                sim.outcome = Outcome::Completed;
+            }
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! Batches of closed loops on the lane-batched loop ([`rafsmc_core::sim::lanes`]), with the lane
+//! width and instruction set picked at run time: 4 lanes on AVX2 (the default where present),
+//! 8 on AVX-512 (on request, `RAFSMC_ISA=avx512`), 4 on the baseline x86-64 (SSE2) or any other
+//! target. Each choice gives the same bits (the lanes do the
+//! scalar IEEE operations; no FMA contraction is ever enabled), so results do not depend on the
+//! machine's vector unit, the batch, its order, or the thread count.
+//!
+//! ```
+//! use rafsmc::batch::{run_batch, Isa};
+//! use rafsmc::core::Scenario;
+//! let mut s = Scenario::paper("tracking", "rafsmc-k-lambda")?;
+//! s.sim.duration = 0.01; // [s]
+//! let mut sims = vec![s.build()?; 5];
+//! let mut logged = [0usize; 5];
+//! let isa = run_batch(&mut sims, |i, _sample| logged[i] += 1);
+//! assert_eq!(logged, [11; 5]); // every 1 ms and at t = 0.01 s
+//! assert!(sims.iter().all(|sim| sim.metrics() == sims[0].metrics()));
+//! assert!(isa.lanes() >= 1);
+//! # Ok::<(), rafsmc::core::Error>(())
+//! ```
+use rafsmc_core::sim::lanes::run_lanes;
+use rafsmc_core::{Sample, Simulation};
+
+/// The code path a batch ran on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// 8 lanes, compiled for AVX-512F.
+    Avx512,
+    /// 4 lanes, compiled for AVX2.
+    Avx2,
+    /// 4 lanes, compiled for the target's baseline (SSE2 on x86-64).
+    Portable,
+    /// No lanes: one simulation after another on the scalar loop (`RAFSMC_ISA=scalar`; the
+    /// reference the lane paths are measured and tested against).
+    Scalar,
+}
+
+impl Isa {
+    /// The best path this CPU supports (honours `RAFSMC_ISA=scalar|portable|avx2|avx512` to force
+    /// a lower one, e.g. for benchmarks; a path the CPU lacks is never taken).
+    pub fn detect() -> Isa {
+        let best = best_isa();
+        // AVX2 by default even where AVX-512 exists: measured faster in the shipped wheel on this
+        // project's machine (`RAFSMC_ISA` comparison in benches/RESULTS.md), where 8-lane code
+        // gained nothing over 4 lanes and ran below the scalar loop.
+        let default = if best == Isa::Avx512 { Isa::Avx2 } else { best };
+        match std::env::var("RAFSMC_ISA").as_deref() {
+            Ok("scalar") => Isa::Scalar,
+            Ok("portable") => Isa::Portable,
+            Ok("avx2") if best != Isa::Portable => Isa::Avx2,
+            Ok("avx512") => best,
+            _ => default,
+        }
+    }
+
+    /// Lanes per group on this path.
+    pub fn lanes(self) -> usize {
+        match self {
+            Isa::Avx512 => 8,
+            Isa::Avx2 | Isa::Portable => 4,
+            Isa::Scalar => 1,
+        }
+    }
+
+    /// `"avx512"`, `"avx2"` or `"portable"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Portable => "portable",
+            Isa::Scalar => "scalar",
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn best_isa() -> Isa {
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        Isa::Avx512
+    } else if std::arch::is_x86_feature_detected!("avx2") {
+        Isa::Avx2
+    } else {
+        Isa::Portable
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn best_isa() -> Isa {
+    Isa::Portable
+}
+
+/// Runs every simulation to its end on the [best lane path](Isa::detect) (a lone simulation on
+/// the scalar loop), as
+/// [`Simulation::run_observed`] would one by one (see [`run_lanes`] for `observe`); returns the
+/// path taken.
+pub fn run_batch(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) -> Isa {
+    // One simulation fills one lane only: the scalar loop is faster for it.
+    let isa = if sims.len() == 1 { Isa::Scalar } else { Isa::detect() };
+    run_batch_on(isa, sims, observe);
+    isa
+}
+
+/// [`run_batch`] on a given path (falls back to [`Isa::Portable`] if the CPU lacks it).
+pub fn run_batch_on(isa: Isa, sims: &mut [Simulation], mut observe: impl FnMut(usize, &Sample)) {
+    if isa == Isa::Scalar {
+        for (i, sim) in sims.iter_mut().enumerate() {
+            sim.run_observed(|s| observe(i, s));
+        }
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        let best = best_isa();
+        match isa {
+            Isa::Avx512 if best == Isa::Avx512 => return x86::avx512(sims, observe),
+            Isa::Avx2 if best != Isa::Portable => return x86::avx2(sims, observe),
+            _ => {}
+        }
+    }
+    let _ = isa;
+    run_lanes::<4>(sims, observe)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod x86 {
+    //! The lane loop compiled for wider vector units. `run_lanes` is `#[inline]`-generic, so it is
+    //! instantiated inside these functions and compiled with their target features.
+    use super::*;
+
+    #[target_feature(enable = "avx2")]
+    fn avx2_body(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+        run_lanes::<4>(sims, observe)
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn avx512_body(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+        run_lanes::<8>(sims, observe)
+    }
+
+    pub(super) fn avx2(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+        debug_assert!(std::arch::is_x86_feature_detected!("avx2"));
+        // SAFETY: the only caller, `run_batch_on`, takes this path only after
+        // `is_x86_feature_detected!("avx2")` (via `best_isa`) returned true on this CPU, which is
+        // the one precondition of calling a `#[target_feature(enable = "avx2")]` function.
+        unsafe { avx2_body(sims, observe) }
+    }
+
+    pub(super) fn avx512(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+        debug_assert!(std::arch::is_x86_feature_detected!("avx512f"));
+        // SAFETY: as for `avx2`, with `is_x86_feature_detected!("avx512f")`.
+        unsafe { avx512_body(sims, observe) }
+    }
+}

@@ -1,0 +1,158 @@
+//! The lane-batched loop (core `sim::lanes`): every lane gets the bits of the scalar loop, for
+//! random batches of mixed scenarios (all laws, both experiments, random plants, initial states,
+//! `dt`, `substeps`, durations, onsets, logging, diverging runs), any batch size, lane width and
+//! instruction-set path (`rafsmc::batch`).
+use rafsmc::core::reference::{ReferenceConfig, SineTerm, Sinusoids};
+use rafsmc::core::sim::lanes::run_lanes;
+use rafsmc::core::{ControllerConfig, InitialState, Outcome, Sample, Scenario, Simulation};
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
+/// A random scenario; about one in eight diverges (a control period far above the stability bound,
+/// or a tight rate bound).
+pub fn random_scenario(rng: &mut SmallRng) -> Scenario {
+    let ids = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc"];
+    let exp = if rng.random_bool(0.5) { "tracking" } else { "pick-and-place" };
+    let mut s = Scenario::paper(exp, ids[rng.random_range(0..ids.len())]).unwrap();
+    s.sim.dt = [2e-5, 5e-5, 1e-4][rng.random_range(0..3)];
+    s.sim.substeps = rng.random_range(1..=3);
+    s.sim.duration = rng.random_range(0.002..0.03);
+    s.sim.log_every = rng.random_range(1..=40);
+    s.uncertainty.onset.time = rng.random_range(0.0..s.sim.duration);
+    if rng.random_bool(0.3) {
+        s.uncertainty.friction.enabled = false;
+    }
+    if rng.random_bool(0.2) {
+        s.uncertainty.disturbance.enabled = false;
+    }
+    let mut plant = s.arm;
+    for m in plant.link_mass.iter_mut() {
+        *m *= rng.random_range(0.8..1.2);
+    }
+    s.plant = Some(plant);
+    if rng.random_bool(0.5) {
+        let r = s.reference.clone();
+        let x0 = s.initial.resolve(&r);
+        let q: [f64; 3] = core::array::from_fn(|i| x0.q[i] + rng.random_range(-0.05..0.05));
+        let qd: [f64; 3] = core::array::from_fn(|_| rng.random_range(-0.5..0.5));
+        s.initial = InitialState::Given { q, qd };
+    }
+    if rng.random_bool(0.1) {
+        let mut terms = rafsmc::core::heapless::Vec::new();
+        let _ = terms.push(SineTerm {
+            amplitude: [0.3, -0.2, 0.1],
+            omega: [2.0, 3.0, 5.0],
+            phase: [0.0, 1.0, 2.0],
+        });
+        s.reference = ReferenceConfig::Sinusoids(Sinusoids { offset: [0.5, 0.2, -0.1], terms });
+        s.initial = InitialState::Zero {};
+    }
+    if let ControllerConfig::Rasmc { gain, .. } = &mut s.controller {
+        gain[0] *= rng.random_range(0.5..1.5);
+    }
+    match rng.random_range(0..16) {
+        0 => s.sim.dt = 2e-3,
+        1 => s.sim.max_abs_qd = 0.3,
+        _ => {}
+    }
+    s
+}
+
+/// Everything a run leaves, as text (`{:?}` prints every f64 so that it reads back to its bits).
+fn record(sim: &Simulation, samples: &[Sample]) -> String {
+    format!("{:?}|{:?}|{:?}|{}|{:?}", sim.outcome(), sim.metrics(), sim.state(), sim.step_index(), samples)
+}
+
+fn scalar(scenarios: &[Scenario]) -> Vec<String> {
+    scenarios
+        .iter()
+        .map(|s| {
+            let mut sim = s.build().unwrap();
+            let mut samples = Vec::new();
+            sim.run_observed(|smp| samples.push(*smp));
+            record(&sim, &samples)
+        })
+        .collect()
+}
+
+fn lanes<const L: usize>(scenarios: &[Scenario]) -> Vec<String> {
+    let mut sims: Vec<Simulation> = scenarios.iter().map(|s| s.build().unwrap()).collect();
+    let mut samples = vec![Vec::new(); sims.len()];
+    run_lanes::<L>(&mut sims, |i, smp| samples[i].push(*smp));
+    sims.iter().zip(&samples).map(|(sim, smp)| record(sim, smp)).collect()
+}
+
+#[test]
+fn lanes_give_the_scalar_bits_for_random_mixed_batches() {
+    let mut rng = SmallRng::seed_from_u64(17);
+    let mut diverged = 0;
+    let mut total = 0;
+    for size in [1usize, 2, 3, 4, 5, 7, 8, 9, 16, 31, 67] {
+        let batch: Vec<Scenario> = (0..size).map(|_| random_scenario(&mut rng)).collect();
+        let want = scalar(&batch);
+        diverged += want.iter().filter(|r| r.starts_with("Diverged")).count();
+        total += size;
+        assert_eq!(lanes::<4>(&batch), want, "L = 4, batch of {size}");
+        assert_eq!(lanes::<8>(&batch), want, "L = 8, batch of {size}");
+        assert_eq!(lanes::<1>(&batch), want, "L = 1, batch of {size}");
+    }
+    // The batches did exercise diverging lanes next to healthy ones.
+    assert!(diverged >= 5 && diverged < total / 2, "{diverged} of {total} diverged");
+}
+
+#[test]
+fn a_lane_group_runs_the_paper_runs_to_the_end_with_their_metrics() {
+    let mut batch = Vec::new();
+    for exp in ["tracking", "pick-and-place"] {
+        for id in ControllerConfig::PAPER_IDS {
+            let mut s = Scenario::paper(exp, id).unwrap();
+            // Past both onsets (2 s and 4 s) would take long in a test: move the onset early.
+            s.sim.duration = 0.2;
+            s.uncertainty.onset.time = 0.1;
+            batch.push(s);
+        }
+    }
+    let want = scalar(&batch);
+    assert_eq!(lanes::<4>(&batch), want);
+    assert!(want.iter().all(|r| r.starts_with("Completed")));
+}
+
+#[test]
+fn a_finished_simulation_in_the_batch_only_reports_its_final_sample() {
+    let s = Scenario::paper("tracking", "rasmc").unwrap();
+    let mut done = s.build().unwrap();
+    done.run_observed(|_| {});
+    let mut sims = vec![done.clone(), s.build().unwrap()];
+    let mut counts = [0usize; 2];
+    let mut last_t = [0.0; 2];
+    let mut small = s.clone();
+    small.sim.duration = 0.01;
+    sims[1] = small.build().unwrap();
+    run_lanes::<4>(&mut sims, |i, smp| {
+        counts[i] += 1;
+        last_t[i] = smp.t;
+    });
+    // The completed run reports its sample at t = duration once more, as run_observed would.
+    assert_eq!(counts[0], 1);
+    assert_eq!(last_t[0], 4.0);
+    assert_eq!(sims[0].outcome(), Outcome::Completed);
+    // 0.01 s at 2e-5 s = 500 steps, logged every 50: k = 0, 50, …, 450 and the final sample.
+    assert_eq!(counts[1], 11);
+    assert_eq!(last_t[1], 0.01);
+}
+
+#[test]
+fn every_instruction_set_path_gives_the_scalar_bits() {
+    use rafsmc::batch::{run_batch_on, Isa};
+    let mut rng = SmallRng::seed_from_u64(2011);
+    let batch: Vec<Scenario> = (0..40).map(|_| random_scenario(&mut rng)).collect();
+    let want = scalar(&batch);
+    // Paths the CPU lacks fall back to the portable one, so every arm runs somewhere.
+    for isa in [Isa::Scalar, Isa::Portable, Isa::Avx2, Isa::Avx512] {
+        let mut sims: Vec<Simulation> = batch.iter().map(|s| s.build().unwrap()).collect();
+        let mut samples = vec![Vec::new(); sims.len()];
+        run_batch_on(isa, &mut sims, |i, smp| samples[i].push(*smp));
+        let got: Vec<String> = sims.iter().zip(&samples).map(|(sim, smp)| record(sim, smp)).collect();
+        assert_eq!(got, want, "{isa:?}");
+    }
+}
