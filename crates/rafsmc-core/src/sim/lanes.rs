@@ -420,6 +420,15 @@ fn rk4<const L: usize>(
     }
 }
 
+/// `b * v` as nalgebra's matrix–vector product computes it, `(b_i0 v_0 + b_i1 v_1) + b_i2 v_2` (its
+/// `gemv` scales column 0, then adds columns 1 and 2; the products by one it forms are exact),
+/// written out so that it is inlined into the lane loop.
+#[inline(always)]
+fn matvec<const L: usize>(b: &M<L>, v: &V<L>) -> V<L> {
+    let row = |i: usize| b[(i, 0)] * v[0] + b[(i, 1)] * v[1] + b[(i, 2)] * v[2];
+    Vector3::new(row(0), row(1), row(2))
+}
+
 /// `a.component_mul(b)` (`a_i b_i`), written out so that it is inlined into the lane loop.
 #[inline(always)]
 fn cmul<const L: usize>(a: &V<L>, b: &V<L>) -> V<L> {
@@ -622,7 +631,7 @@ impl<const L: usize> Group<L> {
         let ed = qd - rqd;
         let s = ed + cmul(&lam, &e);
         let (b, n) = self.nominal.dynamics_terms_trig(&trig, &qd);
-        let ueq = b * (rqdd - cmul(&lam, &ed)) + n;
+        let ueq = matvec(&b, &(rqdd - cmul(&lam, &ed))) + n;
 
         // Per lane: the law, the metrics, the sample, τd of the first substep.
         let mut u = zv;
