@@ -543,6 +543,7 @@ def tune(
     backend: str = "threads",
     threads: int | None = None,
     address: str | None = None,
+    margin: float | Mapping[str, float] = 0.0,
 ) -> TuneResult:
     """CMA-ES (the `cma` package) over `space` (field path → `(lo, hi)`, e.g. gains and ranges of
     `controller`) applied to every scenario of `base` (one, or several, e.g. both experiments).
@@ -551,7 +552,9 @@ def tune(
     on `train` plants drawn from `uncertainty` (default `paper_uncertainty()`): its objective is
     the sum over the bases of its mean total `objective` divided by the reference's on the same
     plants; it is feasible when on every base its mean total `rms_u` and `chattering` are no higher
-    than the reference's. The bases' own values are the first candidate; `budget` evaluations in
+    than the reference's — with `margin` (a fraction, one for both or `{"rms_u": …, "chattering": …}`),
+    no higher than `(1 − margin)` times it, so that a candidate chosen on the training plants keeps
+    the constraint on others. The bases' own values are the first candidate; `budget` evaluations in
     all. The best feasible candidate and the references are re-run on `validate` held-out plants
     (another stream of the same `seed`). A candidate the scenario rejects (e.g. a range with
     `hi <= lo`) or that diverges is infeasible. Deterministic for a seed, whatever the backend or
@@ -565,6 +568,13 @@ def tune(
             raise ValueError(f"{name} = {v!r}: must be an integer >= {lo}")
     if not space:
         raise ValueError("space is empty")
+    margins = dict(margin) if isinstance(margin, Mapping) else {"rms_u": margin, "chattering": margin}
+    for k, v in margins.items():
+        if k not in ("rms_u", "chattering"):
+            raise ValueError(f"margin: unknown key {k!r} (expected 'rms_u' or 'chattering')")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0.0 <= v < 1.0):
+            raise ValueError(f"margin[{k!r}] = {v!r}: must be a number in [0, 1)")
+    keep_u, keep_c = 1.0 - float(margins.get("rms_u", 0.0)), 1.0 - float(margins.get("chattering", 0.0))
     bases = [base] if isinstance(base, Mapping) else list(base)
     refs = bases if reference is None else list(reference)
     if not bases or len(refs) != len(bases):
@@ -639,8 +649,9 @@ def tune(
                 out.append((math.inf, False, per))
                 continue
             obj = sum(f[0] / r[0] for f, r in zip(per, ref_figs))
-            feasible = all(f[1] <= r[1] and f[2] <= r[2] for f, r in zip(per, ref_figs))
-            excess = sum(max(0.0, f[1] / r[1] - 1.0) + max(0.0, f[2] / r[2] - 1.0) for f, r in zip(per, ref_figs))
+            feasible = all(f[1] <= keep_u * r[1] and f[2] <= keep_c * r[2] for f, r in zip(per, ref_figs))
+            excess = sum(max(0.0, f[1] / (keep_u * r[1]) - 1.0) + max(0.0, f[2] / (keep_c * r[2]) - 1.0)
+                         for f, r in zip(per, ref_figs))
             out.append((obj * (1.0 + 10.0 * excess), feasible, per))
         return out
 

@@ -171,6 +171,20 @@ def test_tune_over_two_experiments_against_other_reference_laws():
         study.tune(bases, {"controller.slope_range[1]": (5.0, 30.0)}, reference=refs[:1])
 
 
+def test_tune_margin_tightens_the_constraints():
+    pytest.importorskip("cma")
+    loose = tiny_tune()
+    # Half the reference's RMS torque is out of reach for any gain: nothing is feasible, the start
+    # is returned and flagged.
+    strict = tiny_tune(margin={"rms_u": 0.5})
+    assert loose.feasible and not strict.feasible
+    assert strict.history[-1][1] == math.inf
+    assert strict.train[0]["best"]["rms_u"] > 0.5 * strict.train[0]["reference"]["rms_u"]
+    for bad, needle in [(1.0, r"margin\['rms_u'\]"), ({"torque": 0.1}, "unknown key"), (-0.1, "in \\[0, 1\\)")]:
+        with pytest.raises(ValueError, match=needle):
+            tiny_tune(margin=bad)
+
+
 def test_tune_rejects_bad_spaces():
     pytest.importorskip("cma")
     base = short(law="rasmc")
