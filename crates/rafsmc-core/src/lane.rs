@@ -48,16 +48,98 @@ impl<const L: usize> Lanes<L> {
         self.map(f64::abs)
     }
 
-    /// `mask_l ? a_l : b_l`.
+    /// `mask_l ? a_l : b_l`, by bits (no branch: a blend instruction).
     #[inline(always)]
-    pub fn select(mask: &[bool; L], a: Self, b: Self) -> Self {
+    pub fn select(mask: Mask<L>, a: Self, b: Self) -> Self {
         let mut out = b;
         for l in 0..L {
-            if mask[l] {
-                out.0[l] = a.0[l];
-            }
+            let m = mask.0[l];
+            out.0[l] = f64::from_bits((a.0[l].to_bits() & m) | (b.0[l].to_bits() & !m));
         }
         out
+    }
+
+    /// `a_l > b_l` (false for NaN).
+    #[inline(always)]
+    pub fn gt(self, b: Self) -> Mask<L> {
+        let mut m = Mask([0; L]);
+        for l in 0..L {
+            m.0[l] = if self.0[l] > b.0[l] { !0 } else { 0 };
+        }
+        m
+    }
+
+    /// `a_l < b_l` (false for NaN).
+    #[inline(always)]
+    pub fn lt(self, b: Self) -> Mask<L> {
+        b.gt(self)
+    }
+
+    /// `a_l <= b_l` (false for NaN).
+    #[inline(always)]
+    pub fn le(self, b: Self) -> Mask<L> {
+        let mut m = Mask([0; L]);
+        for l in 0..L {
+            m.0[l] = if self.0[l] <= b.0[l] { !0 } else { 0 };
+        }
+        m
+    }
+
+    /// The sign with `sign(±0) = ±0` and NaN kept — `1`, `−1`, or `x · 0`, as the scalar `sign`.
+    #[inline(always)]
+    pub fn sign(self) -> Self {
+        let zero = Lanes::splat(0.0);
+        let r = self * zero;
+        let r = Lanes::select(self.gt(zero), Lanes::splat(1.0), r);
+        Lanes::select(self.lt(zero), Lanes::splat(-1.0), r)
+    }
+}
+
+/// A per-lane condition as all-ones / all-zeros bit patterns, the form vector compares produce.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct Mask<const L: usize>(pub [u64; L]);
+
+impl<const L: usize> Mask<L> {
+    /// From per-lane booleans.
+    #[inline(always)]
+    pub fn from_bools(b: &[bool; L]) -> Self {
+        let mut m = Mask([0; L]);
+        for l in 0..L {
+            m.0[l] = if b[l] { !0 } else { 0 };
+        }
+        m
+    }
+
+    /// Lane `l`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> bool {
+        self.0[l] != 0
+    }
+
+    /// Every lane.
+    #[inline(always)]
+    pub fn all(&self) -> bool {
+        self.0.iter().fold(!0u64, |a, m| a & m) != 0
+    }
+
+    /// Both.
+    #[inline(always)]
+    pub fn and(self, o: Self) -> Self {
+        let mut m = self;
+        for l in 0..L {
+            m.0[l] &= o.0[l];
+        }
+        m
+    }
+
+    /// Either.
+    #[inline(always)]
+    pub fn or(self, o: Self) -> Self {
+        let mut m = self;
+        for l in 0..L {
+            m.0[l] |= o.0[l];
+        }
+        m
     }
 }
 

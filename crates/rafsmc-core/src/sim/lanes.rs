@@ -19,7 +19,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::{Outcome, Sample, Simulation};
 use crate::control::surface::SurfaceTerms;
 use crate::control::{AnyController, ControlOutput};
-use crate::lane::Lanes;
+use crate::lane::{Lanes, Mask};
 use crate::math;
 use crate::model::arm::Arm;
 use crate::model::plant::WaveTable;
@@ -101,7 +101,7 @@ impl<const L: usize> JointTrigLanes<L> {
 /// True when every lane's `|d| ≤ SMALL_ANGLE` (false for NaN), i.e. no lane needs `sin_cos`.
 #[inline(always)]
 fn all_small<const L: usize>(d: &Lanes<L>) -> bool {
-    d.0.iter().fold(true, |ok, x| ok & (x.abs() <= SMALL_ANGLE))
+    d.abs().le(Lanes::splat(SMALL_ANGLE)).all()
 }
 
 /// The rare lanes whose move is not small: `sin_cos(arg)` directly (kept out of the hot loop, so
@@ -248,9 +248,10 @@ fn solve_spd3<const L: usize>(b: &M<L>, r: &V<L>) -> V<L> {
         (a12 * r1 + a22 * r2 + a23 * r3) * inv,
         (a13 * r1 + a23 * r2 + a33 * r3) * inv,
     );
-    let ok: [bool; L] = core::array::from_fn(|l| b11.0[l] > 0.0 && a33.0[l] > 0.0 && det.0[l] > 0.0);
+    let zero = Lanes::splat(0.0);
+    let ok = b11.gt(zero).and(a33.gt(zero)).and(det.gt(zero));
     let nan = Lanes::splat(f64::NAN);
-    Vector3::new(Lanes::select(&ok, x[0], nan), Lanes::select(&ok, x[1], nan), Lanes::select(&ok, x[2], nan))
+    Vector3::new(Lanes::select(ok, x[0], nan), Lanes::select(ok, x[1], nan), Lanes::select(ok, x[2], nan))
 }
 
 /// The true plant's per-lane constants that the RK4 stages read.
@@ -260,7 +261,7 @@ struct PlantLanes<const L: usize> {
     arm: ArmLanes<L>,
     /// Which of the two each lane holds (`None`: not loaded yet).
     arm_after: [Option<bool>; L],
-    friction_on: [bool; L],
+    friction_on: Mask<L>,
     viscous: [Lanes<L>; 3],
     coulomb: [Lanes<L>; 3],
 }
@@ -271,8 +272,8 @@ impl<const L: usize> PlantLanes<L> {
     fn friction(&self, qd: &V<L>) -> V<L> {
         let zero = Lanes::splat(0.0);
         let f = |i: usize| {
-            let f = self.viscous[i] * qd[i] + self.coulomb[i] * qd[i].map(math::sign);
-            Lanes::select(&self.friction_on, f, zero)
+            let f = self.viscous[i] * qd[i] + self.coulomb[i] * qd[i].sign();
+            Lanes::select(self.friction_on, f, zero)
         };
         Vector3::new(f(0), f(1), f(2))
     }
@@ -349,7 +350,7 @@ impl<const L: usize> WaveLanes<L> {
     /// τd at `t0`, `t0 + h/2`, `t0 + h` per lane (`WaveTable::phases`, `waves`, then
     /// `Plant::stage_disturbances`'s cases).
     #[inline(always)]
-    fn stages(&self, t0: Lanes<L>, active: &[bool; L]) -> [V<L>; 3] {
+    fn stages(&self, t0: Lanes<L>, active: Mask<L>) -> [V<L>; 3] {
         let z = Lanes::splat(0.0);
         let mut out = [Vector3::new(z, z, z); 3];
         for j in 0..3 {
@@ -368,10 +369,10 @@ impl<const L: usize> WaveLanes<L> {
                 }
             }
         }
-        let on: [bool; L] = core::array::from_fn(|l| self.enabled[l] && (active[l] || self.step_mode[l]));
+        let on = Mask::from_bools(&self.enabled).and(active.or(Mask::from_bools(&self.step_mode)));
         let offset = [0, 1, 2].map(|j| Lanes::select(active, self.offset[j], z));
         out.map(|w| {
-            let v = |j: usize| Lanes::select(&on, offset[j] + w[j], z);
+            let v = |j: usize| Lanes::select(on, offset[j] + w[j], z);
             Vector3::new(v(0), v(1), v(2))
         })
     }
@@ -559,7 +560,7 @@ impl<const L: usize> Group<L> {
             plant: PlantLanes {
                 arm: ArmLanes::zero(),
                 arm_after: [None; L],
-                friction_on: [false; L],
+                friction_on: Mask([0; L]),
                 viscous: [z; 3],
                 coulomb: [z; 3],
             },
@@ -589,7 +590,7 @@ impl<const L: usize> Group<L> {
             self.slot[l] = Some(i);
             self.nominal.set(l, nominal(&sim.controller));
             let f = &sim.plant.config().friction;
-            self.plant.friction_on[l] = f.enabled;
+            self.plant.friction_on.0[l] = if f.enabled { !0 } else { 0 };
             for j in 0..3 {
                 self.plant.viscous[j].0[l] = f.viscous[j];
                 self.plant.coulomb[j].0[l] = f.coulomb[j];
@@ -679,12 +680,12 @@ impl<const L: usize> Group<L> {
         for j in 0..m_max {
             let mut t0 = z;
             let mut tr = trig;
-            let mut run = [false; L];
+            let mut run = Mask([0; L]);
             for l in 0..L {
                 if !self.moving[l] || j >= self.substeps[l] {
                     continue;
                 }
-                run[l] = true;
+                run.0[l] = !0;
                 let Some(i) = self.slot[l] else { continue };
                 let sim = &mut sims[i];
                 t0.0[l] = sim.time() + j as f64 * self.hs.0[l];
@@ -695,13 +696,13 @@ impl<const L: usize> Group<L> {
                     tr.set(l, &JointTrig::new(&get3(&x.q, l)));
                 }
             }
-            let tau_d = self.waves.stages(t0, &active);
+            let tau_d = self.waves.stages(t0, Mask::from_bools(&active));
             let next = rk4(&self.plant, self.hs, &x, &tr, &u, &tau_d);
             let pick = |new: &V<L>, old: &V<L>| {
                 Vector3::new(
-                    Lanes::select(&run, new[0], old[0]),
-                    Lanes::select(&run, new[1], old[1]),
-                    Lanes::select(&run, new[2], old[2]),
+                    Lanes::select(run, new[0], old[0]),
+                    Lanes::select(run, new[1], old[1]),
+                    Lanes::select(run, new[2], old[2]),
                 )
             };
             x = LaneState { q: pick(&next.q, &x.q), qd: pick(&next.qd, &x.qd) };
