@@ -141,9 +141,8 @@ fn lanes(c: &mut Criterion) {
             v
         })
     });
-    let best = Isa::detect();
     for isa in [Isa::Portable, Isa::Avx2, Isa::Avx512] {
-        if isa == Isa::Avx512 && best != Isa::Avx512 || isa == Isa::Avx2 && best == Isa::Portable {
+        if !isa.available() {
             continue;
         }
         g.bench_function(format!("64_mixed/{}x{}", isa.name(), isa.lanes()), |b| {

@@ -53,6 +53,15 @@ impl Isa {
         }
     }
 
+    /// Whether this CPU can run the path.
+    pub fn available(self) -> bool {
+        match self {
+            Isa::Avx512 => best_isa() == Isa::Avx512,
+            Isa::Avx2 => best_isa() != Isa::Portable,
+            Isa::Portable | Isa::Scalar => true,
+        }
+    }
+
     /// Lanes per group on this path.
     pub fn lanes(self) -> usize {
         match self {
