@@ -156,3 +156,30 @@ fn every_instruction_set_path_gives_the_scalar_bits() {
         assert_eq!(got, want, "{isa:?}");
     }
 }
+
+#[test]
+fn lanes_that_share_a_reference_give_the_scalar_bits() {
+    // A Monte-Carlo batch: one reference (the pick-and-place tanh profile), different plants,
+    // one lane diverging mid-batch (its neighbours keep sampling the shared reference).
+    let mut rng = SmallRng::seed_from_u64(99);
+    let batch: Vec<Scenario> = (0..13)
+        .map(|i| {
+            let mut s = Scenario::paper("pick-and-place", "rafsmc-k-lambda").unwrap();
+            s.sim.duration = 0.02;
+            s.uncertainty.onset.time = 0.01;
+            let mut p = s.arm;
+            p.link_mass[0] *= rng.random_range(0.8..1.2);
+            s.plant = Some(p);
+            if i == 5 {
+                s.sim.max_abs_qd = 1e-3;
+            }
+            s
+        })
+        .collect();
+    let want = scalar(&batch);
+    assert!(
+        want[5].starts_with("Diverged") && want.iter().filter(|r| r.starts_with("Completed")).count() == 12
+    );
+    assert_eq!(lanes::<4>(&batch), want);
+    assert_eq!(lanes::<8>(&batch), want);
+}

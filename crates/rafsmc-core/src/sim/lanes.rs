@@ -25,7 +25,7 @@ use crate::model::arm::Arm;
 use crate::model::plant::WaveTable;
 use crate::model::trig::{JointTrig, SMALL_ANGLE};
 use crate::model::State;
-use crate::reference::Reference;
+use crate::reference::{RefSample, Reference};
 
 type V<const L: usize> = Vector3<Lanes<L>>;
 type M<const L: usize> = Matrix3<Lanes<L>>;
@@ -454,7 +454,7 @@ struct Prelude {
 }
 
 #[inline(always)]
-fn prelude(c: &AnyController, x: &State<3>, r: &crate::reference::RefSample<3>) -> Prelude {
+fn prelude(c: &AnyController, x: &State<3>, r: &RefSample<3>) -> Prelude {
     match c {
         AnyController::Rasmc(c) => {
             let (k, lam) = c.gains(x, r);
@@ -549,6 +549,9 @@ struct Group<const L: usize> {
     substeps: [usize; L],
     /// Lanes that leave the step before the plant (diverged torque): they keep their state.
     moving: [bool; L],
+    /// The first lower lane whose scenario has an equal reference: at equal times it samples the
+    /// same bits, so lane `l` copies them (a Monte-Carlo batch shares one reference).
+    same_ref: [Option<usize>; L],
 }
 
 impl<const L: usize> Group<L> {
@@ -568,6 +571,7 @@ impl<const L: usize> Group<L> {
             hs: Lanes::splat(1.0),
             substeps: [1; L],
             moving: [false; L],
+            same_ref: [None; L],
         }
     }
 
@@ -579,6 +583,7 @@ impl<const L: usize> Group<L> {
         next: &mut usize,
         observe: &mut impl FnMut(usize, &Sample),
     ) {
+        self.slot[l] = None;
         while *next < sims.len() {
             let i = *next;
             *next += 1;
@@ -600,7 +605,17 @@ impl<const L: usize> Group<L> {
             let m = sim.cfg.substeps as usize;
             self.substeps[l] = m;
             self.hs.0[l] = sim.cfg.dt / m as f64;
-            return;
+            break;
+        }
+        self.relink(sims);
+    }
+
+    /// Recomputes [`same_ref`](Self::same_ref) after a lane changed scenario.
+    fn relink(&mut self, sims: &[Simulation]) {
+        for l in 0..L {
+            self.same_ref[l] = self.slot[l].and_then(|i| {
+                (0..l).find(|&m| self.slot[m].is_some_and(|j| sims[j].reference == sims[i].reference))
+            });
         }
     }
 
@@ -709,6 +724,7 @@ impl<const L: usize> Group<L> {
         }
 
         // Per lane: the new state, its sines and cosines, the reference, bounds and the end.
+        let mut sampled: [Option<(u64, RefSample<3>)>; L] = [None; L];
         for l in 0..L {
             if !self.moving[l] {
                 continue;
@@ -720,7 +736,12 @@ impl<const L: usize> Group<L> {
             sim.state = xl;
             let t1 = sim.time();
             sim.trig = JointTrig::new(&xl.q);
-            sim.r_now = sim.reference.sample(t1);
+            let shared = self.same_ref[l].and_then(|m| sampled[m]).filter(|(t, _)| *t == t1.to_bits());
+            sim.r_now = match shared {
+                Some((_, r)) => r,
+                None => sim.reference.sample(t1),
+            };
+            sampled[l] = Some((t1.to_bits(), sim.r_now));
             if let Some(j) = sim.cfg.out_of_bounds(&xl) {
                 sim.outcome = Outcome::Diverged { t: t1, joint: j };
             } else if sim.k == sim.n_steps {
