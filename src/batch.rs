@@ -118,15 +118,11 @@ pub fn run_batch_on(isa: Isa, sims: &mut [Simulation], mut observe: impl FnMut(u
         return;
     }
     #[cfg(target_arch = "x86_64")]
-    {
-        let best = best_isa();
-        match isa {
-            Isa::Avx512 if best == Isa::Avx512 => return x86::avx512(sims, observe),
-            Isa::Avx2 if best != Isa::Portable => return x86::avx2(sims, observe),
-            _ => {}
-        }
+    match isa {
+        Isa::Avx512 if isa.available() => return x86::avx512(sims, observe),
+        Isa::Avx2 if isa.available() => return x86::avx2(sims, observe),
+        _ => {}
     }
-    let _ = isa;
     run_lanes::<4>(sims, observe)
 }
 

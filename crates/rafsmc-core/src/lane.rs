@@ -110,12 +110,6 @@ impl<const L: usize> Mask<L> {
         m
     }
 
-    /// Lane `l`.
-    #[inline(always)]
-    pub fn get(&self, l: usize) -> bool {
-        self.0[l] != 0
-    }
-
     /// Every lane.
     #[inline(always)]
     pub fn all(&self) -> bool {

@@ -42,15 +42,7 @@ impl<T: Real> Ctc<T> {
     #[inline(always)]
     pub(crate) fn finish(&self, st: &SurfaceTerms<T>) -> ControlOutput<3, T> {
         let reach = -(st.b * self.k.component_mul(&st.s));
-        ControlOutput {
-            u: st.ueq + reach,
-            s: st.s,
-            ueq: st.ueq,
-            reach,
-            k: self.k,
-            lam: self.lam,
-            d_est: Vector3::zeros(),
-        }
+        ControlOutput::of_law(st, reach, self.k, self.lam, Vector3::zeros())
     }
 }
 

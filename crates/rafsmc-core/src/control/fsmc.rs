@@ -64,15 +64,7 @@ impl<T: Real> Fsmc<T> {
         self.prev_s = Some(st.s);
         let uf = Vector3::from_fn(|i, _| self.fis.evaluate(st.s[i] * self.inv_ns, sd[i] * self.inv_nsd));
         let reach = -self.kf.component_mul(&uf);
-        ControlOutput {
-            u: st.ueq + reach,
-            s: st.s,
-            ueq: st.ueq,
-            reach,
-            k: self.kf,
-            lam: self.lam,
-            d_est: Vector3::zeros(),
-        }
+        ControlOutput::of_law(st, reach, self.kf, self.lam, Vector3::zeros())
     }
 }
 

@@ -63,6 +63,21 @@ impl<const N: usize, T: Real> ControlOutput<N, T> {
     }
 }
 
+impl<T: Real> ControlOutput<3, T> {
+    /// A sliding-mode law's output: `u = ueq + reach` from its surface terms, with the gain, slope
+    /// and estimate it used.
+    #[inline(always)]
+    pub(crate) fn of_law(
+        st: &surface::SurfaceTerms<T>,
+        reach: Vector3<T>,
+        k: Vector3<T>,
+        lam: Vector3<T>,
+        d_est: Vector3<T>,
+    ) -> Self {
+        ControlOutput { u: st.ueq + reach, s: st.s, ueq: st.ueq, reach, k, lam, d_est }
+    }
+}
+
 /// A feedback law for an `N`-DOF arm, sampled once per control period, computing in scalar `T`
 /// (`f64` unless given; the crate's laws also implement it for `f32`).
 ///

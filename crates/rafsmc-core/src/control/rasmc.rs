@@ -137,7 +137,7 @@ impl<T: Real> Rasmc<T> {
         let d_est = self.d_est;
         let reach = -(st.b * (k.component_mul(&st.s) + d_est));
         self.d_est += self.h_gamma.component_mul(&st.s);
-        ControlOutput { u: st.ueq + reach, s: st.s, ueq: st.ueq, reach, k: *k, lam: *lam, d_est }
+        ControlOutput::of_law(st, reach, *k, *lam, d_est)
     }
 
     /// The current estimate `Dest` `[rad/s²]`.

@@ -40,15 +40,7 @@ impl<T: Real> Smc<T> {
     #[inline(always)]
     pub(crate) fn finish(&self, st: &SurfaceTerms<T>) -> ControlOutput<3, T> {
         let reach = -self.kr.component_mul(&st.s.map(math::sign));
-        ControlOutput {
-            u: st.ueq + reach,
-            s: st.s,
-            ueq: st.ueq,
-            reach,
-            k: self.kr,
-            lam: self.lam,
-            d_est: Vector3::zeros(),
-        }
+        ControlOutput::of_law(st, reach, self.kr, self.lam, Vector3::zeros())
     }
 }
 

@@ -665,8 +665,8 @@ impl<const L: usize> Group<L> {
             };
             let control = finish(&mut sim.controller, &st, &pre[l]);
             let (k, h, t, r) = (sim.k, sim.cfg.dt, sim.time(), sim.r_now);
-            let x0 = sim.state;
-            let e = x0.q - r.q;
+            // `st.e` is the scalar loop's `state.q − r.q`, the same operation on the same values.
+            let (x0, e) = (sim.state, st.e);
             sim.metrics.push_error(k, t, &e);
             let every = sim.cfg.log_every as usize;
             if let Some(j) = control.u.iter().position(|u| !u.is_finite()) {
