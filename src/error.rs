@@ -40,6 +40,17 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A fuzzy system file (`.fll`, `.fis`) that does not read, or a system a format cannot hold.
+    Fuzzy {
+        /// The file (or `<text>` for a string).
+        path: String,
+        /// Line, from 1 (0: the whole file).
+        line: u32,
+        /// Column, from 1 (0: the whole line).
+        column: u32,
+        /// What is wrong and what was expected.
+        message: String,
+    },
     /// Reading or writing a file failed.
     Io {
         /// The path.
@@ -59,6 +70,7 @@ impl fmt::Display for Error {
             Error::Live { addr, message } => write!(f, "live view on {addr}: {message}"),
             Error::Interrupted { signal } => write!(f, "interrupted by {signal}"),
             Error::Io { path, source } => write!(f, "{path}: {source}"),
+            Error::Fuzzy { path, line, column, message } => write!(f, "{path}:{line}:{column}: {message}"),
         }
     }
 }
@@ -72,7 +84,8 @@ impl std::error::Error for Error {
             | Error::Log { .. }
             | Error::Figure { .. }
             | Error::Live { .. }
-            | Error::Interrupted { .. } => None,
+            | Error::Interrupted { .. }
+            | Error::Fuzzy { .. } => None,
         }
     }
 }

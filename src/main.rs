@@ -67,6 +67,11 @@ enum Command {
         #[arg(long, default_value = "study-out")]
         out: PathBuf,
     },
+    /// Fuzzy systems as files: evaluate a `.fll` / `.fis` system, or convert between the formats.
+    Fuzzy {
+        #[command(subcommand)]
+        command: FuzzyCommand,
+    },
     /// Re-run the Scenario stored in an MCAP log and check every logged sample is reproduced bit for bit.
     Replay {
         /// The log.
@@ -148,6 +153,157 @@ impl Overrides {
         s.validate()?;
         Ok(())
     }
+}
+
+#[derive(Subcommand)]
+enum FuzzyCommand {
+    /// Evaluate a system on a grid over its input ranges (default, 11 points per input) or on the
+    /// rows of a CSV file (one column per input, an optional header); prints CSV (inputs, then
+    /// outputs) or writes it to --csv.
+    Eval {
+        /// The system (`.fll` or `.fis`).
+        file: PathBuf,
+        /// Points per input on the grid (both ends included).
+        #[arg(long, conflicts_with = "input")]
+        grid: Option<usize>,
+        /// Input rows (CSV, comma-separated).
+        #[arg(long)]
+        input: Option<PathBuf>,
+        /// Write the CSV here instead of standard output.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Numeric profile: fuzzylite | matlab.
+        #[arg(long, default_value = "fuzzylite")]
+        profile: String,
+        /// Resolution of every integral defuzzifier (replaces the file's).
+        #[arg(long)]
+        resolution: Option<u32>,
+    },
+    /// Convert IN to OUT (formats by extension, `.fll` / `.fis`); refuses what OUT's format
+    /// cannot express.
+    Convert {
+        /// The system to read.
+        input: PathBuf,
+        /// The file to write.
+        output: PathBuf,
+    },
+}
+
+fn fuzzy(cmd: FuzzyCommand) -> Result<ExitCode, Error> {
+    use rafsmc::core::fuzzy::general::Profile;
+    use rafsmc::fuzzy_file;
+    match cmd {
+        FuzzyCommand::Convert { input, output } => {
+            let loaded = fuzzy_file::read_file(&input, Profile::Fuzzylite, None)?;
+            for w in &loaded.warnings {
+                eprintln!("warning: {}: {w}", input.display());
+            }
+            fuzzy_file::write_file(&loaded.system, &output)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        FuzzyCommand::Eval { file, grid, input, csv, profile, resolution } => {
+            let loaded = fuzzy_file::read_file(&file, Profile::from_name(&profile)?, resolution)?;
+            for w in &loaded.warnings {
+                eprintln!("warning: {}: {w}", file.display());
+            }
+            let mut ev = fuzzy_file::Evaluator::new(loaded.system);
+            let sys = ev.system();
+            let ni = sys.n_inputs();
+            let mut header: Vec<String> = sys.inputs().iter().map(|v| v.name.to_string()).collect();
+            header.extend(sys.outputs().iter().map(|v| v.name.to_string()));
+            let x: Vec<f64> = match input {
+                Some(path) => read_rows(&path, ni)?,
+                None => {
+                    let n = grid.unwrap_or(11);
+                    if n < 2 {
+                        return Err(CoreError::invalid("fuzzy.grid", n as f64, "must be >= 2").into());
+                    }
+                    let points = n.checked_pow(ni as u32).filter(|&p| p <= 10_000_000).ok_or_else(|| {
+                        Error::from(CoreError::invalid(
+                            "fuzzy.grid",
+                            n as f64,
+                            "the grid would exceed 10 million points",
+                        ))
+                    })?;
+                    let axes: Vec<Vec<f64>> = sys
+                        .inputs()
+                        .iter()
+                        .map(|v| {
+                            (0..n)
+                                .map(|k| {
+                                    if k + 1 == n {
+                                        v.max
+                                    } else {
+                                        v.min + (v.max - v.min) * k as f64 / (n - 1) as f64
+                                    }
+                                })
+                                .collect()
+                        })
+                        .collect();
+                    let mut x = Vec::with_capacity(points * ni);
+                    for p in 0..points {
+                        let mut rest = p;
+                        // The last input varies fastest.
+                        let mut row = vec![0.0; ni];
+                        for i in (0..ni).rev() {
+                            row[i] = axes[i][rest % n];
+                            rest /= n;
+                        }
+                        x.extend(row);
+                    }
+                    x
+                }
+            };
+            let y = ev.evaluate_many(&x, ni)?;
+            let no = ev.system().n_outputs();
+            let mut out = header.join(",");
+            out.push('\n');
+            for (xi, yi) in x.chunks_exact(ni).zip(y.chunks_exact(no)) {
+                let cells: Vec<String> = xi.iter().chain(yi).map(|v| format!("{v}")).collect();
+                out.push_str(&cells.join(","));
+                out.push('\n');
+            }
+            match csv {
+                Some(path) => write_file(&path, &out)?,
+                None => print!("{out}"),
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// Rows of `ni` numbers from a CSV file; a first line that does not parse is a header.
+fn read_rows(path: &Path, ni: usize) -> Result<Vec<f64>, Error> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    let mut x = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let cells: Result<Vec<f64>, _> = line.split(',').map(|c| c.trim().parse::<f64>()).collect();
+        match cells {
+            Ok(v) if v.len() == ni => x.extend(v),
+            Ok(v) => {
+                return Err(Error::Fuzzy {
+                    path: path.display().to_string(),
+                    line: k as u32 + 1,
+                    column: 1,
+                    message: format!("expected {ni} values (one per input), found {}", v.len()),
+                })
+            }
+            Err(_) if k == 0 => {}
+            Err(e) => {
+                return Err(Error::Fuzzy {
+                    path: path.display().to_string(),
+                    line: k as u32 + 1,
+                    column: 1,
+                    message: format!("expected numbers: {e}"),
+                })
+            }
+        }
+    }
+    Ok(x)
 }
 
 fn main() -> ExitCode {
@@ -345,6 +501,7 @@ fn run(cli: Cli, stop: &rafsmc::Interrupt) -> Result<ExitCode, Error> {
                 }
             }
         }
+        Command::Fuzzy { command } => fuzzy(command),
         Command::Replay { file } => {
             let r = rafsmc::log::replay(&file)?;
             if let (Some(total), Some(rec)) = (r.prefix_of, &r.recovery) {

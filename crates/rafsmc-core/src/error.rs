@@ -4,6 +4,11 @@ use core::fmt;
 /// A short owned name (an unknown id, a field path) that needs no allocator.
 pub type Name = heapless::String<48>;
 
+/// The owned message of [`Error::Syntax`].
+#[cfg(any(feature = "std", feature = "serde"))]
+#[allow(unused_qualifications)] // `String` is not in the no_std prelude
+pub type Message = alloc::string::String;
+
 /// Everything that can go wrong in the core. Messages name the field path and the value.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -39,6 +44,18 @@ pub enum Error {
     },
     /// The inertia matrix is not symmetric positive definite at the given configuration.
     NotPositiveDefinite,
+    /// A text (a `.fll` or `.fis` fuzzy system) that does not parse or describes an invalid system:
+    /// where (1-based line and column, in characters) and what was expected. (With `alloc`: the
+    /// `std` or `serde` feature, which bring the readers.)
+    #[cfg(any(feature = "std", feature = "serde"))]
+    Syntax {
+        /// Line, from 1.
+        line: u32,
+        /// Column, from 1 (0 when the whole line or file is meant).
+        column: u32,
+        /// What is wrong and what was expected.
+        message: Message,
+    },
     /// `step()` was called after the run had ended.
     Finished {
         /// Time at which the run ended `[s]`.
@@ -68,6 +85,12 @@ impl Error {
         Error::UnknownName { field, name: n, expected }
     }
 
+    /// Shorthand for [`Error::Syntax`].
+    #[cfg(any(feature = "std", feature = "serde"))]
+    pub fn syntax(line: u32, column: u32, message: &str) -> Self {
+        Error::Syntax { line, column, message: message.into() }
+    }
+
     /// The field path this error is about, if any (`"sim.dt"`, `"arm.link_mass"`).
     pub fn field(&self) -> Option<&'static str> {
         match self {
@@ -94,6 +117,8 @@ impl fmt::Display for Error {
             Error::SizeMismatch { field, expected, found } => {
                 write!(f, "size mismatch in {field}: expected {expected}, found {found}")
             }
+            #[cfg(any(feature = "std", feature = "serde"))]
+            Error::Syntax { line, column, message } => write!(f, "line {line}, column {column}: {message}"),
             Error::NotPositiveDefinite => f.write_str("inertia matrix is not symmetric positive definite"),
             Error::Finished { t } => write!(f, "the run has ended at t = {t} s; call reset()"),
         }

@@ -27,7 +27,7 @@
 #![cfg_attr(docsrs, feature(doc_cfg))]
 #![forbid(unsafe_code)]
 
-#[cfg(all(feature = "serde", not(feature = "std")))]
+#[cfg(any(feature = "serde", feature = "std"))]
 extern crate alloc;
 
 pub mod control;

@@ -10,6 +10,7 @@
 //! assert!((f.evaluate(1.0, 1.0) - 1.0).abs() < 1e-15); // PB, PB → PB
 //! ```
 pub mod engine;
+pub mod general;
 pub mod membership;
 pub mod paper;
 pub mod rules;

@@ -1,0 +1,1394 @@
+//! Any Mamdani, Takagi–Sugeno or hybrid fuzzy system, evaluated as fuzzylite (C++ 6/7) or
+//! MATLAB's `evalfis` would: several inputs and outputs, every term of fuzzylite except `Arc`,
+//! `SemiEllipse` and `Function`, all its t-norms, s-norms and hedges, rules with `and`/`or`,
+//! parentheses and weights, several rule blocks, and the integral and weighted defuzzifiers.
+//!
+//! `no_std` and allocation-free: the system stores everything inline with fixed capacities
+//! ([`MAX_INPUTS`], [`MAX_OUTPUTS`], [`MAX_TERMS`], [`MAX_RULES`], …; about 90 KiB, so box it on
+//! the host) and an evaluation needs only the stack (≈ 28 KiB). The readers and writers of
+//! `.fll` and `.fis` ([`fll`], [`fis`]) need the `alloc` feature.
+//!
+//! # Profiles ([`Profile`])
+//! | | `fuzzylite` (default) | `matlab` |
+//! |---|---|---|
+//! | comparisons in terms, norms, hedges | tolerance `ε = 1e-6` (fuzzylite's `macheps`: `a ≈ b` when `|a − b| < ε`) | exact |
+//! | a rule fires when its degree is | `> 0` | `> 0` (a rule of degree 0 adds nothing in MATLAB either) |
+//! | integral defuzzifiers sample | `resolution` midpoints `min + (i + ½)·dx`, `dx = (max − min)/resolution` (default 1000) | `resolution` points `min + k·(max − min)/(n − 1)`, both ends included (default 101) |
+//! | centroid | `Σ μ x / Σ μ` | the same on MATLAB's points |
+//! | bisector | mean of the midpoints where the running area is closest to half the total | the first point where the running area reaches half |
+//! | mean / smallest / largest of maximum | over the midpoints of largest membership (> 0) | over the points of largest membership; smallest / largest **absolute value** (MATLAB's `defuzz`) |
+//! | nothing fired, or a NaN input | `default` (or the previous finite value with `lock-previous`); a zero area gives NaN | the middle of the output range |
+//!
+//! fuzzylite 6 fired a rule only when its degree exceeded `ε`, and scanned for the bisector and
+//! the maxima differently; the numbers here are fuzzylite 7's, the version that wrote the
+//! reference outputs shipped with pyfuzzylite 8 (the tests check against both). Weighted
+//! defuzzifiers sum over every activation, as fuzzylite C++ does (pyfuzzylite 8 first aggregates
+//! the activations of one term; the two agree when each term is concluded once).
+//!
+//! In both profiles `lock-range` clamps inputs and outputs to their ranges. Not supported (a
+//! clear error on reading): the terms `Arc`, `SemiEllipse`, `Function`, Tsukamoto
+//! defuzzification, and activations other than `General`.
+//!
+//! ```
+//! use rafsmc_core::fuzzy::general::fll;
+//! let text = "Engine: e\nInputVariable: x\n  range: 0 1\n  term: low Ramp 1 0\n  term: high Ramp 0 1\n\
+//! OutputVariable: y\n  range: 0 10\n  defuzzifier: WeightedAverage\n  default: nan\n\
+//!   term: a Constant 2\n  term: b Constant 8\nRuleBlock:\n  activation: General\n\
+//!   rule: if x is low then y is a\n  rule: if x is high then y is b\n";
+//! let fis = fll::read(text)?;
+//! let mut y = [0.0];
+//! fis.evaluate(&[0.25], &mut y)?;
+//! assert!((y[0] - (0.75 * 2.0 + 0.25 * 8.0)).abs() < 1e-15);
+//! # Ok::<(), rafsmc_core::Error>(())
+//! ```
+mod convert;
+pub mod norm;
+pub mod term;
+
+#[cfg(any(feature = "std", feature = "serde"))]
+pub mod fis;
+#[cfg(any(feature = "std", feature = "serde"))]
+pub mod fll;
+#[cfg(any(feature = "std", feature = "serde"))]
+mod text;
+
+pub use norm::{Hedge, Hedges, SNorm, TNorm, MAX_HEDGES};
+pub use term::{Cmp, Pool, Shape, Term};
+
+use crate::Error;
+
+/// Largest number of input variables.
+pub const MAX_INPUTS: usize = 8;
+/// Largest number of output variables.
+pub const MAX_OUTPUTS: usize = 4;
+/// Largest number of terms per variable.
+pub const MAX_TERMS: usize = 32;
+/// Largest number of rules, over all rule blocks.
+pub const MAX_RULES: usize = 512;
+/// Largest number of rule blocks.
+pub const MAX_BLOCKS: usize = 8;
+/// Largest number of antecedent nodes (propositions and operators), over all rules.
+pub const MAX_NODES: usize = 4096;
+/// Largest number of antecedent nodes in one rule (at most 32 propositions).
+pub const MAX_RULE_NODES: usize = 63;
+/// Largest number of consequent propositions, over all rules.
+pub const MAX_CONSEQUENTS: usize = 1024;
+/// Largest number of `Discrete` points, over all terms.
+pub const MAX_POINTS: usize = 512;
+/// Largest number of `Linear` coefficients, over all terms.
+pub const MAX_COEFFICIENTS: usize = 512;
+/// Largest resolution of an integral defuzzifier.
+pub const MAX_RESOLUTION: u32 = 1_000_000;
+/// fuzzylite's default resolution of the integral defuzzifiers (C++ 7, pyfuzzylite 8).
+pub const FUZZYLITE_RESOLUTION: u32 = 1000;
+/// MATLAB's default number of output sample points.
+pub const MATLAB_RESOLUTION: u32 = 101;
+
+/// A name (identifier), at most 32 bytes.
+pub type Ident = heapless::String<32>;
+/// A description, at most 128 bytes.
+pub type Text = heapless::String<128>;
+
+/// Whose numbers the system reproduces (see the module docs for every difference).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Profile {
+    /// fuzzylite C++ 6/7.
+    #[default]
+    Fuzzylite,
+    /// MATLAB's Fuzzy Logic Toolbox `evalfis`.
+    Matlab,
+}
+
+impl Profile {
+    /// The profile's comparisons.
+    pub fn cmp(self) -> Cmp {
+        match self {
+            Profile::Fuzzylite => Cmp { eps: 1e-6 },
+            Profile::Matlab => Cmp { eps: 0.0 },
+        }
+    }
+
+    /// The profile of that name (`"fuzzylite"`, `"matlab"`).
+    pub fn from_name(name: &str) -> Result<Profile, Error> {
+        match name {
+            "fuzzylite" => Ok(Profile::Fuzzylite),
+            "matlab" => Ok(Profile::Matlab),
+            _ => Err(Error::unknown("fuzzy.profile", name, "fuzzylite|matlab")),
+        }
+    }
+
+    /// The profile's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Profile::Fuzzylite => "fuzzylite",
+            Profile::Matlab => "matlab",
+        }
+    }
+}
+
+/// How an output's fuzzy set becomes a number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Defuzzifier {
+    /// Centre of area by the rectangle rule on `resolution` samples.
+    Centroid {
+        /// Samples of the output range.
+        resolution: u32,
+    },
+    /// The point that halves the area.
+    Bisector {
+        /// Samples of the output range.
+        resolution: u32,
+    },
+    /// Mean of the points of maximum membership.
+    MeanOfMaximum {
+        /// Samples of the output range.
+        resolution: u32,
+    },
+    /// Smallest point of maximum membership.
+    SmallestOfMaximum {
+        /// Samples of the output range.
+        resolution: u32,
+    },
+    /// Largest point of maximum membership.
+    LargestOfMaximum {
+        /// Samples of the output range.
+        resolution: u32,
+    },
+    /// `Σ w z / Σ w` over the activated terms (`z` the Takagi–Sugeno consequent).
+    WeightedAverage {
+        /// Written as `WeightedAverage TakagiSugeno` (else `Automatic`).
+        explicit: bool,
+    },
+    /// `Σ w z` over the activated terms.
+    WeightedSum {
+        /// Written as `WeightedSum TakagiSugeno` (else `Automatic`).
+        explicit: bool,
+    },
+}
+
+/// The defuzzifier names, `|`-separated (the `.fll` keywords).
+pub const DEFUZZIFIER_NAMES: &str =
+    "Centroid|Bisector|MeanOfMaximum|SmallestOfMaximum|LargestOfMaximum|WeightedAverage|WeightedSum";
+
+impl Defuzzifier {
+    /// The fuzzylite class name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Defuzzifier::Centroid { .. } => "Centroid",
+            Defuzzifier::Bisector { .. } => "Bisector",
+            Defuzzifier::MeanOfMaximum { .. } => "MeanOfMaximum",
+            Defuzzifier::SmallestOfMaximum { .. } => "SmallestOfMaximum",
+            Defuzzifier::LargestOfMaximum { .. } => "LargestOfMaximum",
+            Defuzzifier::WeightedAverage { .. } => "WeightedAverage",
+            Defuzzifier::WeightedSum { .. } => "WeightedSum",
+        }
+    }
+
+    /// The resolution of an integral defuzzifier (`None` for the weighted ones).
+    pub fn resolution(self) -> Option<u32> {
+        match self {
+            Defuzzifier::Centroid { resolution }
+            | Defuzzifier::Bisector { resolution }
+            | Defuzzifier::MeanOfMaximum { resolution }
+            | Defuzzifier::SmallestOfMaximum { resolution }
+            | Defuzzifier::LargestOfMaximum { resolution } => Some(resolution),
+            _ => None,
+        }
+    }
+
+    /// The same defuzzifier with another resolution (weighted ones are unchanged).
+    pub fn with_resolution(self, r: u32) -> Defuzzifier {
+        match self {
+            Defuzzifier::Centroid { .. } => Defuzzifier::Centroid { resolution: r },
+            Defuzzifier::Bisector { .. } => Defuzzifier::Bisector { resolution: r },
+            Defuzzifier::MeanOfMaximum { .. } => Defuzzifier::MeanOfMaximum { resolution: r },
+            Defuzzifier::SmallestOfMaximum { .. } => Defuzzifier::SmallestOfMaximum { resolution: r },
+            Defuzzifier::LargestOfMaximum { .. } => Defuzzifier::LargestOfMaximum { resolution: r },
+            d => d,
+        }
+    }
+
+    /// The integral defuzzifier of that name with `resolution`, or a weighted one.
+    pub fn from_name(name: &str, resolution: u32, explicit: bool) -> Option<Defuzzifier> {
+        Some(match name {
+            "Centroid" => Defuzzifier::Centroid { resolution },
+            "Bisector" => Defuzzifier::Bisector { resolution },
+            "MeanOfMaximum" => Defuzzifier::MeanOfMaximum { resolution },
+            "SmallestOfMaximum" => Defuzzifier::SmallestOfMaximum { resolution },
+            "LargestOfMaximum" => Defuzzifier::LargestOfMaximum { resolution },
+            "WeightedAverage" => Defuzzifier::WeightedAverage { explicit },
+            "WeightedSum" => Defuzzifier::WeightedSum { explicit },
+            _ => return None,
+        })
+    }
+}
+
+/// An input variable: a range, terms, and whether inputs are clamped to the range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputVariable {
+    /// Name.
+    pub name: Ident,
+    /// Free text.
+    pub description: Text,
+    /// A disabled variable's propositions have degree 0.
+    pub enabled: bool,
+    /// Lower end of the range.
+    pub min: f64,
+    /// Upper end of the range.
+    pub max: f64,
+    /// Clamp the input to `[min, max]` before fuzzifying.
+    pub lock_range: bool,
+    /// Terms.
+    pub terms: heapless::Vec<Term, MAX_TERMS>,
+}
+
+/// An output variable: a range, terms, how activated terms are aggregated and defuzzified, and
+/// what it outputs when nothing fires. (Equality treats a NaN `default` as equal to NaN.)
+#[derive(Debug, Clone)]
+pub struct OutputVariable {
+    /// Name.
+    pub name: Ident,
+    /// Free text.
+    pub description: Text,
+    /// A disabled output is not computed (it keeps its last value).
+    pub enabled: bool,
+    /// Lower end of the range.
+    pub min: f64,
+    /// Upper end of the range.
+    pub max: f64,
+    /// Clamp the output to `[min, max]`.
+    pub lock_range: bool,
+    /// S-norm that aggregates the activated terms (`None`: the weighted defuzzifiers sum).
+    pub aggregation: Option<SNorm>,
+    /// Defuzzifier (required).
+    pub defuzzifier: Option<Defuzzifier>,
+    /// Output when no rule fires or an input is NaN.
+    pub default: f64,
+    /// Keep the previous finite output when no rule fires.
+    pub lock_previous: bool,
+    /// Terms.
+    pub terms: heapless::Vec<Term, MAX_TERMS>,
+}
+
+impl PartialEq for OutputVariable {
+    fn eq(&self, o: &Self) -> bool {
+        self.name == o.name
+            && self.description == o.description
+            && self.enabled == o.enabled
+            && self.min == o.min
+            && self.max == o.max
+            && self.lock_range == o.lock_range
+            && self.aggregation == o.aggregation
+            && self.defuzzifier == o.defuzzifier
+            && (self.default == o.default || (self.default.is_nan() && o.default.is_nan()))
+            && self.lock_previous == o.lock_previous
+            && self.terms == o.terms
+    }
+}
+
+/// What a proposition reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Operand {
+    /// Input variable `i`.
+    Input(u8),
+    /// Output variable `o`: the aggregated degree of its term so far (chained rules).
+    Output(u8),
+}
+
+/// One node of an antecedent in postfix order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Node {
+    /// `variable is [hedges] term` (`term` is ignored after `any`).
+    Is {
+        /// The variable.
+        variable: Operand,
+        /// Term index.
+        term: u8,
+        /// Hedges in reading order.
+        hedges: Hedges,
+    },
+    /// The conjunction of the two nodes below.
+    And,
+    /// The disjunction of the two nodes below.
+    Or,
+}
+
+/// One proposition of a consequent: `output is [hedges] term`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Conclusion {
+    /// Output variable index.
+    pub output: u8,
+    /// Term index.
+    pub term: u8,
+    /// Hedges in reading order (applied to the rule's degree).
+    pub hedges: Hedges,
+}
+
+/// A rule: antecedent nodes and conclusions (ranges into the system's pools) and a weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rule {
+    nodes: (u16, u8),
+    conclusions: (u16, u8),
+    /// Weight (`with w`), 1 unless given.
+    pub weight: f64,
+}
+
+/// A rule block: operators and a run of rules.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RuleBlock {
+    /// Name (may be empty).
+    pub name: Ident,
+    /// Free text.
+    pub description: Text,
+    /// A disabled block is skipped.
+    pub enabled: bool,
+    /// `and` (required when a rule uses it).
+    pub conjunction: Option<TNorm>,
+    /// `or` (required when a rule uses it).
+    pub disjunction: Option<SNorm>,
+    /// Implication of the activated terms (required for integral defuzzifiers).
+    pub implication: Option<TNorm>,
+    rules: (u16, u16),
+}
+
+impl RuleBlock {
+    /// A block with these operators and no rules yet.
+    pub fn new(
+        name: Ident,
+        conjunction: Option<TNorm>,
+        disjunction: Option<SNorm>,
+        implication: Option<TNorm>,
+    ) -> Self {
+        RuleBlock {
+            name,
+            description: Text::new(),
+            enabled: true,
+            conjunction,
+            disjunction,
+            implication,
+            rules: (0, 0),
+        }
+    }
+}
+
+/// A general fuzzy system. Build it with [`new`](Self::new) and the `add_*` methods (or read
+/// it with [`fll::read`] / [`fis::read`]), then [`validate`](Self::validate) it; evaluation
+/// of a system that has not passed validation is an error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FuzzyEngine {
+    /// Name.
+    pub name: Ident,
+    /// Free text.
+    pub description: Text,
+    profile: Profile,
+    inputs: heapless::Vec<InputVariable, MAX_INPUTS>,
+    outputs: heapless::Vec<OutputVariable, MAX_OUTPUTS>,
+    blocks: heapless::Vec<RuleBlock, MAX_BLOCKS>,
+    rules: heapless::Vec<Rule, MAX_RULES>,
+    nodes: heapless::Vec<Node, MAX_NODES>,
+    conclusions: heapless::Vec<Conclusion, MAX_CONSEQUENTS>,
+    points: heapless::Vec<(f64, f64), MAX_POINTS>,
+    coefficients: heapless::Vec<f64, MAX_COEFFICIENTS>,
+    valid: bool,
+}
+
+/// What changes between evaluations: each output's last value (fuzzylite's `value` and
+/// `previousValue`, for `lock-previous`). [`reset`](Self::reset) clears it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Memory {
+    value: [f64; MAX_OUTPUTS],
+    previous: [f64; MAX_OUTPUTS],
+}
+
+impl Default for Memory {
+    fn default() -> Self {
+        Memory { value: [f64::NAN; MAX_OUTPUTS], previous: [f64::NAN; MAX_OUTPUTS] }
+    }
+}
+
+impl Memory {
+    /// Forgets every previous output.
+    pub fn reset(&mut self) {
+        *self = Memory::default();
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Activation {
+    output: u8,
+    term: u8,
+    block: u8,
+    degree: f64,
+}
+
+fn too_many(field: &'static str, max: usize) -> Error {
+    Error::SizeMismatch { field, expected: max, found: max + 1 }
+}
+
+impl FuzzyEngine {
+    /// An empty system named `name`, evaluated as `profile` computes.
+    pub fn new(name: Ident, profile: Profile) -> Self {
+        FuzzyEngine {
+            name,
+            description: Text::new(),
+            profile,
+            inputs: heapless::Vec::new(),
+            outputs: heapless::Vec::new(),
+            blocks: heapless::Vec::new(),
+            rules: heapless::Vec::new(),
+            nodes: heapless::Vec::new(),
+            conclusions: heapless::Vec::new(),
+            points: heapless::Vec::new(),
+            coefficients: heapless::Vec::new(),
+            valid: false,
+        }
+    }
+
+    /// The profile.
+    pub fn profile(&self) -> Profile {
+        self.profile
+    }
+    /// Evaluate as another profile computes (the system is otherwise unchanged).
+    pub fn set_profile(&mut self, p: Profile) {
+        self.profile = p;
+    }
+    /// The input variables.
+    pub fn inputs(&self) -> &[InputVariable] {
+        &self.inputs
+    }
+    /// The output variables.
+    pub fn outputs(&self) -> &[OutputVariable] {
+        &self.outputs
+    }
+    /// The rule blocks.
+    pub fn blocks(&self) -> &[RuleBlock] {
+        &self.blocks
+    }
+    /// The `Discrete` points pool.
+    pub fn points(&self) -> &[(f64, f64)] {
+        &self.points
+    }
+    /// The rules of block `b`.
+    pub fn rules_of(&self, b: usize) -> &[Rule] {
+        let (s, n) = self.blocks[b].rules;
+        &self.rules[s as usize..s as usize + n as usize]
+    }
+    /// A rule's antecedent, in postfix order.
+    pub fn antecedent(&self, r: &Rule) -> &[Node] {
+        &self.nodes[r.nodes.0 as usize..r.nodes.0 as usize + r.nodes.1 as usize]
+    }
+    /// A rule's conclusions.
+    pub fn consequent(&self, r: &Rule) -> &[Conclusion] {
+        &self.conclusions[r.conclusions.0 as usize..r.conclusions.0 as usize + r.conclusions.1 as usize]
+    }
+    /// The pools terms refer into.
+    pub fn pool(&self) -> Pool<'_> {
+        Pool { points: &self.points, coefficients: &self.coefficients }
+    }
+    /// The coefficients of a `Linear` shape.
+    pub fn linear_coefficients(&self, s: &Shape) -> &[f64] {
+        match *s {
+            Shape::Linear { start, len } => &self.coefficients[start as usize..start as usize + len as usize],
+            _ => &[],
+        }
+    }
+    /// Adds `Linear` coefficients to the pool; returns the shape that refers to them.
+    pub fn add_linear(&mut self, c: &[f64]) -> Result<Shape, Error> {
+        self.valid = false;
+        let start = self.coefficients.len();
+        if c.is_empty() || c.len() > MAX_INPUTS + 1 || start + c.len() > MAX_COEFFICIENTS {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.linear.coefficients",
+                expected: MAX_INPUTS + 1,
+                found: c.len(),
+            });
+        }
+        for &x in c {
+            let _ = self.coefficients.push(x);
+        }
+        Ok(Shape::Linear { start: start as u16, len: c.len() as u8 })
+    }
+    /// The points of a `Discrete` shape.
+    pub fn discrete_points(&self, s: &Shape) -> &[(f64, f64)] {
+        match *s {
+            Shape::Discrete { start, len } => &self.points[start as usize..start as usize + len as usize],
+            _ => &[],
+        }
+    }
+
+    /// Adds an input variable.
+    pub fn add_input(&mut self, v: InputVariable) -> Result<(), Error> {
+        self.valid = false;
+        self.inputs.push(v).map_err(|_| too_many("fuzzy.inputs", MAX_INPUTS))
+    }
+    /// Adds an output variable.
+    pub fn add_output(&mut self, v: OutputVariable) -> Result<(), Error> {
+        self.valid = false;
+        self.outputs.push(v).map_err(|_| too_many("fuzzy.outputs", MAX_OUTPUTS))
+    }
+    /// Adds a rule block (rules go to the last block).
+    pub fn add_block(&mut self, mut b: RuleBlock) -> Result<(), Error> {
+        self.valid = false;
+        b.rules = (self.rules.len() as u16, 0);
+        self.blocks.push(b).map_err(|_| too_many("fuzzy.rule_blocks", MAX_BLOCKS))
+    }
+    /// Adds `Discrete` points to the pool; returns the shape that refers to them.
+    pub fn add_points(&mut self, p: &[(f64, f64)]) -> Result<Shape, Error> {
+        self.valid = false;
+        let start = self.points.len();
+        if start + p.len() > MAX_POINTS {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.discrete.points",
+                expected: MAX_POINTS,
+                found: start + p.len(),
+            });
+        }
+        for &q in p {
+            let _ = self.points.push(q);
+        }
+        Ok(Shape::Discrete { start: start as u16, len: p.len() as u16 })
+    }
+
+    /// Adds a rule to the last block: its antecedent in postfix order, its conclusions, its weight.
+    pub fn add_rule(
+        &mut self,
+        antecedent: &[Node],
+        conclusions: &[Conclusion],
+        weight: f64,
+    ) -> Result<(), Error> {
+        self.valid = false;
+        if self.blocks.is_empty() {
+            return Err(Error::SizeMismatch { field: "fuzzy.rule_blocks", expected: 1, found: 0 });
+        }
+        if self.rules.len() == MAX_RULES {
+            return Err(too_many("fuzzy.rules", MAX_RULES));
+        }
+        if antecedent.is_empty() || antecedent.len() > MAX_RULE_NODES {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.rule.antecedent",
+                expected: MAX_RULE_NODES,
+                found: antecedent.len(),
+            });
+        }
+        if conclusions.is_empty() || conclusions.len() > u8::MAX as usize {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.rule.consequent",
+                expected: 1,
+                found: conclusions.len(),
+            });
+        }
+        if self.nodes.len() + antecedent.len() > MAX_NODES {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.rules.nodes",
+                expected: MAX_NODES,
+                found: self.nodes.len() + antecedent.len(),
+            });
+        }
+        if self.conclusions.len() + conclusions.len() > MAX_CONSEQUENTS {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.rules.conclusions",
+                expected: MAX_CONSEQUENTS,
+                found: self.conclusions.len() + conclusions.len(),
+            });
+        }
+        let rule = Rule {
+            nodes: (self.nodes.len() as u16, antecedent.len() as u8),
+            conclusions: (self.conclusions.len() as u16, conclusions.len() as u8),
+            weight,
+        };
+        for &n in antecedent {
+            let _ = self.nodes.push(n);
+        }
+        for &c in conclusions {
+            let _ = self.conclusions.push(c);
+        }
+        let _ = self.rules.push(rule);
+        if let Some(b) = self.blocks.last_mut() {
+            b.rules.1 += 1;
+        }
+        Ok(())
+    }
+
+    #[cfg(any(feature = "std", feature = "serde"))]
+    pub(crate) fn replace_input(&mut self, i: usize, v: InputVariable) {
+        self.valid = false;
+        self.inputs[i] = v;
+    }
+    #[cfg(any(feature = "std", feature = "serde"))]
+    pub(crate) fn replace_output(&mut self, i: usize, v: OutputVariable) {
+        self.valid = false;
+        self.outputs[i] = v;
+    }
+    #[cfg(any(feature = "std", feature = "serde"))]
+    pub(crate) fn replace_block(&mut self, i: usize, b: RuleBlock) {
+        self.valid = false;
+        self.blocks[i] = b;
+    }
+    /// Removes every rule block and rule (variables stay).
+    pub fn clear_blocks(&mut self) {
+        self.valid = false;
+        self.blocks.clear();
+        self.rules.clear();
+        self.nodes.clear();
+        self.conclusions.clear();
+    }
+
+    /// Number of input variables.
+    pub fn n_inputs(&self) -> usize {
+        self.inputs.len()
+    }
+    /// Number of output variables.
+    pub fn n_outputs(&self) -> usize {
+        self.outputs.len()
+    }
+    /// Number of rules over all blocks.
+    pub fn n_rules(&self) -> usize {
+        self.rules.len()
+    }
+
+    /// Checks the whole system: ranges, term parameters, rule references, operators present where
+    /// used, defuzzifiers and their resolutions. Errors name the field and value.
+    pub fn validate(&mut self) -> Result<(), Error> {
+        self.valid = false;
+        if self.inputs.is_empty() {
+            return Err(Error::SizeMismatch { field: "fuzzy.inputs", expected: 1, found: 0 });
+        }
+        if self.outputs.is_empty() {
+            return Err(Error::SizeMismatch { field: "fuzzy.outputs", expected: 1, found: 0 });
+        }
+        for v in &self.inputs {
+            check_range("fuzzy.input.range", v.min, v.max)?;
+            for t in &v.terms {
+                self.check_term(t, false)?;
+            }
+        }
+        for v in &self.outputs {
+            for t in &v.terms {
+                if let Shape::Linear { len, .. } = t.shape {
+                    let n = self.inputs.len();
+                    if len as usize != n && len as usize != n + 1 {
+                        return Err(Error::SizeMismatch {
+                            field: "fuzzy.term.linear",
+                            expected: n,
+                            found: len as usize,
+                        });
+                    }
+                }
+            }
+            check_range("fuzzy.output.range", v.min, v.max)?;
+            if v.default.is_infinite() {
+                return Err(Error::invalid("fuzzy.output.default", v.default, "must be finite or NaN"));
+            }
+            let d = v.defuzzifier.ok_or(Error::invalid(
+                "fuzzy.output.defuzzifier",
+                f64::NAN,
+                "an output needs a defuzzifier",
+            ))?;
+            for t in &v.terms {
+                self.check_term(t, true)?;
+            }
+            match d.resolution() {
+                Some(r) => {
+                    if !(1..=MAX_RESOLUTION).contains(&r) || (self.profile == Profile::Matlab && r < 2) {
+                        return Err(Error::invalid(
+                            "fuzzy.output.defuzzifier.resolution",
+                            r as f64,
+                            "must be in 1..=1000000 (matlab: >= 2)",
+                        ));
+                    }
+                    if v.aggregation.is_none() {
+                        return Err(Error::invalid(
+                            "fuzzy.output.aggregation",
+                            f64::NAN,
+                            "an integral defuzzifier needs an aggregation s-norm",
+                        ));
+                    }
+                    if v.terms.iter().any(|t| t.shape.is_takagi_sugeno()) {
+                        return Err(Error::invalid(
+                            "fuzzy.output.terms",
+                            f64::NAN,
+                            "Constant/Linear terms need a weighted defuzzifier",
+                        ));
+                    }
+                }
+                None => {
+                    if let Defuzzifier::WeightedAverage { explicit: false }
+                    | Defuzzifier::WeightedSum { explicit: false } = d
+                    {
+                        if !v.terms.iter().all(|t| t.shape.is_takagi_sugeno()) {
+                            return Err(Error::invalid(
+                                "fuzzy.output.defuzzifier",
+                                f64::NAN,
+                                "Tsukamoto (a weighted defuzzifier on non-Constant/Linear terms) is not supported; write `TakagiSugeno` to use the terms' membership of the degree",
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        for (bi, b) in self.blocks.iter().enumerate() {
+            for r in self.rules_of(bi) {
+                if !(r.weight.is_finite() && (0.0..=1.0).contains(&r.weight)) {
+                    return Err(Error::invalid("fuzzy.rule.weight", r.weight, "must be in [0, 1]"));
+                }
+                let mut depth = 0usize;
+                for n in self.antecedent(r) {
+                    match *n {
+                        Node::Is { variable, term, hedges } => {
+                            let terms = match variable {
+                                Operand::Input(i) => self.inputs.get(i as usize).map(|v| v.terms.len()),
+                                Operand::Output(o) => self.outputs.get(o as usize).map(|v| v.terms.len()),
+                            }
+                            .ok_or(Error::invalid(
+                                "fuzzy.rule.variable",
+                                f64::NAN,
+                                "no such variable",
+                            ))?;
+                            if !hedges.ends_with_any() && term as usize >= terms {
+                                return Err(Error::invalid("fuzzy.rule.term", term as f64, "no such term"));
+                            }
+                            depth += 1;
+                        }
+                        Node::And | Node::Or => {
+                            if depth < 2 {
+                                return Err(Error::invalid(
+                                    "fuzzy.rule.antecedent",
+                                    depth as f64,
+                                    "an operator needs two operands",
+                                ));
+                            }
+                            if *n == Node::And && b.conjunction.is_none() {
+                                return Err(Error::invalid(
+                                    "fuzzy.rule_block.conjunction",
+                                    f64::NAN,
+                                    "a rule uses `and` but the block has no conjunction",
+                                ));
+                            }
+                            if *n == Node::Or && b.disjunction.is_none() {
+                                return Err(Error::invalid(
+                                    "fuzzy.rule_block.disjunction",
+                                    f64::NAN,
+                                    "a rule uses `or` but the block has no disjunction",
+                                ));
+                            }
+                            depth -= 1;
+                        }
+                    }
+                }
+                if depth != 1 {
+                    return Err(Error::invalid(
+                        "fuzzy.rule.antecedent",
+                        depth as f64,
+                        "must reduce to one expression",
+                    ));
+                }
+                for c in self.consequent(r) {
+                    let v = self.outputs.get(c.output as usize).ok_or(Error::invalid(
+                        "fuzzy.rule.consequent",
+                        c.output as f64,
+                        "no such output variable",
+                    ))?;
+                    if c.term as usize >= v.terms.len() {
+                        return Err(Error::invalid(
+                            "fuzzy.rule.consequent.term",
+                            c.term as f64,
+                            "no such term",
+                        ));
+                    }
+                    if v.defuzzifier.and_then(|d| d.resolution()).is_some() && b.implication.is_none() {
+                        return Err(Error::invalid("fuzzy.rule_block.implication", f64::NAN, "a rule concludes an output with an integral defuzzifier but the block has no implication"));
+                    }
+                }
+            }
+        }
+        self.valid = true;
+        Ok(())
+    }
+
+    pub(crate) fn check_term(&self, t: &Term, output: bool) -> Result<(), Error> {
+        if !t.height.is_finite() {
+            return Err(Error::invalid("fuzzy.term.height", t.height, "must be finite"));
+        }
+        let mut p = [0.0; 4];
+        let n = t.shape.params(&mut p);
+        for &x in &p[..n] {
+            if x.is_nan() {
+                return Err(Error::invalid("fuzzy.term.parameters", x, "must not be NaN"));
+            }
+        }
+        let finite = |x: f64| -> Result<(), Error> {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::invalid("fuzzy.term.parameters", x, "must be finite"))
+            }
+        };
+        let positive = |x: f64| -> Result<(), Error> {
+            if x.is_finite() && x != 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid("fuzzy.term.parameters", x, "must be finite and non-zero"))
+            }
+        };
+        match t.shape {
+            Shape::Triangle { a, b, c } => {
+                finite(b)?;
+                if !(a <= b && b <= c) || a == c {
+                    return Err(Error::invalid(
+                        "fuzzy.term.triangle",
+                        b,
+                        "vertices must satisfy a <= b <= c, a < c",
+                    ));
+                }
+            }
+            Shape::Trapezoid { a, b, c, d } => {
+                if !(a <= b && b <= c && c <= d) || a == d || b.is_nan() || c.is_nan() {
+                    return Err(Error::invalid(
+                        "fuzzy.term.trapezoid",
+                        b,
+                        "vertices must satisfy a <= b <= c <= d, a < d",
+                    ));
+                }
+            }
+            Shape::Gaussian { mean, sd } => {
+                finite(mean)?;
+                positive(sd)?;
+            }
+            Shape::GaussianProduct { mean_a, sd_a, mean_b, sd_b } => {
+                finite(mean_a)?;
+                finite(mean_b)?;
+                positive(sd_a)?;
+                positive(sd_b)?;
+            }
+            Shape::Bell { center, width, slope } => {
+                finite(center)?;
+                positive(width)?;
+                finite(slope)?;
+            }
+            Shape::Cosine { center, width } | Shape::Spike { center, width } => {
+                finite(center)?;
+                positive(width)?;
+            }
+            Shape::Discrete { start, len } => {
+                let pts = self
+                    .points
+                    .get(start as usize..start as usize + len as usize)
+                    .ok_or(Error::invalid("fuzzy.term.discrete", len as f64, "points out of the pool"))?;
+                if pts.is_empty() {
+                    return Err(Error::SizeMismatch { field: "fuzzy.term.discrete", expected: 1, found: 0 });
+                }
+                for (i, q) in pts.iter().enumerate() {
+                    if !(q.0.is_finite() && q.1.is_finite()) {
+                        return Err(Error::invalid_at(
+                            "fuzzy.term.discrete",
+                            i,
+                            if q.0.is_finite() { q.1 } else { q.0 },
+                            "points must be finite",
+                        ));
+                    }
+                    if i > 0 && q.0 < pts[i - 1].0 {
+                        return Err(Error::invalid_at(
+                            "fuzzy.term.discrete",
+                            i,
+                            q.0,
+                            "x must be non-decreasing",
+                        ));
+                    }
+                }
+            }
+            Shape::Linear { start, len } => {
+                let c = self
+                    .coefficients
+                    .get(start as usize..start as usize + len as usize)
+                    .ok_or(Error::invalid("fuzzy.term.linear", len as f64, "coefficients out of the pool"))?;
+                for &x in c {
+                    finite(x)?;
+                }
+            }
+            Shape::Constant { value } => finite(value)?,
+            _ => {
+                for &x in &p[..n] {
+                    if x.is_nan() {
+                        return Err(Error::invalid("fuzzy.term.parameters", x, "must not be NaN"));
+                    }
+                }
+            }
+        }
+        if t.shape.is_takagi_sugeno() && !output {
+            return Err(Error::invalid(
+                "fuzzy.input.terms",
+                f64::NAN,
+                "Constant/Linear terms belong to outputs",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The outputs at `inputs` with a fresh [`Memory`] (so `lock-previous` has no effect).
+    pub fn evaluate(&self, inputs: &[f64], outputs: &mut [f64]) -> Result<(), Error> {
+        self.evaluate_with(&mut Memory::default(), None, inputs, outputs)
+    }
+
+    /// Length of the sample table of [`fill_samples`](Self::fill_samples).
+    pub fn samples_len(&self) -> usize {
+        self.outputs
+            .iter()
+            .map(|o| o.defuzzifier.and_then(|d| d.resolution()).map_or(0, |r| r as usize * o.terms.len()))
+            .sum()
+    }
+
+    /// Fills `table` (length [`samples_len`](Self::samples_len)) with every output term's membership
+    /// at every sample point; [`evaluate_with`](Self::evaluate_with) then reads them instead of
+    /// computing them (same bits, fewer operations).
+    pub fn fill_samples(&self, table: &mut [f64]) -> Result<(), Error> {
+        if table.len() != self.samples_len() {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.samples",
+                expected: self.samples_len(),
+                found: table.len(),
+            });
+        }
+        let cmp = self.profile.cmp();
+        let mut at = 0;
+        for o in &self.outputs {
+            if let Some(r) = o.defuzzifier.and_then(|d| d.resolution()) {
+                for t in &o.terms {
+                    for k in 0..r {
+                        table[at] = t.membership(self.sample_x(o, r, k), cmp, self.pool(), &[]);
+                        at += 1;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn sample_x(&self, o: &OutputVariable, r: u32, k: u32) -> f64 {
+        match self.profile {
+            Profile::Fuzzylite => {
+                let dx = (o.max - o.min) / r as f64;
+                o.min + (k as f64 + 0.5) * dx
+            }
+            Profile::Matlab => {
+                if k + 1 == r {
+                    o.max
+                } else {
+                    o.min + k as f64 * (o.max - o.min) / (r - 1) as f64
+                }
+            }
+        }
+    }
+
+    /// The outputs at `inputs`, updating `memory` (for `lock-previous`), reading term samples from
+    /// `samples` when given (see [`fill_samples`](Self::fill_samples)).
+    pub fn evaluate_with(
+        &self,
+        memory: &mut Memory,
+        samples: Option<&[f64]>,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), Error> {
+        if !self.valid {
+            return Err(Error::invalid("fuzzy", f64::NAN, "the system has not passed validate()"));
+        }
+        if inputs.len() != self.inputs.len() {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.inputs",
+                expected: self.inputs.len(),
+                found: inputs.len(),
+            });
+        }
+        if outputs.len() != self.outputs.len() {
+            return Err(Error::SizeMismatch {
+                field: "fuzzy.outputs",
+                expected: self.outputs.len(),
+                found: outputs.len(),
+            });
+        }
+        if let Some(s) = samples {
+            if s.len() != self.samples_len() {
+                return Err(Error::SizeMismatch {
+                    field: "fuzzy.samples",
+                    expected: self.samples_len(),
+                    found: s.len(),
+                });
+            }
+        }
+        let cmp = self.profile.cmp();
+        let n_in = self.inputs.len();
+        let mut x = [0.0f64; MAX_INPUTS];
+        let mut any_nan = false;
+        for (i, v) in self.inputs.iter().enumerate() {
+            let xi = inputs[i];
+            x[i] = if v.lock_range { bound(xi, v.min, v.max) } else { xi };
+            any_nan |= xi.is_nan();
+        }
+        let x = &x[..n_in];
+        let mut acts: heapless::Vec<Activation, MAX_CONSEQUENTS> = heapless::Vec::new();
+        if !any_nan {
+            let mut deg = [[0.0f64; MAX_TERMS]; MAX_INPUTS];
+            for (i, v) in self.inputs.iter().enumerate() {
+                if v.enabled {
+                    for (t, term) in v.terms.iter().enumerate() {
+                        deg[i][t] = term.membership(x[i], cmp, self.pool(), x);
+                    }
+                }
+            }
+            for (bi, b) in self.blocks.iter().enumerate() {
+                if !b.enabled {
+                    continue;
+                }
+                for r in self.rules_of(bi) {
+                    let d = r.weight * self.antecedent_degree(b, r, &deg, &acts, cmp);
+                    if d.is_nan() || d <= 0.0 {
+                        continue;
+                    }
+                    let mut degree = d;
+                    for c in self.consequent(r) {
+                        if !self.outputs[c.output as usize].enabled {
+                            continue;
+                        }
+                        degree = c.hedges.apply(degree, cmp);
+                        let _ =
+                            acts.push(Activation { output: c.output, term: c.term, block: bi as u8, degree });
+                    }
+                }
+            }
+        }
+        let mut offset = 0usize;
+        for (oi, o) in self.outputs.iter().enumerate() {
+            let res = o.defuzzifier.and_then(|d| d.resolution());
+            let table = samples.map(|s| &s[offset..offset + res.map_or(0, |r| r as usize * o.terms.len())]);
+            offset += res.map_or(0, |r| r as usize * o.terms.len());
+            if !o.enabled {
+                outputs[oi] = memory.value[oi];
+                continue;
+            }
+            if memory.value[oi].is_finite() {
+                memory.previous[oi] = memory.value[oi];
+            }
+            let mine = acts.iter().filter(|a| a.output as usize == oi);
+            let empty = mine.clone().next().is_none();
+            let result = if empty {
+                self.empty_value(o, memory.previous[oi])
+            } else {
+                self.defuzzify(o, &acts, oi as u8, table, x, cmp)
+            };
+            let v = if o.lock_range { bound(result, o.min, o.max) } else { result };
+            memory.value[oi] = v;
+            outputs[oi] = v;
+        }
+        Ok(())
+    }
+
+    fn empty_value(&self, o: &OutputVariable, previous: f64) -> f64 {
+        match self.profile {
+            Profile::Matlab => 0.5 * (o.min + o.max),
+            Profile::Fuzzylite => {
+                if o.lock_previous && !previous.is_nan() {
+                    previous
+                } else {
+                    o.default
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn antecedent_degree(
+        &self,
+        b: &RuleBlock,
+        r: &Rule,
+        deg: &[[f64; MAX_TERMS]; MAX_INPUTS],
+        acts: &[Activation],
+        cmp: Cmp,
+    ) -> f64 {
+        let mut stack = [0.0f64; MAX_RULE_NODES / 2 + 1];
+        let mut top = 0usize;
+        for n in self.antecedent(r) {
+            match *n {
+                Node::Is { variable, term, hedges } => {
+                    let v = if hedges.ends_with_any() {
+                        hedges.apply(f64::NAN, cmp)
+                    } else {
+                        // A disabled variable's proposition has degree 0, before any hedge (fuzzylite).
+                        match variable {
+                            Operand::Input(i) if !self.inputs[i as usize].enabled => 0.0,
+                            Operand::Output(o) if !self.outputs[o as usize].enabled => 0.0,
+                            Operand::Input(i) => hedges.apply(deg[i as usize][term as usize], cmp),
+                            Operand::Output(o) => {
+                                hedges.apply(self.activation_degree(o, term, acts, cmp), cmp)
+                            }
+                        }
+                    };
+                    stack[top] = v;
+                    top += 1;
+                }
+                Node::And | Node::Or => {
+                    let (l, rr) = (stack[top - 2], stack[top - 1]);
+                    top -= 1;
+                    stack[top - 1] = if *n == Node::And {
+                        b.conjunction.map_or(f64::NAN, |t| t.compute(l, rr, cmp))
+                    } else {
+                        b.disjunction.map_or(f64::NAN, |s| s.compute(l, rr, cmp))
+                    };
+                }
+            }
+        }
+        stack[0]
+    }
+
+    /// fuzzylite's `Aggregated::activationDegree(term)`: the aggregation (or the sum, without one)
+    /// of the term's activations so far.
+    fn activation_degree(&self, o: u8, t: u8, acts: &[Activation], cmp: Cmp) -> f64 {
+        let agg = self.outputs[o as usize].aggregation;
+        let mut d = 0.0;
+        for a in acts.iter().filter(|a| a.output == o && a.term == t) {
+            d = match agg {
+                Some(s) => s.compute(d, a.degree, cmp),
+                None => d + a.degree,
+            };
+        }
+        d
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn defuzzify(
+        &self,
+        o: &OutputVariable,
+        acts: &[Activation],
+        oi: u8,
+        table: Option<&[f64]>,
+        x: &[f64],
+        cmp: Cmp,
+    ) -> f64 {
+        let Some(d) = o.defuzzifier else { return f64::NAN };
+        let mine = || acts.iter().filter(move |a| a.output == oi);
+        if d.resolution().is_none() {
+            let (mut sum, mut weights) = (0.0, 0.0);
+            for a in mine() {
+                let w = a.degree;
+                let z = o.terms[a.term as usize].membership(w, cmp, self.pool(), x);
+                sum += w * z;
+                weights += w;
+            }
+            let matlab_empty = self.profile == Profile::Matlab && weights == 0.0;
+            return match d {
+                _ if matlab_empty => 0.5 * (o.min + o.max),
+                Defuzzifier::WeightedSum { .. } => sum,
+                _ => sum / weights,
+            };
+        }
+        let r = d.resolution().unwrap_or(1);
+        let agg = o.aggregation.unwrap_or(SNorm::Maximum);
+        // With `Maximum` aggregation and a monotone implication (min, product: correctly rounded,
+        // so monotone in the degree) the activations of one term collapse to their largest
+        // degree with the same bits: max_j I(μ, d_j) = I(μ, max_j d_j).
+        let mut collapsed: heapless::Vec<(u8, TNorm, f64), { MAX_TERMS * MAX_BLOCKS }> = heapless::Vec::new();
+        let collapsible = agg == SNorm::Maximum
+            && mine().all(|a| {
+                matches!(
+                    self.blocks[a.block as usize].implication,
+                    Some(TNorm::Minimum | TNorm::AlgebraicProduct)
+                )
+            });
+        if collapsible {
+            for a in mine() {
+                let imp = self.blocks[a.block as usize].implication.unwrap_or(TNorm::Minimum);
+                match collapsed.iter_mut().find(|c| c.0 == a.term && c.1 == imp) {
+                    Some(c) => c.2 = norm::fmax(c.2, a.degree),
+                    None => {
+                        let _ = collapsed.push((a.term, imp, a.degree));
+                    }
+                }
+            }
+        }
+        let mu = |k: u32, xk: f64| -> f64 {
+            let term_mu = |t: u8| -> f64 {
+                match table {
+                    Some(tab) => tab[t as usize * r as usize + k as usize],
+                    None => o.terms[t as usize].membership(xk, cmp, self.pool(), x),
+                }
+            };
+            let mut m = 0.0;
+            if collapsible {
+                for &(t, imp, dg) in &collapsed {
+                    m = agg.compute(m, imp.compute(term_mu(t), dg, cmp), cmp);
+                }
+            } else {
+                for a in mine() {
+                    let imp = self.blocks[a.block as usize].implication.unwrap_or(TNorm::Minimum);
+                    m = agg.compute(m, imp.compute(term_mu(a.term), a.degree, cmp), cmp);
+                }
+            }
+            m
+        };
+        match self.profile {
+            Profile::Fuzzylite => self.defuzzify_fuzzylite(d, o, r, mu),
+            Profile::Matlab => self.defuzzify_matlab(d, o, r, mu),
+        }
+    }
+
+    fn defuzzify_fuzzylite(
+        &self,
+        d: Defuzzifier,
+        o: &OutputVariable,
+        r: u32,
+        mu: impl Fn(u32, f64) -> f64,
+    ) -> f64 {
+        let (min, max) = (o.min, o.max);
+        let dx = (max - min) / r as f64;
+        match d {
+            Defuzzifier::Centroid { .. } => {
+                let (mut xc, mut area) = (0.0, 0.0);
+                for k in 0..r {
+                    let xk = min + (k as f64 + 0.5) * dx;
+                    let y = mu(k, xk);
+                    xc += y * xk;
+                    area += y;
+                }
+                xc / area
+            }
+            Defuzzifier::Bisector { .. } => {
+                // fuzzylite 7: the running area (rectangle rule) closest to half the total; the mean
+                // of the midpoints where that happens.
+                let mut total = 0.0;
+                for k in 0..r {
+                    total += mu(k, min + (k as f64 + 0.5) * dx);
+                }
+                let (mut run, mut best, mut sum, mut n) = (0.0, f64::INFINITY, 0.0, 0u32);
+                for k in 0..r {
+                    let xk = min + (k as f64 + 0.5) * dx;
+                    run += mu(k, xk);
+                    let d = (run / total - 0.5).abs();
+                    if d < best {
+                        (best, sum, n) = (d, xk, 1);
+                    } else if d == best {
+                        sum += xk;
+                        n += 1;
+                    }
+                }
+                if n == 0 {
+                    f64::NAN
+                } else {
+                    sum / n as f64
+                }
+            }
+            _ => {
+                // fuzzylite 7: over the midpoints of largest membership (which must be > 0): their
+                // mean, smallest or largest.
+                let mut ymax = f64::NEG_INFINITY;
+                for k in 0..r {
+                    let y = mu(k, min + (k as f64 + 0.5) * dx);
+                    if y > ymax {
+                        ymax = y;
+                    }
+                }
+                if ymax.is_nan() || ymax <= 0.0 {
+                    return f64::NAN;
+                }
+                let (mut sum, mut n, mut lo, mut hi) = (0.0, 0u32, f64::NAN, f64::NAN);
+                for k in 0..r {
+                    let xk = min + (k as f64 + 0.5) * dx;
+                    if mu(k, xk) == ymax {
+                        sum += xk;
+                        n += 1;
+                        if lo.is_nan() {
+                            lo = xk;
+                        }
+                        hi = xk;
+                    }
+                }
+                match d {
+                    Defuzzifier::MeanOfMaximum { .. } => sum / n as f64,
+                    Defuzzifier::SmallestOfMaximum { .. } => lo,
+                    _ => hi,
+                }
+            }
+        }
+    }
+
+    fn defuzzify_matlab(
+        &self,
+        d: Defuzzifier,
+        o: &OutputVariable,
+        r: u32,
+        mu: impl Fn(u32, f64) -> f64,
+    ) -> f64 {
+        let mid = 0.5 * (o.min + o.max);
+        let xs = |k: u32| self.sample_x(o, r, k);
+        let (mut area, mut xc, mut ymax) = (0.0, 0.0, 0.0f64);
+        for k in 0..r {
+            let y = mu(k, xs(k));
+            area += y;
+            xc += y * xs(k);
+            ymax = ymax.max(y);
+        }
+        if area == 0.0 {
+            return mid;
+        }
+        match d {
+            Defuzzifier::Centroid { .. } => xc / area,
+            Defuzzifier::Bisector { .. } => {
+                let mut run = 0.0;
+                for k in 0..r {
+                    run += mu(k, xs(k));
+                    if run >= area / 2.0 {
+                        return xs(k);
+                    }
+                }
+                o.max
+            }
+            _ => {
+                let (mut n, mut sum, mut best_small, mut best_large) = (0u32, 0.0, f64::NAN, f64::NAN);
+                for k in 0..r {
+                    let xk = xs(k);
+                    if mu(k, xk) == ymax {
+                        n += 1;
+                        sum += xk;
+                        if best_small.is_nan() || xk.abs() < best_small.abs() {
+                            best_small = xk;
+                        }
+                        if best_large.is_nan() || xk.abs() > best_large.abs() {
+                            best_large = xk;
+                        }
+                    }
+                }
+                match d {
+                    Defuzzifier::MeanOfMaximum { .. } => sum / n as f64,
+                    Defuzzifier::SmallestOfMaximum { .. } => best_small,
+                    _ => best_large,
+                }
+            }
+        }
+    }
+}
+
+/// fuzzylite's `Op::bound`: NaN stays NaN.
+#[inline(always)]
+fn bound(x: f64, min: f64, max: f64) -> f64 {
+    if x > max {
+        max
+    } else if x < min {
+        min
+    } else {
+        x
+    }
+}
+
+fn check_range(field: &'static str, min: f64, max: f64) -> Result<(), Error> {
+    if !min.is_finite() {
+        return Err(Error::invalid(field, min, "range ends must be finite"));
+    }
+    if !max.is_finite() {
+        return Err(Error::invalid(field, max, "range ends must be finite"));
+    }
+    if max < min {
+        return Err(Error::invalid(field, max, "range is inverted: max must be >= min"));
+    }
+    Ok(())
+}

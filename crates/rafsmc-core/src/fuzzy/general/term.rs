@@ -1,0 +1,555 @@
+//! The terms of a general fuzzy system: membership functions `μ(x)` (scaled by an optional
+//! height) and the Takagi–Sugeno consequents `Constant` and `Linear`.
+//!
+//! Each formula is fuzzylite's (C++ 6/7). In the `fuzzylite` profile comparisons carry its
+//! tolerance `ε = 1e-6` (`a ≈ b` when `|a − b| < ε`); the `matlab` profile compares exactly
+//! ([`Cmp`]). A NaN input gives NaN.
+use num_traits::Float;
+
+/// Comparisons with a tolerance: fuzzylite's `Op::isEq/isLt/isLE/isGt/isGE` with `macheps = eps`
+/// (`eps = 0` compares exactly).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cmp {
+    /// The tolerance `ε` (fuzzylite: `1e-6`; MATLAB: `0`).
+    pub eps: f64,
+}
+
+impl Cmp {
+    /// `a ≈ b`: equal, within `ε`, or both NaN.
+    #[inline(always)]
+    pub fn eq(self, a: f64, b: f64) -> bool {
+        a == b || (a - b).abs() < self.eps || (a.is_nan() && b.is_nan())
+    }
+    /// `a < b` and not `a ≈ b`.
+    #[inline(always)]
+    pub fn lt(self, a: f64, b: f64) -> bool {
+        a < b && !self.eq(a, b)
+    }
+    /// `a < b` or `a ≈ b`.
+    #[inline(always)]
+    pub fn le(self, a: f64, b: f64) -> bool {
+        a < b || self.eq(a, b)
+    }
+    /// `a > b` and not `a ≈ b`.
+    #[inline(always)]
+    pub fn gt(self, a: f64, b: f64) -> bool {
+        a > b && !self.eq(a, b)
+    }
+    /// `a > b` or `a ≈ b`.
+    #[inline(always)]
+    pub fn ge(self, a: f64, b: f64) -> bool {
+        a > b || self.eq(a, b)
+    }
+}
+
+/// A term's shape and parameters, in fuzzylite's parameter order (the `.fll` order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Shape {
+    /// Feet `a`, `c`, peak `b`.
+    Triangle {
+        /// Left foot.
+        a: f64,
+        /// Peak.
+        b: f64,
+        /// Right foot.
+        c: f64,
+    },
+    /// 0 at `a`, 1 on `[b, c]`, 0 at `d`.
+    Trapezoid {
+        /// Left foot.
+        a: f64,
+        /// Left shoulder.
+        b: f64,
+        /// Right shoulder.
+        c: f64,
+        /// Right foot.
+        d: f64,
+    },
+    /// 1 on `[start, end]`, else 0.
+    Rectangle {
+        /// Start.
+        start: f64,
+        /// End.
+        end: f64,
+    },
+    /// `exp(−(x − mean)² / (2 sd²))`.
+    Gaussian {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation.
+        sd: f64,
+    },
+    /// Gaussian left of `mean_a`, 1 between, Gaussian right of `mean_b`.
+    GaussianProduct {
+        /// Left mean.
+        mean_a: f64,
+        /// Left standard deviation.
+        sd_a: f64,
+        /// Right mean.
+        mean_b: f64,
+        /// Right standard deviation.
+        sd_b: f64,
+    },
+    /// `1 / (1 + |(x − center) / width|^(2 slope))`.
+    Bell {
+        /// Centre.
+        center: f64,
+        /// Width.
+        width: f64,
+        /// Slope.
+        slope: f64,
+    },
+    /// `1 / (1 + exp(−slope (x − inflection)))`.
+    Sigmoid {
+        /// Inflection point.
+        inflection: f64,
+        /// Slope.
+        slope: f64,
+    },
+    /// `|sigmoid(left, rising) − sigmoid(right, falling)|`.
+    SigmoidDifference {
+        /// Left inflection.
+        left: f64,
+        /// Rising slope.
+        rising: f64,
+        /// Falling slope.
+        falling: f64,
+        /// Right inflection.
+        right: f64,
+    },
+    /// `sigmoid(left, rising) · sigmoid(right, falling)`.
+    SigmoidProduct {
+        /// Left inflection.
+        left: f64,
+        /// Rising slope.
+        rising: f64,
+        /// Falling slope.
+        falling: f64,
+        /// Right inflection.
+        right: f64,
+    },
+    /// S-shape up from `bottom_left` to `top_left`, Z-shape down from `top_right` to `bottom_right`.
+    PiShape {
+        /// Foot of the rise.
+        bottom_left: f64,
+        /// Top of the rise.
+        top_left: f64,
+        /// Top of the fall.
+        top_right: f64,
+        /// Foot of the fall.
+        bottom_right: f64,
+    },
+    /// Smooth rise from 0 at `start` to 1 at `end`.
+    SShape {
+        /// Start.
+        start: f64,
+        /// End.
+        end: f64,
+    },
+    /// Smooth fall from 1 at `start` to 0 at `end`.
+    ZShape {
+        /// Start.
+        start: f64,
+        /// End.
+        end: f64,
+    },
+    /// Linear from 0 at `start` to 1 at `end` (either direction).
+    Ramp {
+        /// Start (degree 0).
+        start: f64,
+        /// End (degree 1).
+        end: f64,
+    },
+    /// `½ (1 + cos(2π (x − center) / width))` on `center ± width/2`.
+    Cosine {
+        /// Centre.
+        center: f64,
+        /// Width.
+        width: f64,
+    },
+    /// `exp(−|10 (x − center) / width|)`.
+    Spike {
+        /// Centre.
+        center: f64,
+        /// Width.
+        width: f64,
+    },
+    /// Concave rise (`inflection ≤ end`) or fall towards 1 at `end`.
+    Concave {
+        /// Inflection (degree ½).
+        inflection: f64,
+        /// End (degree 1).
+        end: f64,
+    },
+    /// 1 on the side of `start` that `direction` points to (`direction > start`: `x ≥ start`).
+    Binary {
+        /// Threshold.
+        start: f64,
+        /// Direction (`±inf` or any value on the chosen side).
+        direction: f64,
+    },
+    /// Piecewise-linear through points `(x, y)` sorted by `x`, constant beyond both ends; the
+    /// points are `points[start..start + len]` of the system's point pool.
+    Discrete {
+        /// First point in the pool.
+        start: u16,
+        /// Number of points (≥ 1).
+        len: u16,
+    },
+    /// Takagi–Sugeno constant consequent.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// Takagi–Sugeno linear consequent `Σ cᵢ xᵢ (+ c₀)`: one coefficient per input variable, then
+    /// an optional constant (`len` = inputs or inputs + 1), stored as
+    /// `coefficients[start..start + len]` of the system's coefficient pool.
+    Linear {
+        /// First coefficient in the pool.
+        start: u16,
+        /// Number of coefficients.
+        len: u8,
+    },
+}
+
+/// The fuzzylite names of the shapes, in [`Shape`] order (also the `.fll` keywords).
+pub const SHAPE_NAMES: &str = "Triangle|Trapezoid|Rectangle|Gaussian|GaussianProduct|Bell|Sigmoid|\
+SigmoidDifference|SigmoidProduct|PiShape|SShape|ZShape|Ramp|Cosine|Spike|Concave|Binary|Discrete|\
+Constant|Linear";
+
+impl Shape {
+    /// The fuzzylite class name (`"Triangle"`, …).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Shape::Triangle { .. } => "Triangle",
+            Shape::Trapezoid { .. } => "Trapezoid",
+            Shape::Rectangle { .. } => "Rectangle",
+            Shape::Gaussian { .. } => "Gaussian",
+            Shape::GaussianProduct { .. } => "GaussianProduct",
+            Shape::Bell { .. } => "Bell",
+            Shape::Sigmoid { .. } => "Sigmoid",
+            Shape::SigmoidDifference { .. } => "SigmoidDifference",
+            Shape::SigmoidProduct { .. } => "SigmoidProduct",
+            Shape::PiShape { .. } => "PiShape",
+            Shape::SShape { .. } => "SShape",
+            Shape::ZShape { .. } => "ZShape",
+            Shape::Ramp { .. } => "Ramp",
+            Shape::Cosine { .. } => "Cosine",
+            Shape::Spike { .. } => "Spike",
+            Shape::Concave { .. } => "Concave",
+            Shape::Binary { .. } => "Binary",
+            Shape::Discrete { .. } => "Discrete",
+            Shape::Constant { .. } => "Constant",
+            Shape::Linear { .. } => "Linear",
+        }
+    }
+
+    /// Number of parameters the shape takes (`None`: variable, `Discrete` and `Linear`).
+    pub fn arity_of(name: &str) -> Option<Option<usize>> {
+        Some(match name {
+            "Triangle" | "Bell" => Some(3),
+            "Trapezoid" | "GaussianProduct" | "SigmoidDifference" | "SigmoidProduct" | "PiShape" => Some(4),
+            "Rectangle" | "Gaussian" | "Sigmoid" | "SShape" | "ZShape" | "Ramp" | "Cosine" | "Spike"
+            | "Concave" | "Binary" => Some(2),
+            "Constant" => Some(1),
+            "Discrete" | "Linear" => None,
+            _ => return None,
+        })
+    }
+
+    /// The shape named `name` from exactly its arity of parameters (not `Discrete`/`Linear`).
+    pub fn from_params(name: &str, p: &[f64]) -> Option<Shape> {
+        Some(match (name, p) {
+            ("Triangle", &[a, b, c]) => Shape::Triangle { a, b, c },
+            ("Trapezoid", &[a, b, c, d]) => Shape::Trapezoid { a, b, c, d },
+            ("Rectangle", &[start, end]) => Shape::Rectangle { start, end },
+            ("Gaussian", &[mean, sd]) => Shape::Gaussian { mean, sd },
+            ("GaussianProduct", &[mean_a, sd_a, mean_b, sd_b]) => {
+                Shape::GaussianProduct { mean_a, sd_a, mean_b, sd_b }
+            }
+            ("Bell", &[center, width, slope]) => Shape::Bell { center, width, slope },
+            ("Sigmoid", &[inflection, slope]) => Shape::Sigmoid { inflection, slope },
+            ("SigmoidDifference", &[left, rising, falling, right]) => {
+                Shape::SigmoidDifference { left, rising, falling, right }
+            }
+            ("SigmoidProduct", &[left, rising, falling, right]) => {
+                Shape::SigmoidProduct { left, rising, falling, right }
+            }
+            ("PiShape", &[bottom_left, top_left, top_right, bottom_right]) => {
+                Shape::PiShape { bottom_left, top_left, top_right, bottom_right }
+            }
+            ("SShape", &[start, end]) => Shape::SShape { start, end },
+            ("ZShape", &[start, end]) => Shape::ZShape { start, end },
+            ("Ramp", &[start, end]) => Shape::Ramp { start, end },
+            ("Cosine", &[center, width]) => Shape::Cosine { center, width },
+            ("Spike", &[center, width]) => Shape::Spike { center, width },
+            ("Concave", &[inflection, end]) => Shape::Concave { inflection, end },
+            ("Binary", &[start, direction]) => Shape::Binary { start, direction },
+            ("Constant", &[value]) => Shape::Constant { value },
+            _ => return None,
+        })
+    }
+
+    /// The parameters in `.fll` order (`Discrete` and `Linear` give none here; see the system).
+    pub fn params(&self, out: &mut [f64; 4]) -> usize {
+        let p: &[f64] = match *self {
+            Shape::Triangle { a, b, c } => &[a, b, c],
+            Shape::Trapezoid { a, b, c, d } => &[a, b, c, d],
+            Shape::Rectangle { start, end }
+            | Shape::SShape { start, end }
+            | Shape::ZShape { start, end }
+            | Shape::Ramp { start, end } => &[start, end],
+            Shape::Gaussian { mean, sd } => &[mean, sd],
+            Shape::GaussianProduct { mean_a, sd_a, mean_b, sd_b } => &[mean_a, sd_a, mean_b, sd_b],
+            Shape::Bell { center, width, slope } => &[center, width, slope],
+            Shape::Sigmoid { inflection, slope } => &[inflection, slope],
+            Shape::SigmoidDifference { left, rising, falling, right }
+            | Shape::SigmoidProduct { left, rising, falling, right } => &[left, rising, falling, right],
+            Shape::PiShape { bottom_left, top_left, top_right, bottom_right } => {
+                &[bottom_left, top_left, top_right, bottom_right]
+            }
+            Shape::Cosine { center, width } | Shape::Spike { center, width } => &[center, width],
+            Shape::Concave { inflection, end } => &[inflection, end],
+            Shape::Binary { start, direction } => &[start, direction],
+            Shape::Constant { value } => &[value],
+            Shape::Discrete { .. } | Shape::Linear { .. } => &[],
+        };
+        out[..p.len()].copy_from_slice(p);
+        p.len()
+    }
+
+    /// True for the Takagi–Sugeno consequents (`Constant`, `Linear`).
+    pub fn is_takagi_sugeno(&self) -> bool {
+        matches!(self, Shape::Constant { .. } | Shape::Linear { .. })
+    }
+
+    /// `μ(x)` without the height; `pool` holds the system's `Discrete` points and `Linear`
+    /// coefficients, `inputs` the input values (for `Linear`).
+    #[inline]
+    pub fn membership(&self, x: f64, cmp: Cmp, pool: Pool<'_>, inputs: &[f64]) -> f64 {
+        let points = pool.points;
+        if x.is_nan() && !self.is_takagi_sugeno() {
+            return f64::NAN;
+        }
+        match *self {
+            Shape::Triangle { a, b, c } => {
+                if cmp.lt(x, a) || cmp.gt(x, c) {
+                    0.0
+                } else if cmp.eq(x, b) {
+                    1.0
+                } else if cmp.lt(x, b) {
+                    if a == f64::NEG_INFINITY {
+                        1.0
+                    } else {
+                        (x - a) / (b - a)
+                    }
+                } else if c == f64::INFINITY {
+                    1.0
+                } else {
+                    (c - x) / (c - b)
+                }
+            }
+            Shape::Trapezoid { a, b, c, d } => {
+                if cmp.lt(x, a) || cmp.gt(x, d) {
+                    0.0
+                } else if cmp.lt(x, b) {
+                    if a == f64::NEG_INFINITY {
+                        1.0
+                    } else {
+                        ((x - a) / (b - a)).min(1.0)
+                    }
+                } else if cmp.le(x, c) {
+                    1.0
+                } else if cmp.lt(x, d) {
+                    if d == f64::INFINITY {
+                        1.0
+                    } else {
+                        (d - x) / (d - c)
+                    }
+                } else if d == f64::INFINITY {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Shape::Rectangle { start, end } => {
+                if cmp.ge(x, start) && cmp.le(x, end) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Shape::Gaussian { mean, sd } => gaussian(x, mean, sd),
+            Shape::GaussianProduct { mean_a, sd_a, mean_b, sd_b } => {
+                let a = if cmp.lt(x, mean_a) { gaussian(x, mean_a, sd_a) } else { 1.0 };
+                let b = if cmp.gt(x, mean_b) { gaussian(x, mean_b, sd_b) } else { 1.0 };
+                a * b
+            }
+            Shape::Bell { center, width, slope } => {
+                1.0 / (1.0 + Float::powf(((x - center) / width).abs(), 2.0 * slope))
+            }
+            Shape::Sigmoid { inflection, slope } => sigmoid(x, inflection, slope),
+            Shape::SigmoidDifference { left, rising, falling, right } => {
+                (sigmoid(x, left, rising) - sigmoid(x, right, falling)).abs()
+            }
+            Shape::SigmoidProduct { left, rising, falling, right } => {
+                let a = 1.0 + Float::exp(-rising * (x - left));
+                let b = 1.0 + Float::exp(-falling * (x - right));
+                1.0 / (a * b)
+            }
+            Shape::PiShape { bottom_left, top_left, top_right, bottom_right } => {
+                s_shape(x, bottom_left, top_left, cmp) * z_shape(x, top_right, bottom_right, cmp)
+            }
+            Shape::SShape { start, end } => s_shape(x, start, end, cmp),
+            Shape::ZShape { start, end } => z_shape(x, start, end, cmp),
+            Shape::Ramp { start, end } => {
+                if cmp.eq(start, end) {
+                    0.0
+                } else if cmp.lt(start, end) {
+                    if cmp.le(x, start) {
+                        0.0
+                    } else if cmp.ge(x, end) {
+                        1.0
+                    } else {
+                        (x - start) / (end - start)
+                    }
+                } else if cmp.ge(x, start) {
+                    0.0
+                } else if cmp.le(x, end) {
+                    1.0
+                } else {
+                    (start - x) / (start - end)
+                }
+            }
+            Shape::Cosine { center, width } => {
+                if cmp.lt(x, center - 0.5 * width) || cmp.gt(x, center + 0.5 * width) {
+                    0.0
+                } else {
+                    let pi = 4.0 * Float::atan(1.0);
+                    0.5 * (1.0 + Float::cos(2.0 / width * pi * (x - center)))
+                }
+            }
+            Shape::Spike { center, width } => Float::exp(-(10.0 / width * (x - center)).abs()),
+            Shape::Concave { inflection, end } => {
+                if cmp.le(inflection, end) {
+                    if cmp.lt(x, end) {
+                        return (end - inflection) / (2.0 * end - inflection - x);
+                    }
+                } else if cmp.gt(x, end) {
+                    return (inflection - end) / (inflection - 2.0 * end + x);
+                }
+                1.0
+            }
+            Shape::Binary { start, direction } => {
+                if (direction > start && cmp.ge(x, start)) || (direction < start && cmp.le(x, start)) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Shape::Discrete { start, len } => {
+                let p = &points[start as usize..start as usize + len as usize];
+                if p.len() == 1 || cmp.le(x, p[0].0) {
+                    return p[0].1;
+                }
+                let last = p[p.len() - 1];
+                if cmp.ge(x, last.0) {
+                    return last.1;
+                }
+                // First point with p.x > x (std::upper_bound), then scale between it and the one before.
+                let upper = p.partition_point(|q| q.0 <= x).clamp(1, p.len() - 1);
+                let (lo, hi) = (p[upper - 1], p[upper]);
+                (hi.1 - lo.1) / (hi.0 - lo.0) * (x - lo.0) + lo.1
+            }
+            Shape::Constant { value } => value,
+            Shape::Linear { start, len } => {
+                let coefficients = &pool.coefficients[start as usize..start as usize + len as usize];
+                let n = inputs.len();
+                let len = len as usize;
+                let mut y = 0.0;
+                for i in 0..n.min(len) {
+                    y += coefficients[i] * inputs[i];
+                }
+                if len > n {
+                    y += coefficients[len - 1];
+                }
+                y
+            }
+        }
+    }
+}
+
+/// The system's pools that terms refer into.
+#[derive(Debug, Clone, Copy)]
+pub struct Pool<'a> {
+    /// `Discrete` points.
+    pub points: &'a [(f64, f64)],
+    /// `Linear` coefficients.
+    pub coefficients: &'a [f64],
+}
+
+#[inline(always)]
+fn gaussian(x: f64, mean: f64, sd: f64) -> f64 {
+    Float::exp((-(x - mean) * (x - mean)) / (2.0 * sd * sd))
+}
+
+#[inline(always)]
+fn sigmoid(x: f64, inflection: f64, slope: f64) -> f64 {
+    1.0 / (1.0 + Float::exp(-slope * (x - inflection)))
+}
+
+#[inline(always)]
+fn s_shape(x: f64, start: f64, end: f64, cmp: Cmp) -> f64 {
+    if cmp.le(x, start) {
+        0.0
+    } else if cmp.le(x, 0.5 * (start + end)) {
+        let t = (x - start) / (end - start);
+        2.0 * t * t
+    } else if cmp.lt(x, end) {
+        let t = (x - end) / (end - start);
+        1.0 - 2.0 * t * t
+    } else {
+        1.0
+    }
+}
+
+#[inline(always)]
+fn z_shape(x: f64, start: f64, end: f64, cmp: Cmp) -> f64 {
+    if cmp.le(x, start) {
+        1.0
+    } else if cmp.le(x, 0.5 * (start + end)) {
+        let t = (x - start) / (end - start);
+        1.0 - 2.0 * t * t
+    } else if cmp.lt(x, end) {
+        let t = (x - end) / (end - start);
+        2.0 * t * t
+    } else {
+        0.0
+    }
+}
+
+/// A named term: a shape and its height (fuzzylite multiplies every membership by it; the
+/// Takagi–Sugeno consequents ignore it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Term {
+    /// Name (an identifier, ≤ 32 bytes).
+    pub name: super::Ident,
+    /// Shape and parameters.
+    pub shape: Shape,
+    /// Height (1 unless given).
+    pub height: f64,
+}
+
+impl Term {
+    /// `height · μ(x)` (for `Constant`/`Linear`: the consequent value).
+    #[inline]
+    pub fn membership(&self, x: f64, cmp: Cmp, pool: Pool<'_>, inputs: &[f64]) -> f64 {
+        let m = self.shape.membership(x, cmp, pool, inputs);
+        if self.shape.is_takagi_sugeno() {
+            m
+        } else {
+            self.height * m
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! Fuzzy systems as files: `.fll` (fuzzylite) and `.fis` (MATLAB) read and written by extension,
+//! with errors that name the file, line and column, and a cached evaluator for many points.
+//!
+//! ```
+//! use rafsmc::fuzzy_file::{self, Format};
+//! use rafsmc::core::fuzzy::general::Profile;
+//! let fis = "[System]\nName='t'\nType='mamdani'\nNumInputs=1\nNumOutputs=1\nNumRules=1\n\
+//! AndMethod='min'\nOrMethod='max'\nImpMethod='min'\nAggMethod='max'\nDefuzzMethod='centroid'\n\n\
+//! [Input1]\nName='x'\nRange=[0 1]\nNumMFs=1\nMF1='a':'trimf',[0 0.5 1]\n\n\
+//! [Output1]\nName='y'\nRange=[0 1]\nNumMFs=1\nMF1='b':'trimf',[0 0.5 1]\n\n[Rules]\n1, 1 (1) : 1\n";
+//! let sys = fuzzy_file::read_text(fis, Format::Fis, "t.fis", Profile::Matlab, None)?.system;
+//! let mut ev = fuzzy_file::Evaluator::new(sys);
+//! let y = ev.evaluate_many(&[0.5], 1)?; // symmetric triangle clipped at 1: centroid 0.5
+//! assert!((y[0] - 0.5).abs() < 1e-12);
+//! # Ok::<(), rafsmc::Error>(())
+//! ```
+use std::path::Path;
+
+use rafsmc_core::fuzzy::general::{fis, fll, FuzzyEngine, Memory, Profile};
+
+use crate::Error;
+
+/// A fuzzy-system file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// The FuzzyLite Language, `.fll`.
+    Fll,
+    /// MATLAB's Fuzzy Logic Toolbox, `.fis`.
+    Fis,
+}
+
+impl Format {
+    /// The format of a path, by its extension (`.fll`, `.fis`, case-insensitive).
+    pub fn of(path: &Path) -> Result<Format, Error> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("fll") => Ok(Format::Fll),
+            Some("fis") => Ok(Format::Fis),
+            _ => Err(Error::Fuzzy {
+                path: path.display().to_string(),
+                line: 0,
+                column: 0,
+                message: "unknown fuzzy-system format: the extension must be .fll or .fis".into(),
+            }),
+        }
+    }
+
+    /// The format of that name (`"fll"`, `"fis"`).
+    pub fn from_name(name: &str) -> Option<Format> {
+        match name {
+            "fll" => Some(Format::Fll),
+            "fis" => Some(Format::Fis),
+            _ => None,
+        }
+    }
+}
+
+/// A system read from a file, with the reader's warnings (`line N: …`).
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The validated system.
+    pub system: Box<FuzzyEngine>,
+    /// Warnings, e.g. a `.fis` parameter list cut to its function's arity.
+    pub warnings: Vec<String>,
+}
+
+fn located(path: &str, e: rafsmc_core::Error) -> Error {
+    match e {
+        rafsmc_core::Error::Syntax { line, column, message } => {
+            Error::Fuzzy { path: path.into(), line, column, message }
+        }
+        other => Error::Fuzzy { path: path.into(), line: 0, column: 0, message: other.to_string() },
+    }
+}
+
+/// Reads `text` in `format`; `name` is the file named in errors. `resolution` replaces every
+/// integral defuzzifier's.
+pub fn read_text(
+    text: &str,
+    format: Format,
+    name: &str,
+    profile: Profile,
+    resolution: Option<u32>,
+) -> Result<Loaded, Error> {
+    let r = match format {
+        Format::Fll => fll::read_with(text, profile, resolution).map(|s| (s, Vec::new())),
+        Format::Fis => fis::read_with(text, profile, resolution).map(|r| (r.system, r.warnings)),
+    };
+    let (system, warnings) = r.map_err(|e| located(name, e))?;
+    Ok(Loaded { system: Box::new(system), warnings })
+}
+
+/// Reads raw bytes (UTF-8 required: the error names the line and column of the first bad byte).
+pub fn read_bytes(
+    bytes: &[u8],
+    format: Format,
+    name: &str,
+    profile: Profile,
+    resolution: Option<u32>,
+) -> Result<Loaded, Error> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let good = &bytes[..e.valid_up_to()];
+        let line = good.iter().filter(|&&b| b == b'\n').count() as u32 + 1;
+        let start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let column = std::str::from_utf8(&good[start..]).map_or(1, |s| s.chars().count() as u32 + 1);
+        Error::Fuzzy { path: name.into(), line, column, message: "the file is not UTF-8 text".into() }
+    })?;
+    read_text(text, format, name, profile, resolution)
+}
+
+/// Reads a `.fll` or `.fis` file (format by extension).
+pub fn read_file(path: &Path, profile: Profile, resolution: Option<u32>) -> Result<Loaded, Error> {
+    let format = Format::of(path)?;
+    let bytes =
+        std::fs::read(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    read_bytes(&bytes, format, &path.display().to_string(), profile, resolution)
+}
+
+/// The system as text in `format`, or an error naming what the format cannot express.
+pub fn to_text(system: &FuzzyEngine, format: Format) -> Result<String, Error> {
+    let name = match format {
+        Format::Fll => "<fll>",
+        Format::Fis => "<fis>",
+    };
+    match format {
+        Format::Fll => fll::write(system),
+        Format::Fis => fis::write(system),
+    }
+    .map_err(|e| located(name, e))
+}
+
+/// Writes the system to `path` (format by extension).
+pub fn write_file(system: &FuzzyEngine, path: &Path) -> Result<(), Error> {
+    let text = to_text(system, Format::of(path)?).map_err(|e| match e {
+        Error::Fuzzy { message, .. } => {
+            Error::Fuzzy { path: path.display().to_string(), line: 0, column: 0, message }
+        }
+        e => e,
+    })?;
+    std::fs::write(path, text).map_err(|source| Error::Io { path: path.display().to_string(), source })
+}
+
+/// A system with its output-term samples computed once, evaluating rows of inputs in order (so
+/// `lock-previous` sees the previous row, as fuzzylite's `process()` would).
+#[derive(Debug, Clone)]
+pub struct Evaluator {
+    system: Box<FuzzyEngine>,
+    samples: Vec<f64>,
+    memory: Memory,
+}
+
+impl Evaluator {
+    /// The evaluator of `system` (which must be validated).
+    pub fn new(system: Box<FuzzyEngine>) -> Self {
+        let mut samples = vec![0.0; system.samples_len()];
+        // Cannot fail: the length is the one asked for.
+        let _ = system.fill_samples(&mut samples);
+        Evaluator { system, samples, memory: Memory::default() }
+    }
+
+    /// The system.
+    pub fn system(&self) -> &FuzzyEngine {
+        &self.system
+    }
+
+    /// Forgets the previous outputs (`lock-previous`).
+    pub fn reset(&mut self) {
+        self.memory.reset();
+    }
+
+    /// One evaluation: `outputs` receives one value per output variable.
+    pub fn evaluate(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Result<(), Error> {
+        Ok(self.system.evaluate_with(&mut self.memory, Some(&self.samples), inputs, outputs)?)
+    }
+
+    /// Evaluates `x`, row-major with `n_inputs` columns (`n_inputs` must be the system's), and
+    /// returns the outputs row-major.
+    pub fn evaluate_many(&mut self, x: &[f64], n_inputs: usize) -> Result<Vec<f64>, Error> {
+        let (ni, no) = (self.system.n_inputs(), self.system.n_outputs());
+        if n_inputs != ni || !x.len().is_multiple_of(ni.max(1)) {
+            return Err(rafsmc_core::Error::SizeMismatch {
+                field: "fuzzy.inputs",
+                expected: ni,
+                found: n_inputs,
+            }
+            .into());
+        }
+        let rows = x.len() / ni;
+        let mut y = vec![0.0; rows * no];
+        for (xi, yi) in x.chunks_exact(ni).zip(y.chunks_exact_mut(no)) {
+            self.system.evaluate_with(&mut self.memory, Some(&self.samples), xi, yi)?;
+        }
+        Ok(y)
+    }
+}

@@ -1,0 +1,828 @@
+//! The general fuzzy engine (core `fuzzy::general`) and its readers and writers (`fll`, `fis`,
+//! `rafsmc::fuzzy_file`): every term type, operator, hedge and defuzzifier against formulas
+//! written here, the MATLAB profile against hand-integrated values, round trips, the paper's fast
+//! path, and a battery of malformed files.
+use rafsmc::core::fuzzy::general::{fis, fll, FuzzyEngine, Memory, Profile, SNorm, TNorm};
+use rafsmc::core::fuzzy::{PaperSystem, SlopeRule};
+use rafsmc::core::Error as CoreError;
+use rafsmc::fuzzy_file::{self, Format};
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fuzzy");
+
+fn eval(f: &FuzzyEngine, x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; f.n_outputs()];
+    f.evaluate(x, &mut y).unwrap();
+    y
+}
+
+/// One input `x` on `[lo, hi]` with the single term `t <spec>`, and a Takagi–Sugeno output that
+/// returns the rule's degree: `y = Σ w·1` (WeightedSum), 0 when nothing fires.
+fn probe(lo: f64, hi: f64, spec: &str, hedge: &str) -> FuzzyEngine {
+    let text = format!(
+        "Engine: probe\nInputVariable: x\n  range: {lo} {hi}\n  term: t {spec}\nOutputVariable: y\n  range: 0 1\n  \
+         defuzzifier: WeightedSum TakagiSugeno\n  default: 0\n  term: one Constant 1\nRuleBlock:\n  \
+         rule: if x is {hedge} t then y is one\n"
+    );
+    fll::read(&text).unwrap_or_else(|e| panic!("{spec}: {e}"))
+}
+
+fn sig(x: f64, i: f64, s: f64) -> f64 {
+    1.0 / (1.0 + (-s * (x - i)).exp())
+}
+
+#[test]
+fn every_term_type_gives_its_formula() {
+    // (spec, formula): formulas written from the shapes' definitions, away from breakpoints
+    // (where fuzzylite's 1e-6 tolerance is tested separately).
+    type F = Box<dyn Fn(f64) -> f64>;
+    let cases: Vec<(&str, F)> = vec![
+        (
+            "Triangle 0 1 3",
+            Box::new(|x| {
+                if x <= 0.0 || x >= 3.0 {
+                    0.0
+                } else if x < 1.0 {
+                    x
+                } else {
+                    (3.0 - x) / 2.0
+                }
+            }),
+        ),
+        (
+            "Trapezoid 0 1 2 4",
+            Box::new(|x| {
+                if x <= 0.0 || x >= 4.0 {
+                    0.0
+                } else if x < 1.0 {
+                    x
+                } else if x <= 2.0 {
+                    1.0
+                } else {
+                    (4.0 - x) / 2.0
+                }
+            }),
+        ),
+        ("Rectangle 1 2.5", Box::new(|x| if (1.0..=2.5).contains(&x) { 1.0 } else { 0.0 })),
+        ("Gaussian 1 0.7", Box::new(|x| (-(x - 1.0) * (x - 1.0) / (2.0 * 0.49)).exp())),
+        (
+            "GaussianProduct 0.5 0.3 2 0.6",
+            Box::new(|x| {
+                let a = if x < 0.5 { (-(x - 0.5f64).powi(2) / (2.0 * 0.09)).exp() } else { 1.0 };
+                let b = if x > 2.0 { (-(x - 2.0f64).powi(2) / (2.0 * 0.36)).exp() } else { 1.0 };
+                a * b
+            }),
+        ),
+        ("Bell 1 0.5 2", Box::new(|x| 1.0 / (1.0 + ((x - 1.0f64) / 0.5).abs().powf(4.0)))),
+        ("Sigmoid 1 -4", Box::new(|x| sig(x, 1.0, -4.0))),
+        ("SigmoidDifference 0 5 3 2", Box::new(|x| (sig(x, 0.0, 5.0) - sig(x, 2.0, 3.0)).abs())),
+        ("SigmoidProduct 0 5 -3 2", Box::new(|x| sig(x, 0.0, 5.0) * sig(x, 2.0, -3.0))),
+        (
+            "PiShape 0 1 2 4",
+            Box::new(|x| {
+                let s = if x <= 0.0 {
+                    0.0
+                } else if x <= 0.5 {
+                    2.0 * x * x
+                } else if x < 1.0 {
+                    1.0 - 2.0 * (x - 1.0) * (x - 1.0)
+                } else {
+                    1.0
+                };
+                let z = if x <= 2.0 {
+                    1.0
+                } else if x <= 3.0 {
+                    1.0 - 2.0 * ((x - 2.0) / 2.0).powi(2)
+                } else if x < 4.0 {
+                    2.0 * ((x - 4.0) / 2.0).powi(2)
+                } else {
+                    0.0
+                };
+                s * z
+            }),
+        ),
+        (
+            "SShape 0 2",
+            Box::new(|x: f64| {
+                if x <= 0.0 {
+                    0.0
+                } else if x <= 1.0 {
+                    2.0 * (x / 2.0).powi(2)
+                } else if x < 2.0 {
+                    1.0 - 2.0 * ((x - 2.0) / 2.0).powi(2)
+                } else {
+                    1.0
+                }
+            }),
+        ),
+        (
+            "ZShape 0 2",
+            Box::new(|x: f64| {
+                if x <= 0.0 {
+                    1.0
+                } else if x <= 1.0 {
+                    1.0 - 2.0 * (x / 2.0).powi(2)
+                } else if x < 2.0 {
+                    2.0 * ((x - 2.0) / 2.0).powi(2)
+                } else {
+                    0.0
+                }
+            }),
+        ),
+        (
+            "Ramp 3 1",
+            Box::new(|x| {
+                if x >= 3.0 {
+                    0.0
+                } else if x <= 1.0 {
+                    1.0
+                } else {
+                    (3.0 - x) / 2.0
+                }
+            }),
+        ),
+        (
+            "Cosine 1 2",
+            Box::new(|x: f64| {
+                if (x - 1.0).abs() > 1.0 {
+                    0.0
+                } else {
+                    0.5 * (1.0 + (std::f64::consts::PI * (x - 1.0)).cos())
+                }
+            }),
+        ),
+        ("Spike 1 2", Box::new(|x: f64| (-(5.0 * (x - 1.0)).abs()).exp())),
+        ("Concave 1 3", Box::new(|x| if x < 3.0 { 2.0 / (5.0 - x) } else { 1.0 })),
+        ("Concave 3 1", Box::new(|x| if x > 1.0 { 2.0 / (1.0 + x) } else { 1.0 })),
+        ("Binary 1 inf", Box::new(|x| if x >= 1.0 { 1.0 } else { 0.0 })),
+        ("Binary 1 -inf", Box::new(|x| if x <= 1.0 { 1.0 } else { 0.0 })),
+        (
+            "Discrete 0 0 1 1 3 0.5",
+            Box::new(|x| {
+                if x <= 0.0 {
+                    0.0
+                } else if x <= 1.0 {
+                    x
+                } else if x < 3.0 {
+                    1.0 - 0.25 * (x - 1.0)
+                } else {
+                    0.5
+                }
+            }),
+        ),
+    ];
+    let mut rng = SmallRng::seed_from_u64(13);
+    for (spec, f) in &cases {
+        let sys = probe(-2.0, 6.0, spec, "");
+        let half = probe(-2.0, 6.0, &format!("{spec} 0.5"), "");
+        for _ in 0..400 {
+            let x: f64 = rng.random_range(-2.0..6.0);
+            let want = f(x);
+            let got = eval(&sys, &[x])[0];
+            assert!((got - want).abs() <= 1e-12, "{spec} at {x}: {got} vs {want}");
+            // The optional height scales the degree.
+            let h = eval(&half, &[x])[0];
+            assert!((h - 0.5 * want).abs() <= 1e-12, "{spec} height 0.5 at {x}: {h}");
+        }
+    }
+    // Takagi–Sugeno consequents: Linear is Σ cᵢ xᵢ + c₀ of the (clamped) inputs.
+    let lin = fll::read(
+        "Engine: l\nInputVariable: a\n  range: 0 1\n  lock-range: true\n  term: all Rectangle 0 1\nInputVariable: b\n  range: -5 5\n  \
+         term: all Rectangle -5 5\nOutputVariable: y\n  range: -100 100\n  defuzzifier: WeightedAverage\n  \
+         term: l Linear 2 -3 0.5\nRuleBlock:\n  conjunction: Minimum\n  rule: if a is all and b is all then y is l\n",
+    )
+    .unwrap();
+    assert_eq!(eval(&lin, &[0.25, 2.0])[0], 2.0 * 0.25 - 3.0 * 2.0 + 0.5);
+    // lock-range clamps a = 7 to 1 before the consequent reads it.
+    assert_eq!(eval(&lin, &[7.0, 2.0])[0], 2.0 - 6.0 + 0.5);
+}
+
+#[test]
+fn fuzzylite_tolerance_and_the_matlab_profile_compare_differently() {
+    // Within 1e-6 of the peak fuzzylite says "equal" (degree 1); MATLAB's exact comparison does not.
+    let mut sys = probe(0.0, 2.0, "Triangle 0 1 2", "");
+    let x = 1.0 - 5e-7;
+    assert_eq!(eval(&sys, &[x])[0], 1.0);
+    sys.set_profile(Profile::Matlab);
+    assert_eq!(eval(&sys, &[x])[0], x);
+}
+
+#[test]
+fn hedges_transform_the_degree() {
+    let x = 0.3; // Ramp 0 1: μ = 0.3
+    let cases: [(&str, f64); 7] = [
+        ("", 0.3),
+        ("not", 0.7),
+        ("very", 0.09),
+        ("somewhat", 0.3f64.sqrt()),
+        ("extremely", 2.0 * 0.09),
+        ("seldom", (0.15f64).sqrt()),
+        ("not very", 1.0 - 0.09),
+    ];
+    for (h, want) in cases {
+        let got = eval(&probe(0.0, 1.0, "Ramp 0 1", h), &[x])[0];
+        assert!((got - want).abs() < 1e-15, "{h}: {got} vs {want}");
+    }
+    // Above ½ `extremely` and `seldom` take their other branch.
+    let e = eval(&probe(0.0, 1.0, "Ramp 0 1", "extremely"), &[0.8])[0];
+    assert!((e - (1.0 - 2.0 * 0.04)).abs() < 1e-15);
+    let s = eval(&probe(0.0, 1.0, "Ramp 0 1", "seldom"), &[0.8])[0];
+    assert!((s - (1.0 - 0.1f64.sqrt())).abs() < 1e-15);
+    // `any` ignores the term: degree 1 everywhere, even where the term is 0.
+    let any = fll::read(
+        "Engine: a\nInputVariable: x\n  range: 0 1\n  term: t Ramp 0 1\nOutputVariable: y\n  range: 0 1\n  \
+         defuzzifier: WeightedSum TakagiSugeno\n  default: 0\n  term: one Constant 1\nRuleBlock:\n  rule: if x is any then y is one\n",
+    )
+    .unwrap();
+    assert_eq!(eval(&any, &[0.0])[0], 1.0);
+}
+
+/// `if a is r and/or b is r then y is one` with Ramp 0 1 on both inputs: y = T(a, b) or S(a, b).
+fn norm_probe(op: &str, key: &str, name: &str) -> FuzzyEngine {
+    let text = format!(
+        "Engine: n\nInputVariable: a\n  range: 0 1\n  term: r Ramp 0 1\nInputVariable: b\n  range: 0 1\n  term: r Ramp 0 1\n\
+         OutputVariable: y\n  range: 0 1\n  defuzzifier: WeightedSum TakagiSugeno\n  default: 0\n  term: one Constant 1\n\
+         RuleBlock:\n  {key}: {name}\n  rule: if a is r {op} b is r then y is one\n"
+    );
+    fll::read(&text).unwrap()
+}
+
+#[test]
+fn every_t_norm_and_s_norm_gives_its_formula() {
+    let t: [(TNorm, fn(f64, f64) -> f64); 7] = [
+        (TNorm::Minimum, |a, b| a.min(b)),
+        (TNorm::AlgebraicProduct, |a, b| a * b),
+        (TNorm::BoundedDifference, |a, b| (a + b - 1.0).max(0.0)),
+        (TNorm::DrasticProduct, |a, b| if a.max(b) == 1.0 { a.min(b) } else { 0.0 }),
+        (TNorm::EinsteinProduct, |a, b| a * b / (2.0 - (a + b - a * b))),
+        (TNorm::HamacherProduct, |a, b| if a + b == 0.0 { 0.0 } else { a * b / (a + b - a * b) }),
+        (TNorm::NilpotentMinimum, |a, b| if a + b > 1.0 { a.min(b) } else { 0.0 }),
+    ];
+    let s: [(SNorm, fn(f64, f64) -> f64); 9] = [
+        (SNorm::Maximum, |a, b| a.max(b)),
+        (SNorm::AlgebraicSum, |a, b| a + b - a * b),
+        (SNorm::BoundedSum, |a, b| (a + b).min(1.0)),
+        (SNorm::DrasticSum, |a, b| if a.min(b) == 0.0 { a.max(b) } else { 1.0 }),
+        (SNorm::EinsteinSum, |a, b| (a + b) / (1.0 + a * b)),
+        (SNorm::HamacherSum, |a, b| if a * b == 1.0 { 1.0 } else { (a + b - 2.0 * a * b) / (1.0 - a * b) }),
+        (SNorm::NilpotentMaximum, |a, b| if a + b < 1.0 { a.max(b) } else { 1.0 }),
+        (SNorm::NormalizedSum, |a, b| (a + b) / (a + b).max(1.0)),
+        (SNorm::UnboundedSum, |a, b| a + b),
+    ];
+    let points = [(0.2, 0.3), (0.6, 0.7), (1.0, 0.4), (0.5, 0.25), (0.9, 0.95), (0.3, 1.0)];
+    for (norm, f) in t {
+        let sys = norm_probe("and", "conjunction", norm.name());
+        for (a, b) in points {
+            let want = f(a, b);
+            assert!((eval(&sys, &[a, b])[0] - want).abs() < 1e-15, "{} ({a}, {b})", norm.name());
+        }
+    }
+    for (norm, f) in s {
+        let sys = norm_probe("or", "disjunction", norm.name());
+        for (a, b) in points {
+            let want = f(a, b);
+            assert!((eval(&sys, &[a, b])[0] - want).abs() < 1e-15, "{} ({a}, {b})", norm.name());
+        }
+    }
+}
+
+/// A Mamdani system on `[0, 10]` whose single rule fires at the input's value `h` (Ramp 0 1 on
+/// [0, 1]) and concludes the output term `term` with `implication`.
+fn mamdani(term: &str, defuzzifier: &str, implication: &str, aggregation: &str) -> FuzzyEngine {
+    let text = format!(
+        "Engine: m\nInputVariable: h\n  range: 0 1\n  term: r Ramp 0 1\nOutputVariable: y\n  range: 0 10\n  \
+         aggregation: {aggregation}\n  defuzzifier: {defuzzifier}\n  default: nan\n  term: t {term}\nRuleBlock:\n  \
+         implication: {implication}\n  rule: if h is r then y is t\n"
+    );
+    fll::read(&text).unwrap()
+}
+
+#[test]
+fn integral_defuzzifiers_match_hand_integration() {
+    // Triangle 0 2 10 at full strength: the continuous centroid is (0 + 2 + 10) / 3 = 4; the
+    // 1000-midpoint rule is within 1e-5 of it, and equal (to rounding) to the sum done here.
+    let c = mamdani("Triangle 0 2 10", "Centroid 1000", "Minimum", "Maximum");
+    let y = eval(&c, &[1.0])[0];
+    assert!((y - 4.0).abs() < 1e-5, "{y}");
+    let tri = |x: f64| if x < 2.0 { x / 2.0 } else { (10.0 - x) / 8.0 };
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..1000 {
+        let x = (i as f64 + 0.5) * 0.01;
+        num += x * tri(x);
+        den += tri(x);
+    }
+    assert!((y - num / den).abs() < 1e-12);
+    // Clipped at ½ by Minimum: a trapezoid 0..1..6..10 of height ½, centroid by hand:
+    // areas/moments of the pieces [0,1] rise, [1,6] flat, [6,10] fall.
+    let clipped = eval(&c, &[0.5])[0];
+    let (a1, m1) = (0.25, 0.25 * 2.0 / 3.0);
+    let (a2, m2) = (2.5, 2.5 * 3.5);
+    let (a3, m3) = (1.0, 1.0 * (6.0 + 4.0 / 3.0));
+    let want = (m1 + m2 + m3) / (a1 + a2 + a3);
+    assert!((clipped - want).abs() < 1e-4, "{clipped} vs {want}");
+    // AlgebraicProduct scales instead: the centroid does not move.
+    let p = mamdani("Triangle 0 2 10", "Centroid 1000", "AlgebraicProduct", "Maximum");
+    assert!((eval(&p, &[0.3])[0] - y).abs() < 1e-12);
+    // A symmetric plateau: bisector, mean/smallest/largest of maximum.
+    let sym = |d: &str| eval(&mamdani("Trapezoid 2 4 6 8", d, "Minimum", "Maximum"), &[1.0])[0];
+    // fuzzylite 7's bisector: the midpoint whose running area is nearest half (pyfuzzylite: 4.995).
+    assert!((sym("Bisector 1000") - 4.995).abs() < 1e-9);
+    assert!((sym("MeanOfMaximum 1000") - 5.0).abs() < 1e-9);
+    assert!((sym("SmallestOfMaximum 1000") - 4.005).abs() < 1e-9); // first midpoint >= 4
+    assert!((sym("LargestOfMaximum 1000") - 5.995).abs() < 1e-9);
+    // Nothing fires at h = 0: the default (nan).
+    assert!(eval(&c, &[0.0])[0].is_nan());
+}
+
+#[test]
+fn weighted_defuzzifiers_and_defaults() {
+    let f = fll::read(
+        "Engine: w\nInputVariable: x\n  range: 0 1\n  term: lo Ramp 1 0\n  term: hi Ramp 0 1\nOutputVariable: avg\n  range: 0 10\n  \
+         defuzzifier: WeightedAverage\n  default: 7\n  term: a Constant 2\n  term: b Constant 8\nOutputVariable: sum\n  range: 0 10\n  \
+         defuzzifier: WeightedSum\n  default: nan\n  term: a Constant 2\n  term: b Constant 8\nRuleBlock:\n  \
+         rule: if x is lo then avg is a and sum is a\n  rule: if x is hi then avg is b and sum is b with 0.5\n",
+    )
+    .unwrap();
+    let y = eval(&f, &[0.25]);
+    let (w1, w2) = (0.75, 0.5 * 0.25);
+    assert!((y[0] - (w1 * 2.0 + w2 * 8.0) / (w1 + w2)).abs() < 1e-15);
+    assert!((y[1] - (w1 * 2.0 + w2 * 8.0)).abs() < 1e-15);
+    // A NaN input fires nothing: every output takes its default.
+    let n = eval(&f, &[f64::NAN]);
+    assert_eq!(n[0], 7.0);
+    assert!(n[1].is_nan());
+}
+
+#[test]
+fn matlab_profile_samples_both_ends_and_falls_back_to_mid_range() {
+    let text = std::fs::read_to_string(format!("{DATA}/tipper_matlab.fis")).unwrap();
+    let r = fis::read_with(&text, Profile::Matlab, None).unwrap();
+    // The padded trapmf (6 numbers for 4 parameters) is cut with a warning naming its line.
+    assert_eq!(r.warnings.len(), 1);
+    assert!(r.warnings[0].starts_with("line 27:"), "{:?}", r.warnings);
+    let sys = r.system;
+    // Hand computation at service = 5, food = 5: only rule 2 fires (good = 1): the `average`
+    // triangle 10..15..20 unclipped. On MATLAB's 101 points x_k = 0.3 k its samples are
+    // symmetric about 15, so the centroid is 15 exactly (to rounding).
+    let y = eval(&sys, &[5.0, 5.0])[0];
+    assert!((y - 15.0).abs() < 1e-12, "{y}");
+    // A second method: the same sum over linspace(0, 30, 101) at service = 2, food = 5.
+    let g = |x: f64, m: f64| (-(x - m) * (x - m) / (2.0 * 1.5 * 1.5)).exp();
+    let (poor, good, excellent) = (g(2.0, 0.0), g(2.0, 5.0), g(2.0, 10.0));
+    let tri = |x: f64, a: f64, b: f64, c: f64| {
+        if x <= a || x >= c {
+            0.0
+        } else if x <= b {
+            (x - a) / (b - a)
+        } else {
+            (c - x) / (c - b)
+        }
+    };
+    let (mut num, mut den) = (0.0, 0.0);
+    for k in 0..101 {
+        let x = if k == 100 { 30.0 } else { k as f64 * 30.0 / 100.0 };
+        let mu = tri(x, 0.0, 5.0, 10.0)
+            .min(poor)
+            .max(tri(x, 10.0, 15.0, 20.0).min(good))
+            .max(tri(x, 20.0, 25.0, 30.0).min(excellent));
+        num += mu * x;
+        den += mu;
+    }
+    assert!((eval(&sys, &[2.0, 5.0])[0] - num / den).abs() < 1e-12);
+    // Out of every term (MATLAB: nothing fires): the middle of the output range.
+    let sparse = fis::read_with(
+        &text
+            .replace("MF1='poor':'gaussmf',[1.5 0]", "MF1='poor':'trimf',[0 1 2]")
+            .replace("MF2='good':'gaussmf',[1.5 5]", "MF2='good':'trimf',[4 5 6]")
+            .replace("MF3='excellent':'gaussmf',[1.5 10]", "MF3='excellent':'trimf',[8 9 10]"),
+        Profile::Matlab,
+        None,
+    )
+    .unwrap()
+    .system;
+    assert_eq!(eval(&sparse, &[3.0, 5.0])[0], 15.0);
+    // MATLAB's som/lom pick the maximum point of smallest / largest absolute value.
+    let plateau = "[System]\nName='p'\nType='mamdani'\nNumInputs=1\nNumOutputs=1\nNumRules=1\nAndMethod='min'\nOrMethod='max'\n\
+        ImpMethod='min'\nAggMethod='max'\nDefuzzMethod='DEF'\n\n[Input1]\nName='x'\nRange=[0 1]\nNumMFs=1\nMF1='a':'trimf',[0 1 2]\n\n\
+        [Output1]\nName='y'\nRange=[-10 10]\nNumMFs=1\nMF1='b':'trapmf',[-9 -8 -2 -1]\n\n[Rules]\n1, 1 (1) : 1\n";
+    let d = |name: &str| {
+        eval(&fis::read_with(&plateau.replace("DEF", name), Profile::Matlab, None).unwrap().system, &[1.0])[0]
+    };
+    assert!((d("som") - -2.0).abs() < 1e-12);
+    assert!((d("lom") - -8.0).abs() < 1e-12);
+    assert!((d("mom") - -5.0).abs() < 1e-12);
+}
+
+#[test]
+fn fixtures_read_and_evaluate_as_computed_by_hand() {
+    let hybrid = fuzzy_file::read_file(format!("{DATA}/hybrid_tip.fll").as_ref(), Profile::Fuzzylite, None)
+        .unwrap()
+        .system;
+    assert_eq!(hybrid.n_inputs(), 2);
+    assert_eq!(hybrid.n_outputs(), 2);
+    assert_eq!(hybrid.blocks().len(), 2);
+    // service = 5 (good = 1, poor = great = 0), food = 5 (bad = tasty = ½): the TS output is the
+    // weighted average of rule 1 (w = 0 + ½ − 0 = ½, z = 5) and rule 2 (w = 1, z = 5 + 2.5 + 5).
+    let y = eval(&hybrid, &[5.0, 5.0]);
+    let want = (0.5 * 5.0 + 1.0 * 12.5) / 1.5;
+    assert!((y[1] - want).abs() < 1e-12, "{}", y[1]);
+    // lock-range clamps service = 12 to 10.
+    assert_eq!(eval(&hybrid, &[12.0, 5.0]), eval(&hybrid, &[10.0, 5.0]));
+    // CRLF, a BOM, no final newline; a chained rule reads an output's activation; lock-previous.
+    let chained =
+        fuzzy_file::read_file(format!("{DATA}/chained_crlf_bom.fll").as_ref(), Profile::Fuzzylite, None)
+            .unwrap()
+            .system;
+    let mut mem = Memory::default();
+    let mut y = [0.0; 2];
+    chained.evaluate_with(&mut mem, None, &[0.0], &mut y).unwrap();
+    assert!((y[0] - 0.75).abs() < 1e-9, "{y:?}"); // high, unclipped: symmetric about 0.75
+    assert!((y[1] - 0.25).abs() < 1e-9, "{y:?}"); // power is high → inverse is low
+                                                  // light = 0.5 is `dim` only: no rule concludes from it, so inverse keeps its previous value.
+    chained.evaluate_with(&mut mem, None, &[0.5], &mut y).unwrap();
+    assert!(y[0].is_nan());
+    assert!((y[1] - 0.25).abs() < 1e-9);
+    // Without memory the default.
+    assert_eq!(eval(&chained, &[0.5])[1], 0.5);
+}
+
+// Boxed: a system is ~100 KB inline, and the test threads' stacks are 2 MB.
+fn fixtures() -> Vec<(String, Box<FuzzyEngine>)> {
+    let mut v = Vec::new();
+    for name in ["hybrid_tip.fll", "chained_crlf_bom.fll", "tipper_matlab.fis", "sugeno_hedges.fis"] {
+        let s = fuzzy_file::read_file(format!("{DATA}/{name}").as_ref(), Profile::Fuzzylite, None)
+            .unwrap()
+            .system;
+        v.push((name.into(), s));
+    }
+    for (spec, h) in [
+        ("Discrete 0 0 1 1 3 0.5 0.8", "very"),
+        ("Cosine 1 2", "seldom"),
+        ("Concave 1 3 0.25", "not extremely"),
+    ] {
+        v.push((spec.into(), Box::new(probe(-2.0, 6.0, spec, h))));
+    }
+    for t in TNorm::ALL {
+        v.push((t.name().into(), Box::new(norm_probe("and", "conjunction", t.name()))));
+    }
+    for s in SNorm::ALL {
+        v.push((s.name().into(), Box::new(norm_probe("or", "disjunction", s.name()))));
+    }
+    v.push((
+        "fsmc".into(),
+        Box::new(FuzzyEngine::from_two_input("fsmc", &PaperSystem::fsmc(), Profile::Fuzzylite).unwrap()),
+    ));
+    v
+}
+
+#[test]
+fn fll_and_fis_round_trip_to_equal_systems() {
+    let mut fis_ok = 0;
+    for (name, sys) in fixtures() {
+        let text = fll::write(&sys).unwrap();
+        let back = Box::new(fll::read(&text).unwrap_or_else(|e| panic!("{name}: {e}\n{text}")));
+        assert_eq!(back, sys, "{name} through .fll:\n{text}");
+        assert_eq!(fll::write(&back).unwrap(), text);
+        // .fis where it can express the system; otherwise an error, never a changed system.
+        match fis::write(&sys) {
+            Ok(t) => {
+                let again = Box::new(fis::read(&t).unwrap_or_else(|e| panic!("{name}: {e}\n{t}")));
+                assert_eq!(again, sys, "{name} through .fis:\n{t}");
+                fis_ok += 1;
+            }
+            Err(e) => assert!(
+                matches!(e, CoreError::InvalidParameter { .. } | CoreError::SizeMismatch { .. }),
+                "{e}"
+            ),
+        }
+    }
+    assert!(fis_ok >= 2, "{fis_ok}");
+    // Every MATLAB membership function: read from .fis, it evaluates as the fuzzylite term with
+    // the parameters reordered (written here by hand), and it round-trips through .fis.
+    for (mf, params, fl_term) in [
+        ("trimf", "[1 2 4]", "Triangle 1 2 4"),
+        ("trapmf", "[0 1 2 4]", "Trapezoid 0 1 2 4"),
+        ("gaussmf", "[0.7 2]", "Gaussian 2 0.7"),
+        ("gauss2mf", "[0.3 1 0.6 2]", "GaussianProduct 1 0.3 2 0.6"),
+        ("gbellmf", "[0.5 2 1.5]", "Bell 1.5 0.5 2"),
+        ("sigmf", "[-4 1]", "Sigmoid 1 -4"),
+        ("dsigmf", "[5 0 3 2]", "SigmoidDifference 0 5 3 2"),
+        ("psigmf", "[5 0 -3 2]", "SigmoidProduct 0 5 -3 2"),
+        ("pimf", "[0 1 2 4]", "PiShape 0 1 2 4"),
+        ("smf", "[0 2]", "SShape 0 2"),
+        ("zmf", "[0 2]", "ZShape 0 2"),
+        ("rectmf", "[1 2.5]", "Rectangle 1 2.5"),
+        ("rampmf", "[3 1]", "Ramp 3 1"),
+        ("cosinemf", "[1 2]", "Cosine 1 2"),
+        ("spikemf", "[1 2]", "Spike 1 2"),
+        ("concavemf", "[1 3]", "Concave 1 3"),
+        ("binarymf", "[1 inf]", "Binary 1 inf"),
+        ("discretemf", "[0 0 1 1 3 0.5]", "Discrete 0 0 1 1 3 0.5"),
+    ] {
+        let text = format!(
+            "[System]\nName='m'\nType='sugeno'\nNumInputs=1\nNumOutputs=1\nNumRules=1\nAndMethod='min'\nOrMethod='max'\n\
+             ImpMethod='prod'\nAggMethod='sum'\nDefuzzMethod='wtsum'\n\n[Input1]\nName='x'\nRange=[-2 6]\nNumMFs=1\n\
+             MF1='t':'{mf}',{params}\n\n[Output1]\nName='y'\nRange=[0 1]\nNumMFs=1\nMF1='one':'constant',[1]\n\n[Rules]\n1, 1 (1) : 1\n"
+        );
+        let a = Box::new(fis::read(&text).unwrap_or_else(|e| panic!("{mf}: {e}")));
+        let b = probe(-2.0, 6.0, fl_term, "");
+        for k in 0..=80 {
+            let x = -2.0 + 0.1 * k as f64 + 0.003;
+            let (ya, yb) = (eval(&a, &[x])[0], eval(&b, &[x])[0]);
+            // The probe's default is 0, the .fis system's NaN: equal where the term is not 0.
+            assert!(ya == yb || (ya.is_nan() && yb == 0.0), "{mf} at {x}: {ya} vs {yb}");
+        }
+        let again = Box::new(fis::read(&fis::write(&a).unwrap()).unwrap());
+        assert_eq!(again, a, "{mf}");
+    }
+    // Shortest round-trip numbers: a value that needs 17 digits keeps them.
+    let odd = probe(-2.0, 6.0, "Triangle 0.1 0.30000000000000004 3", "");
+    assert!(fll::write(&odd).unwrap().contains("0.30000000000000004"));
+    assert_eq!(fll::read(&fll::write(&odd).unwrap()).unwrap(), odd);
+    // What .fis cannot say is refused: heights, two blocks, lock-range.
+    assert!(fis::write(&probe(0.0, 1.0, "Ramp 0 1 0.5", "")).is_err());
+    let all = fixtures();
+    assert!(matches!(fis::write(&all[0].1), Err(CoreError::SizeMismatch { field: "fis.rule_blocks", .. })));
+}
+
+#[test]
+fn the_general_engine_reproduces_the_papers_fast_path() {
+    let systems = [
+        PaperSystem::fsmc(),
+        PaperSystem::gain_tuner(5000.0, 15000.0).unwrap(),
+        PaperSystem::slope_tuner(0.5, 5.0, SlopeRule::Shrink).unwrap(),
+    ];
+    for p in &systems {
+        let g = FuzzyEngine::from_two_input("p", p, Profile::Fuzzylite).unwrap();
+        let (lo1, hi1, lo2, hi2) = (p.input1().min(), p.input1().max(), p.input2().min(), p.input2().max());
+        // A dense 1001 × 1001 grid over the ranges and a margin beyond them.
+        let n = 1001;
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            for j in 0..n {
+                let x1 = lo1 + (hi1 - lo1) * (1.2 * i as f64 / (n - 1) as f64 - 0.1);
+                let x2 = lo2 + (hi2 - lo2) * (1.2 * j as f64 / (n - 1) as f64 - 0.1);
+                let (a, b) = (p.evaluate(x1, x2), eval(&g, &[x1, x2])[0]);
+                worst = worst.max((a - b).abs() / a.abs().max(1.0));
+            }
+        }
+        assert!(worst <= 1e-15, "{worst:e}");
+        // With exact comparisons (the matlab profile) the same bits at random points, including
+        // ones within 1e-6 of a vertex.
+        let mut m = g.clone();
+        m.set_profile(Profile::Matlab);
+        let mut rng = SmallRng::seed_from_u64(5);
+        for _ in 0..20_000 {
+            let near = |lo: f64, hi: f64, r: &mut SmallRng| {
+                let k = r.random_range(0..7) as f64;
+                lo + (hi - lo) * k / 6.0 + r.random_range(-2e-6..2e-6)
+            };
+            let (x1, x2) = if rng.random_bool(0.5) {
+                (near(lo1, hi1, &mut rng), near(lo2, hi2, &mut rng))
+            } else {
+                (rng.random_range(lo1..hi1), rng.random_range(lo2..hi2))
+            };
+            assert_eq!(p.evaluate(x1, x2).to_bits(), eval(&m, &[x1, x2])[0].to_bits(), "({x1}, {x2})");
+        }
+        // Written to .fll and read back, the system is recognised as the fast path's table.
+        let back = fll::read(&fll::write(&g).unwrap()).unwrap();
+        assert_eq!(back.table_system().as_ref(), p.table_system());
+    }
+}
+
+fn fll_base() -> String {
+    std::fs::read_to_string(format!("{DATA}/hybrid_tip.fll")).unwrap()
+}
+
+fn fis_base() -> String {
+    std::fs::read_to_string(format!("{DATA}/sugeno_hedges.fis")).unwrap()
+}
+
+/// Every malformed text is an error naming a line and column, never a panic.
+#[test]
+fn a_battery_of_malformed_files_gives_located_errors() {
+    let mut bad: Vec<(String, Format, Vec<u8>)> = Vec::new();
+    let fll_text = fll_base();
+    let fis_text = fis_base();
+    let mut add = |name: String, f: Format, t: String| bad.push((name, f, t.into_bytes()));
+    // Truncations: each prefix that ends inside a definition.
+    // A variable cut before its range; a file cut inside a word.
+    let lines: Vec<&str> = fll_text.lines().collect();
+    for k in 1..lines.len() {
+        if lines[k].trim_start().starts_with("range:") {
+            add(format!("fll truncated before line {}", k + 1), Format::Fll, lines[..k].join("\n"));
+        }
+    }
+    for (after, keep) in [
+        ("term: good Triangle", 3),
+        ("if service is good then", 7),
+        ("lock-range: true", 14),
+        ("aggregation: Maximum", 16),
+        ("then tip is mid", 11),
+        ("term: mid Linear 1 0.5", 11),
+        ("defuzzifier: WeightedAverage", 17),
+        ("conjunction: AlgebraicProduct", 20),
+    ] {
+        let at = fll_text.find(after).unwrap() + keep;
+        add(format!("fll cut at byte {at}"), Format::Fll, fll_text[..at].into());
+    }
+    let flines: Vec<&str> = fis_text.lines().collect();
+    for k in [1, 5, 12, 19, 26, 33] {
+        add(format!("fis truncated at line {k}"), Format::Fis, flines[..k].join("\n"));
+    }
+    // Unknown term types and wrong parameter counts, one per shape.
+    for (shape, n) in [
+        ("Triangle", 3),
+        ("Trapezoid", 4),
+        ("Rectangle", 2),
+        ("Gaussian", 2),
+        ("GaussianProduct", 4),
+        ("Bell", 3),
+        ("Sigmoid", 2),
+        ("SigmoidDifference", 4),
+        ("SigmoidProduct", 4),
+        ("PiShape", 4),
+        ("SShape", 2),
+        ("ZShape", 2),
+        ("Ramp", 2),
+        ("Cosine", 2),
+        ("Spike", 2),
+        ("Concave", 2),
+        ("Binary", 2),
+    ] {
+        let few = vec!["1"; n - 1].join(" ");
+        let many = vec!["1"; n + 2].join(" ");
+        add(
+            format!("{shape} with {} parameters", n - 1),
+            Format::Fll,
+            fll_text.replace("term: good Triangle 0 5 10", &format!("term: good {shape} {few}")),
+        );
+        add(
+            format!("{shape} with {} parameters", n + 2),
+            Format::Fll,
+            fll_text.replace("term: good Triangle 0 5 10", &format!("term: good {shape} {many}")),
+        );
+    }
+    for unknown in ["Triangel", "Arc 0 1", "SemiEllipse 0 1", "Function x*2", "triangle 0 1 2"] {
+        add(format!("unknown term {unknown}"), Format::Fll, fll_text.replace("Triangle 0 5 10", unknown));
+    }
+    for mf in ["trimff", "gaussmf", "linear"] {
+        add(
+            format!("fis bad mf {mf}"),
+            Format::Fis,
+            fis_text.replace("'sigmf',[6 0]", &format!("'{mf}',[1]")),
+        );
+    }
+    // Unknown variables and terms in rules; bad syntax in rules.
+    for (from, to) in [
+        ("if service is good then tip is mid", "if servise is good then tip is mid"),
+        ("if service is good then tip is mid", "if service is gud then tip is mid"),
+        ("if service is good then tip is mid", "if service is good then tips is mid"),
+        ("if service is good then tip is mid", "if service is good then tip is middle"),
+        ("if service is good then tip is mid", "if service good then tip is mid"),
+        ("if service is good then tip is mid", "if service is good tip is mid"),
+        ("if service is good then tip is mid", "service is good then tip is mid"),
+        ("if service is good then tip is mid", "if service is good then tip is mid with 1.5"),
+        ("if service is good then tip is mid", "if service is good then tip is mid with x"),
+        ("if service is good then tip is mid", "if service is good and then tip is mid"),
+        ("if service is good then tip is mid", "if (service is good then tip is mid"),
+        ("if service is good then tip is mid", "if service is good) then tip is mid"),
+        ("if service is good then tip is mid", "if service is very very very very very good then tip is mid"),
+        ("if service is good then tip is mid", "if service is good then tip is any"),
+        ("if service is good then tip is mid", "if service is good then tip is mid and"),
+        ("if service is good then tip is mid", "if service is good xor food is bad then tip is mid"),
+        ("conjunction: Minimum", "conjunction: Minimun"),
+        ("disjunction: Maximum", "disjunction: Max"),
+        ("aggregation: Maximum", "aggregation: none"),
+        ("implication: Minimum", "implication: none"),
+        ("defuzzifier: Centroid 200", "defuzzifier: Centroid 0"),
+        ("defuzzifier: Centroid 200", "defuzzifier: Centroid many"),
+        ("defuzzifier: Centroid 200", "defuzzifier: Centroidal"),
+        ("defuzzifier: WeightedAverage TakagiSugeno", "defuzzifier: WeightedAverage Tsukamoto"),
+        ("activation: General", "activation: Highest 2"),
+        ("lock-range: true", "lock-range: yes"),
+        ("enabled: true", "enabled: 1"),
+        ("default: 15", "default: inf"),
+        ("range: 0 10\n  lock-range: true", "range: 10 0\n  lock-range: true"),
+        ("range: 0 10\n  lock-range: true", "range: 0\n  lock-range: true"),
+        ("range: 0 10\n  lock-range: true", "range: 0 inf\n  lock-range: true"),
+        ("range: 0 10\n  lock-range: true", "range: nan 10\n  lock-range: true"),
+        ("term: good Triangle 0 5 10", "term: good Triangle 0 nan 10"),
+        ("term: good Triangle 0 5 10", "term: good Triangle 10 5 0"),
+        ("term: good Triangle 0 5 10", "term: good Triangle 0 5 10 inf"),
+        ("term: good Triangle 0 5 10", "term: good Gaussian 0 0"),
+        ("term: good Triangle 0 5 10", "term: good Bell 0 inf 1"),
+        ("term: good Triangle 0 5 10", "term: good Discrete 0 1 nan 0"),
+        ("term: good Triangle 0 5 10", "term: good Discrete 3 1 1 0"),
+        ("term: good Triangle 0 5 10", "term: good Constant 5"),
+        ("term: mid Linear 1 0.5 5", "term: mid Linear 1 0.5 5 7"),
+        ("term: mid Linear 1 0.5 5", "term: mid Linear 1 x 5"),
+        ("term: mid Linear 1 0.5 5", "term: mid Linear"),
+        ("term: good Triangle 0 5 10", "term: go-od Triangle 0 5 10"),
+        ("InputVariable: food", "InputVariable: service"),
+        ("InputVariable: food", "InputVariable:"),
+        ("Engine: hybrid_tip", "Engine: hybrid tip"),
+        ("  description: service and food to tip", "  colour: blue"),
+        ("  enabled: true\n  range: 0 10\n  lock-range: true", "  enabled true"),
+        ("RuleBlock: sugeno", "RuleBlok: sugeno"),
+    ] {
+        assert!(fll_text.contains(from), "{from}");
+        add(format!("fll `{to}`"), Format::Fll, fll_text.replacen(from, to, 1));
+    }
+    // .fis specifics.
+    for (from, to) in [
+        ("NumInputs=2", "NumInputs=3"),
+        ("NumRules=4", "NumRules=5"),
+        ("NumMFs=3", "NumMFs=4"),
+        ("Type='sugeno'", "Type='tsk'"),
+        ("Type='sugeno'", "Type=sugeno"),
+        ("DefuzzMethod='wtaver'", "DefuzzMethod='centroid'"),
+        ("DefuzzMethod='wtaver'", "DefuzzMethod='middle'"),
+        ("AndMethod='prod'", "AndMethod='product'"),
+        ("AndMethod='prod'", "AndMethod=''"),
+        ("Range=[-1 1]", "Range=[1 -1]"),
+        ("Range=[-1 1]", "Range=[-1]"),
+        ("Range=[-1 1]", "Range=-1 1"),
+        ("MF1='neg':'sigmf',[-6 0]", "MF1='neg':'sigmf',[-6 x]"),
+        ("MF1='neg':'sigmf',[-6 0]", "MF1='neg':'sigmf',[-6]"),
+        ("MF1='neg':'sigmf',[-6 0]", "MF1='neg','sigmf'"),
+        ("MF1='neg':'sigmf',[-6 0]", "MF2='neg':'sigmf',[-6 0]"),
+        ("MF1='neg':'sigmf',[-6 0]", "MF1=neg:'sigmf',[-6 0]"),
+        ("1 -1, 1 1 (1) : 1", "1 -1 1 1 (1) : 1"),
+        ("1 -1, 1 1 (1) : 1", "1 -1, 1 1 (1) : 3"),
+        ("1 -1, 1 1 (1) : 1", "1 -1, 1 1 (2) : 1"),
+        ("1 -1, 1 1 (1) : 1", "1 -1, 1 1 1 : 1"),
+        ("1 -1, 1 1 (1) : 1", "4 -1, 1 1 (1) : 1"),
+        ("1 -1, 1 1 (1) : 1", "1.7 -1, 1 1 (1) : 1"),
+        ("1 -1, 1 1 (1) : 1", "0 0, 1 1 (1) : 1"),
+        ("1 -1, 1 1 (1) : 1", "1 -1, 0 0 (1) : 1"),
+        ("1 -1, 1 1 (1) : 1", "1 -1, 1 (1) : 1"),
+        ("[Input2]", "[Input3]"),
+        ("[Input2]", "[Inputs]"),
+        ("[System]", "[Sistem]"),
+        ("Name='a'", "Name='a b'"),
+        ("Name='a'", "Colour='a'"),
+    ] {
+        assert!(fis_text.contains(from), "{from}");
+        add(format!("fis `{to}`"), Format::Fis, fis_text.replacen(from, to, 1));
+    }
+    // Very large or deep: 10 000 rules, 100 nested parentheses, a 2000-proposition rule.
+    let mut many = fll_text.clone();
+    for _ in 0..10_000 {
+        many.push_str("  rule: if service is good then ts_tip is mid\n");
+    }
+    add("10 000 rules".into(), Format::Fll, many);
+    let deep = format!("{}service is good{}", "(".repeat(100), ")".repeat(100));
+    add(
+        "100 nested parentheses".into(),
+        Format::Fll,
+        fll_text.replacen("if service is good then tip is mid", &format!("if {deep} then tip is mid"), 1),
+    );
+    let long = vec!["service is good"; 2000].join(" and ");
+    add(
+        "2000 propositions".into(),
+        Format::Fll,
+        fll_text.replacen("if service is good then tip is mid", &format!("if {long} then tip is mid"), 1),
+    );
+    // Empty and garbage.
+    add("empty fll".into(), Format::Fll, String::new());
+    add("empty fis".into(), Format::Fis, String::new());
+    add("fis as fll".into(), Format::Fll, fis_text.clone());
+    add("fll as fis".into(), Format::Fis, fll_text.clone());
+    let mut bytes = fll_text.clone().into_bytes();
+    bytes[300] = 0xff;
+    bad.push(("non-UTF-8 fll".into(), Format::Fll, bytes));
+    let mut bytes = fis_text.clone().into_bytes();
+    bytes[50] = 0xc3;
+    bad.push(("non-UTF-8 fis".into(), Format::Fis, bytes));
+    assert!(bad.len() >= 100, "{}", bad.len());
+    for (name, format, bytes) in &bad {
+        match fuzzy_file::read_bytes(bytes, *format, "bad.txt", Profile::Fuzzylite, None) {
+            Ok(_) => panic!("{name}: accepted"),
+            Err(rafsmc::Error::Fuzzy { path, line, column, message }) => {
+                assert_eq!(path, "bad.txt");
+                assert!(line >= 1 && column >= 1, "{name}: line {line}, column {column}: {message}");
+                assert!(!message.is_empty());
+            }
+            Err(e) => panic!("{name}: unlocated error {e}"),
+        }
+    }
+    // The two ends of the battery, spelled out: the column points at the culprit.
+    let e = fll::read(&fll_text.replacen("term: good Triangle 0 5 10", "term: good Triangel 0 5 10", 1))
+        .unwrap_err();
+    assert_eq!(
+        e,
+        CoreError::syntax(10, 14, &e.to_string().split(": ").skip(1).collect::<Vec<_>>().join(": "))
+    );
+    let CoreError::Syntax { line, column, message } = fll::read(&fll_text.replacen(
+        "if service is good then tip is mid",
+        "if service is gud then tip is mid",
+        1,
+    ))
+    .unwrap_err() else {
+        panic!()
+    };
+    assert_eq!((line, column), (47, 23));
+    assert!(message.contains("\"gud\""), "{message}");
+}
