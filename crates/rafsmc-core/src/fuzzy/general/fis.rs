@@ -664,7 +664,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
 
 fn code_hedges(code: f64, n: u32, col: u32) -> Result<(usize, Hedges, bool), Error> {
     let a = code.abs();
-    let int = a.floor();
+    let int = num_traits::Float::floor(a);
     let frac = a - int;
     let close = |x: f64| (frac - x).abs() < 1e-6;
     let mut h = Hedges::NONE;
