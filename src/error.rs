@@ -70,6 +70,7 @@ impl fmt::Display for Error {
             Error::Live { addr, message } => write!(f, "live view on {addr}: {message}"),
             Error::Interrupted { signal } => write!(f, "interrupted by {signal}"),
             Error::Io { path, source } => write!(f, "{path}: {source}"),
+            Error::Fuzzy { path, line: 0, message, .. } => write!(f, "{path}: {message}"),
             Error::Fuzzy { path, line, column, message } => write!(f, "{path}:{line}:{column}: {message}"),
         }
     }

@@ -66,7 +66,45 @@ fn culprit<D: Doc>(doc: &D, section: &str) -> Option<String> {
 }
 
 fn from_doc<D: Doc>(doc: D, format: &'static str) -> Result<Scenario, Error> {
-    let s: Scenario = serde_path_to_error::deserialize(doc.clone().into_deserializer()).map_err(|e| {
+    from_doc_in(doc, format, Path::new("."))
+}
+
+/// Replaces every `file` of the controller's fuzzy systems (`controller.fuzzy`,
+/// `controller.gain_tuner`, `controller.slope_tuner`) by the file's text (`fll` or `fis`, by
+/// extension), read relative to `base`: a scenario then holds the full definition, and a log of it
+/// replays without the file.
+pub fn read_fuzzy_files(s: &mut Scenario, base: &Path) -> Result<(), Error> {
+    for src in s.controller.fuzzy_sources_mut() {
+        if let Some(file) = src.file.take() {
+            let path = base.join(&file);
+            let format = crate::fuzzy_file::Format::of(&path)?;
+            let bytes = std::fs::read(&path)
+                .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+            let text = String::from_utf8(bytes).map_err(|e| Error::Fuzzy {
+                path: path.display().to_string(),
+                line: 0,
+                column: 0,
+                message: format!("the file is not UTF-8 text: {e}"),
+            })?;
+            // Check it here, so an error names the file.
+            crate::fuzzy_file::read_text(
+                &text,
+                format,
+                &path.display().to_string(),
+                src.profile,
+                src.resolution,
+            )?;
+            match format {
+                crate::fuzzy_file::Format::Fll => src.fll = Some(text),
+                crate::fuzzy_file::Format::Fis => src.fis = Some(text),
+            }
+        }
+    }
+    Ok(())
+}
+
+fn from_doc_in<D: Doc>(doc: D, format: &'static str, base: &Path) -> Result<Scenario, Error> {
+    let mut s: Scenario = serde_path_to_error::deserialize(doc.clone().into_deserializer()).map_err(|e| {
         let path = e.path().to_string();
         let message =
             TAGGED.iter().find(|s| path == **s).and_then(|s| culprit(&doc, s)).unwrap_or_else(|| {
@@ -78,11 +116,12 @@ fn from_doc<D: Doc>(doc: D, format: &'static str) -> Result<Scenario, Error> {
             });
         Error::Parse { format, message }
     })?;
+    read_fuzzy_files(&mut s, base)?;
     s.validate()?;
     Ok(s)
 }
 
-/// Parses a TOML scenario and validates it.
+/// Parses a TOML scenario and validates it (fuzzy-system files relative to the working directory).
 pub fn from_toml(text: &str) -> Result<Scenario, Error> {
     let table: toml::Table =
         text.parse().map_err(|e: toml::de::Error| Error::Parse { format: "toml", message: e.to_string() })?;
@@ -101,14 +140,21 @@ pub fn from_json_value(v: serde_json::Value) -> Result<Scenario, Error> {
     from_doc(v, "json")
 }
 
-/// Reads a scenario file; `.json` is JSON, anything else TOML.
+/// Reads a scenario file; `.json` is JSON, anything else TOML. Fuzzy-system files it names are
+/// read relative to its directory.
 pub fn read(path: &Path) -> Result<Scenario, Error> {
     let text = std::fs::read_to_string(path)
         .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    let base = path.parent().unwrap_or(Path::new("."));
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-        from_json(&text)
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| Error::Parse { format: "json", message: e.to_string() })?;
+        from_doc_in(v, "json", base)
     } else {
-        from_toml(&text)
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| Error::Parse { format: "toml", message: e.to_string() })?;
+        from_doc_in(toml::Value::Table(table), "toml", base)
     }
 }
 

@@ -250,7 +250,8 @@ fn paper_gains_are_those_of_spec_a5() {
         ControllerConfig::Fsmc {
             gain: [3500.0, 3500.0, 3500.0],
             slope: [2.5, 2.5, 2.5],
-            input_scale: [0.2, 5e4]
+            input_scale: [0.2, 5e4],
+            fuzzy: None
         }
     ));
     let c = ControllerConfig::paper(Experiment::PickAndPlace, "smc").unwrap();
@@ -266,6 +267,8 @@ fn bad_gains_name_the_field() {
         g: [25000.0; 3],
         estimator_rate: EstimatorRate::G,
         slope_rule: Default::default(),
+        gain_tuner: None,
+        slope_tuner: None,
     };
     let e = s.build().unwrap_err();
     assert!(e.to_string().contains("controller.gain_range[1]"), "{e}");

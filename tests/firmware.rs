@@ -16,7 +16,7 @@ fn f64_firmware_law_is_the_simulations_law_bit_for_bit() {
     for exp in Experiment::ALL {
         for id in LAWS {
             let config = ControllerConfig::paper(exp, id).unwrap();
-            let mut sim = Scenario::paper_for(exp, config).build().unwrap();
+            let mut sim = Scenario::paper_for(exp, config.clone()).build().unwrap();
             let mut law = FirmwareLaw::<f64>::new(&config, &ArmParams::paper(), sim.config().dt).unwrap();
             // The first 0.1 s of the run: the law sees what the simulation's law saw, in order.
             for _ in 0..5000 {
@@ -34,7 +34,7 @@ fn f32_law_follows_the_f64_law_on_the_same_measurements() {
     for id in LAWS {
         let exp = Experiment::Tracking;
         let config = ControllerConfig::paper(exp, id).unwrap();
-        let mut sim = Scenario::paper_for(exp, config).build().unwrap();
+        let mut sim = Scenario::paper_for(exp, config.clone()).build().unwrap();
         let mut law32 = FirmwareLaw::<f32>::new(&config, &ArmParams::paper(), 2e-5).unwrap();
         let mut law64 = FirmwareLaw::<f64>::new(&config, &ArmParams::paper(), 2e-5).unwrap();
         let mut worst = 0.0_f64;

@@ -826,3 +826,55 @@ fn a_battery_of_malformed_files_gives_located_errors() {
     assert_eq!((line, column), (47, 23));
     assert!(message.contains("\"gud\""), "{message}");
 }
+
+/// `rafsmc fuzzy eval` and `rafsmc fuzzy convert`.
+#[test]
+fn the_cli_evaluates_and_converts() {
+    let exe = env!("CARGO_BIN_EXE_rafsmc");
+    let out = std::process::Command::new(exe)
+        .args(["fuzzy", "eval", &format!("{DATA}/hybrid_tip.fll"), "--grid", "3"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "service,food,tip,ts_tip");
+    assert_eq!(lines.len(), 10);
+    let row: Vec<f64> = lines[5].split(',').map(|c| c.parse().unwrap()).collect();
+    assert_eq!(&row[..2], &[5.0, 5.0]);
+    assert!((row[3] - 10.0).abs() < 1e-12, "{row:?}");
+    let dir = std::env::temp_dir().join(format!("rafsmc-cli-fuzzy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("in.csv");
+    std::fs::write(&csv, "a,b\n0.5,2\n-1,0\n").unwrap();
+    let o = dir.join("out.csv");
+    let st = std::process::Command::new(exe)
+        .args(["fuzzy", "eval", &format!("{DATA}/sugeno_hedges.fis"), "--input"])
+        .arg(&csv)
+        .arg("--csv")
+        .arg(&o)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let got = std::fs::read_to_string(&o).unwrap();
+    let sys = fis::read(&std::fs::read_to_string(format!("{DATA}/sugeno_hedges.fis")).unwrap()).unwrap();
+    let want = eval(&sys, &[-1.0, 0.0]);
+    assert_eq!(got.lines().nth(2).unwrap(), format!("-1,0,{},{}", want[0], want[1]));
+    // convert .fis → .fll reads back to the same system; .fll with two blocks → .fis is refused.
+    let fll_out = dir.join("s.fll");
+    let st = std::process::Command::new(exe)
+        .args(["fuzzy", "convert", &format!("{DATA}/sugeno_hedges.fis")])
+        .arg(&fll_out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert_eq!(fll::read(&std::fs::read_to_string(&fll_out).unwrap()).unwrap(), sys);
+    let bad = std::process::Command::new(exe)
+        .args(["fuzzy", "convert", &format!("{DATA}/hybrid_tip.fll")])
+        .arg(dir.join("h.fis"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("fis.rule_blocks"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -32,6 +32,7 @@ extern crate alloc;
 
 pub mod control;
 mod error;
+pub mod experiment;
 pub mod fuzzy;
 pub mod lane;
 mod math;

@@ -3,7 +3,6 @@ use nalgebra::Vector3;
 
 use crate::control::ControllerConfig;
 use crate::error::check;
-use crate::math;
 use crate::model::arm::{Arm, ArmParams};
 use crate::model::plant::{Plant, UncertaintyConfig};
 use crate::model::State;
@@ -11,64 +10,8 @@ use crate::reference::{Reference, ReferenceConfig};
 use crate::sim::Simulation;
 use crate::Error;
 
-/// Time stepping and logging.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
-pub struct SimConfig {
-    /// Control period `h` `[s]` (SPEC A6: 2·10⁻⁵).
-    pub dt: f64,
-    /// RK4 steps per control period.
-    pub substeps: u32,
-    /// Run length `[s]`, rounded to a whole number of control periods.
-    pub duration: f64,
-    /// Log (record) every `log_every`-th control step; 50 × 2·10⁻⁵ s = 1 ms.
-    pub log_every: u32,
-    /// Divergence bound on `|q_i|` `[rad]`.
-    pub max_abs_q: f64,
-    /// Divergence bound on `|q̇_i|` `[rad/s]`.
-    pub max_abs_qd: f64,
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        SimConfig { dt: 2e-5, substeps: 1, duration: 4.0, log_every: 50, max_abs_q: 100.0, max_abs_qd: 1e4 }
-    }
-}
-
-impl SimConfig {
-    /// Checks every field.
-    pub fn validate(&self) -> Result<(), Error> {
-        check::positive("sim.dt", self.dt)?;
-        if self.substeps == 0 {
-            return Err(Error::invalid("sim.substeps", 0.0, "must be >= 1"));
-        }
-        check::positive("sim.duration", self.duration)?;
-        if self.log_every == 0 {
-            return Err(Error::invalid("sim.log_every", 0.0, "must be >= 1"));
-        }
-        if self.duration / self.dt > 1e12 {
-            return Err(Error::invalid(
-                "sim.dt",
-                self.dt,
-                "too small for the duration (more than 1e12 steps)",
-            ));
-        }
-        check::positive("sim.max_abs_q", self.max_abs_q)?;
-        check::positive("sim.max_abs_qd", self.max_abs_qd)
-    }
-
-    /// Number of control steps, `round(duration / dt)`.
-    pub fn n_steps(&self) -> usize {
-        math::round(self.duration / self.dt) as usize
-    }
-
-    /// The first joint whose state is non-finite or outside the bounds.
-    #[inline]
-    pub(crate) fn out_of_bounds(&self, x: &State<3>) -> Option<usize> {
-        (0..3).find(|&i| !(x.q[i].abs() <= self.max_abs_q && x.qd[i].abs() <= self.max_abs_qd))
-    }
-}
+pub use crate::experiment::Experiment;
+pub use crate::sim::SimConfig;
 
 /// The control period is at or above the sampled loop's stability bound (see
 /// [`Scenario::stability_warning`]); the run is still allowed (it is how the bound is demonstrated).
@@ -131,73 +74,6 @@ impl InitialState {
             }
             InitialState::Zero {} => State::at_rest(Vector3::zeros()),
             InitialState::Given { q, qd } => State { q: q.into(), qd: qd.into() },
-        }
-    }
-}
-
-/// The paper's two experiments (Sec. 9).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
-pub enum Experiment {
-    /// Sec. 9.1: 4 s of `1 − cos(πt)`, onset at 2 s.
-    Tracking,
-    /// Sec. 9.2: 12 s of pick-and-place, onset at 4 s.
-    PickAndPlace,
-}
-
-impl Experiment {
-    /// Both, in the paper's order.
-    pub const ALL: [Experiment; 2] = [Experiment::Tracking, Experiment::PickAndPlace];
-    /// Accepted names.
-    pub const NAMES: &'static str = "tracking|pick-and-place";
-
-    /// `"tracking"` or `"pick-and-place"`.
-    pub fn from_name(name: &str) -> Result<Self, Error> {
-        match name {
-            "tracking" => Ok(Experiment::Tracking),
-            "pick-and-place" => Ok(Experiment::PickAndPlace),
-            other => Err(Error::unknown("experiment", other, Self::NAMES)),
-        }
-    }
-
-    /// The id used in files and on the command line.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Experiment::Tracking => "tracking",
-            Experiment::PickAndPlace => "pick-and-place",
-        }
-    }
-
-    /// Run length `[s]`.
-    pub fn duration(&self) -> f64 {
-        match self {
-            Experiment::Tracking => 4.0,
-            Experiment::PickAndPlace => 12.0,
-        }
-    }
-
-    /// Onset `t_c` `[s]`.
-    pub fn onset(&self) -> f64 {
-        match self {
-            Experiment::Tracking => 2.0,
-            Experiment::PickAndPlace => 4.0,
-        }
-    }
-
-    /// The sliding-surface slope of the experiment's fixed-Λ laws `[1/s]`.
-    pub fn slope(&self) -> f64 {
-        match self {
-            Experiment::Tracking => 2.5,
-            Experiment::PickAndPlace => 5.0,
-        }
-    }
-
-    /// The reference trajectory.
-    pub fn reference(&self) -> ReferenceConfig {
-        match self {
-            Experiment::Tracking => ReferenceConfig::Tracking {},
-            Experiment::PickAndPlace => ReferenceConfig::PickAndPlace { offset: 0.0 },
         }
     }
 }

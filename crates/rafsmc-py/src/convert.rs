@@ -44,7 +44,7 @@ pub fn scenario(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if !obj.is_instance_of::<PyDict>() {
         return Err(PyTypeError::new_err(format!("scenario must be a dict, got {}", type_name(obj))));
     }
-    let s: Scenario = depythonize_at(obj, "scenario").map_err(|e| {
+    let mut s: Scenario = depythonize_at(obj, "scenario").map_err(|e| {
         // A tagged section (controller, reference, initial) loses the field path inside serde;
         // the JSON reader re-reads it key by key to name the field.
         match pythonize::depythonize::<serde_json::Value>(obj).map(rafsmc::scenario_io::from_json_value) {
@@ -54,6 +54,8 @@ pub fn scenario(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
             _ => e,
         }
     })?;
+    rafsmc::scenario_io::read_fuzzy_files(&mut s, std::path::Path::new("."))
+        .map_err(crate::error::BindingError::from)?;
     s.validate().map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok(s)
 }

@@ -22,6 +22,9 @@ pub struct Fsmc<T: Real = f64> {
     inv_nsd: T,
     dt: T,
     fis: PaperTable<T>,
+    /// A general system given in the configuration, used instead of `fis`.
+    #[cfg(any(feature = "std", feature = "serde"))]
+    general: Option<crate::control::GeneralFis>,
     prev_s: Option<Vector3<T>>,
 }
 
@@ -37,7 +40,21 @@ impl<T: Real> Fsmc<T> {
             inv_nsd: T::c(1.0 / scale[1]),
             dt: T::c(dt),
             fis: PaperTable::fsmc_in(),
+            #[cfg(any(feature = "std", feature = "serde"))]
+            general: None,
             prev_s: None,
+        }
+    }
+
+    /// Uses `own` instead of Table 1 (inputs s/Ns, ṡ/Nṡ; output scaled by Kf).
+    #[cfg(any(feature = "std", feature = "serde"))]
+    pub fn set_system(&mut self, own: crate::control::LoadedFis) {
+        match own {
+            crate::control::LoadedFis::Table(t) => {
+                self.fis = t.cast();
+                self.general = None;
+            }
+            crate::control::LoadedFis::General(g) => self.general = Some(g),
         }
     }
 }
@@ -62,7 +79,14 @@ impl<T: Real> Fsmc<T> {
             None => Vector3::zeros(),
         };
         self.prev_s = Some(st.s);
-        let uf = Vector3::from_fn(|i, _| self.fis.evaluate(st.s[i] * self.inv_ns, sd[i] * self.inv_nsd));
+        let (x1, x2) = (st.s * self.inv_ns, sd * self.inv_nsd);
+        #[cfg(any(feature = "std", feature = "serde"))]
+        let uf = match &mut self.general {
+            Some(g) => Vector3::from_fn(|i, _| T::c(g.evaluate(i, x1[i].to_f64(), x2[i].to_f64()))),
+            None => Vector3::from_fn(|i, _| self.fis.evaluate(x1[i], x2[i])),
+        };
+        #[cfg(not(any(feature = "std", feature = "serde")))]
+        let uf = Vector3::from_fn(|i, _| self.fis.evaluate(x1[i], x2[i]));
         let reach = -self.kf.component_mul(&uf);
         ControlOutput::of_law(st, reach, self.kf, self.lam, Vector3::zeros())
     }
@@ -85,5 +109,9 @@ impl<T: Real> Controller<3, T> for Fsmc<T> {
 
     fn reset(&mut self) {
         self.prev_s = None;
+        #[cfg(any(feature = "std", feature = "serde"))]
+        if let Some(g) = &mut self.general {
+            g.reset();
+        }
     }
 }

@@ -31,9 +31,14 @@ pub use fsmc::Fsmc;
 pub use rasmc::{EstimatorRate, Rasmc, Tuned};
 pub use smc::Smc;
 
+#[cfg(any(feature = "std", feature = "serde"))]
+pub mod fuzzy_source;
+#[cfg(any(feature = "std", feature = "serde"))]
+pub use fuzzy_source::{FuzzySource, GeneralFis, LoadedFis};
+
 use crate::error::check;
+use crate::experiment::Experiment;
 use crate::fuzzy::{PaperTable, SlopeRule};
-use crate::scenario::Experiment;
 
 /// Everything a control law computed at one sample, so logging and plotting need no extra hooks
 /// (in `f64` unless `T` says otherwise).
@@ -108,7 +113,7 @@ pub trait Controller<const N: usize, T: Real = f64> {
 
 /// The serde description of a controller: `kind` (one of [`ControllerConfig::IDS`]) plus its gains
 /// (SPEC A3, A5). Omitted fields take the tracking experiment's values.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum ControllerConfig {
@@ -132,6 +137,10 @@ pub enum ControllerConfig {
         /// `[Ns [rad/s], Nṡ [rad/s²]]` (SPEC A6: `[0.2, 5e4]`).
         #[cfg_attr(feature = "serde", serde(default = "defaults::input_scale"))]
         input_scale: [f64; 2],
+        /// Your own FSMC system (two inputs s/Ns, ṡ/Nṡ, one output) instead of Table 1.
+        #[cfg(any(feature = "std", feature = "serde"))]
+        #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+        fuzzy: Option<FuzzySource>,
     },
     /// Robust adaptive SMC (eq. 37): `u = ueq − Bo (K s + Dest)`, `Ḋest = Γ s`.
     Rasmc {
@@ -162,6 +171,10 @@ pub enum ControllerConfig {
         /// Γ = 1/G or G.
         #[cfg_attr(feature = "serde", serde(default))]
         estimator_rate: EstimatorRate,
+        /// Your own K supervisor (inputs e_i [rad], ė_i [rad/s]; output K [1/s]) instead of the paper's; `gain_range` is then unused.
+        #[cfg(any(feature = "std", feature = "serde"))]
+        #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+        gain_tuner: Option<FuzzySource>,
     },
     /// RAFSMC with the fuzzy slope supervisor (Sec. 7).
     RafsmcLambda {
@@ -180,6 +193,10 @@ pub enum ControllerConfig {
         /// Λ supervisor table.
         #[cfg_attr(feature = "serde", serde(default))]
         slope_rule: SlopeRule,
+        /// Your own Λ supervisor (inputs e_i [rad], ė_i [rad/s]; output Λ [1/s]); `slope_range` and `slope_rule` are then unused.
+        #[cfg(any(feature = "std", feature = "serde"))]
+        #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+        slope_tuner: Option<FuzzySource>,
     },
     /// RAFSMC with both supervisors (Sec. 8).
     RafsmcKLambda {
@@ -198,6 +215,14 @@ pub enum ControllerConfig {
         /// Λ supervisor table.
         #[cfg_attr(feature = "serde", serde(default))]
         slope_rule: SlopeRule,
+        /// Your own K supervisor (see `rafsmc-k`).
+        #[cfg(any(feature = "std", feature = "serde"))]
+        #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+        gain_tuner: Option<FuzzySource>,
+        /// Your own Λ supervisor (see `rafsmc-lambda`).
+        #[cfg(any(feature = "std", feature = "serde"))]
+        #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+        slope_tuner: Option<FuzzySource>,
     },
     /// Computed-torque baseline (not in the paper): `u = ueq − Bo K s`, i.e. PD computed torque with
     /// error poles at `−λ` and `−k`.
@@ -287,15 +312,38 @@ impl ControllerConfig {
                 slope: lam,
                 gain: if tracking { [3500.0; 3] } else { [5000.0; 3] },
                 input_scale: defaults::input_scale(),
+                #[cfg(any(feature = "std", feature = "serde"))]
+                fuzzy: None,
             },
             "rasmc" => ControllerConfig::Rasmc { slope: lam, gain: k, g, estimator_rate },
-            "rafsmc-k" => ControllerConfig::RafsmcK { slope: lam, gain_range, g, estimator_rate },
-            "rafsmc-lambda" => {
-                ControllerConfig::RafsmcLambda { slope_range, gain: k, g, estimator_rate, slope_rule }
-            }
-            "rafsmc-k-lambda" => {
-                ControllerConfig::RafsmcKLambda { gain_range, slope_range, g, estimator_rate, slope_rule }
-            }
+            "rafsmc-k" => ControllerConfig::RafsmcK {
+                slope: lam,
+                gain_range,
+                g,
+                estimator_rate,
+                #[cfg(any(feature = "std", feature = "serde"))]
+                gain_tuner: None,
+            },
+            "rafsmc-lambda" => ControllerConfig::RafsmcLambda {
+                slope_range,
+                gain: k,
+                g,
+                estimator_rate,
+                slope_rule,
+                #[cfg(any(feature = "std", feature = "serde"))]
+                slope_tuner: None,
+            },
+            "rafsmc-k-lambda" => ControllerConfig::RafsmcKLambda {
+                gain_range,
+                slope_range,
+                g,
+                estimator_rate,
+                slope_rule,
+                #[cfg(any(feature = "std", feature = "serde"))]
+                gain_tuner: None,
+                #[cfg(any(feature = "std", feature = "serde"))]
+                slope_tuner: None,
+            },
             "ctc" => ControllerConfig::default(),
             other => return Err(Error::unknown("controller.kind", other, Self::IDS)),
         })
@@ -346,10 +394,11 @@ impl ControllerConfig {
                 check::all_positive("controller.slope", slope)?;
                 check::all_positive("controller.gain", gain)
             }
-            ControllerConfig::Fsmc { slope, gain, input_scale } => {
+            ControllerConfig::Fsmc { slope, gain, input_scale, .. } => {
                 check::all_positive("controller.slope", slope)?;
                 check::all_positive("controller.gain", gain)?;
-                check::all_positive("controller.input_scale", input_scale)
+                check::all_positive("controller.input_scale", input_scale)?;
+                self.check_sources()
             }
             ControllerConfig::Rasmc { slope, gain, g, .. } => {
                 check::all_positive("controller.slope", slope)?;
@@ -359,19 +408,71 @@ impl ControllerConfig {
             ControllerConfig::RafsmcK { slope, gain_range, g, .. } => {
                 check::all_positive("controller.slope", slope)?;
                 range("controller.gain_range", gain_range)?;
-                check::all_positive("controller.g", g)
+                check::all_positive("controller.g", g)?;
+                self.check_sources()
             }
             ControllerConfig::RafsmcLambda { slope_range, gain, g, .. } => {
                 range("controller.slope_range", slope_range)?;
                 check::all_positive("controller.gain", gain)?;
-                check::all_positive("controller.g", g)
+                check::all_positive("controller.g", g)?;
+                self.check_sources()
             }
             ControllerConfig::RafsmcKLambda { gain_range, slope_range, g, .. } => {
                 range("controller.gain_range", gain_range)?;
                 range("controller.slope_range", slope_range)?;
-                check::all_positive("controller.g", g)
+                check::all_positive("controller.g", g)?;
+                self.check_sources()
             }
         }
+    }
+
+    /// The law's own fuzzy systems, with the configuration field each goes to.
+    #[cfg(any(feature = "std", feature = "serde"))]
+    pub fn fuzzy_sources(&self) -> [(Option<&FuzzySource>, &'static str); 2] {
+        match self {
+            ControllerConfig::Fsmc { fuzzy, .. } => [(fuzzy.as_ref(), "controller.fuzzy"), (None, "")],
+            ControllerConfig::RafsmcK { gain_tuner, .. } => {
+                [(gain_tuner.as_ref(), "controller.gain_tuner"), (None, "")]
+            }
+            ControllerConfig::RafsmcLambda { slope_tuner, .. } => {
+                [(None, ""), (slope_tuner.as_ref(), "controller.slope_tuner")]
+            }
+            ControllerConfig::RafsmcKLambda { gain_tuner, slope_tuner, .. } => [
+                (gain_tuner.as_ref(), "controller.gain_tuner"),
+                (slope_tuner.as_ref(), "controller.slope_tuner"),
+            ],
+            _ => [(None, ""), (None, "")],
+        }
+    }
+
+    /// Every fuzzy source of the law, mutably (the loaders replace a `file` by its text).
+    #[cfg(any(feature = "std", feature = "serde"))]
+    pub fn fuzzy_sources_mut(&mut self) -> impl Iterator<Item = &mut FuzzySource> {
+        let (a, b) = match self {
+            ControllerConfig::Fsmc { fuzzy, .. } => (fuzzy.as_mut(), None),
+            ControllerConfig::RafsmcK { gain_tuner, .. } => (gain_tuner.as_mut(), None),
+            ControllerConfig::RafsmcLambda { slope_tuner, .. } => (None, slope_tuner.as_mut()),
+            ControllerConfig::RafsmcKLambda { gain_tuner, slope_tuner, .. } => {
+                (gain_tuner.as_mut(), slope_tuner.as_mut())
+            }
+            _ => (None, None),
+        };
+        a.into_iter().chain(b)
+    }
+
+    #[cfg(any(feature = "std", feature = "serde"))]
+    fn check_sources(&self) -> Result<(), Error> {
+        for (src, field) in self.fuzzy_sources() {
+            if let Some(s) = src {
+                s.load_law(field)?;
+            }
+        }
+        Ok(())
+    }
+
+    #[cfg(not(any(feature = "std", feature = "serde")))]
+    fn check_sources(&self) -> Result<(), Error> {
+        Ok(())
     }
 
     /// Builds the law on the `nominal` model for control period `dt` `[s]`, computing in the
@@ -382,12 +483,42 @@ impl ControllerConfig {
         check::positive("sim.dt", dt)?;
         let gamma = |g: &[f64; 3], rate: EstimatorRate| g.map(|gi| rate.gamma(gi));
         let fixed = |v: &[f64; 3]| Tuned::Fixed(Vector3::from(v.map(T::c)));
+        #[cfg(not(any(feature = "std", feature = "serde")))]
         let gain_tuner = |r: &[f64; 2]| PaperTable::gain_tuner_in(r[0], r[1]).map(Tuned::Fuzzy);
+        #[cfg(not(any(feature = "std", feature = "serde")))]
         let slope_tuner = |r: &[f64; 2], rule| PaperTable::slope_tuner_in(r[0], r[1], rule).map(Tuned::Fuzzy);
+        #[cfg(any(feature = "std", feature = "serde"))]
+        let (own_gain, own_slope) = {
+            let [(g, gf), (l, lf)] = self.fuzzy_sources();
+            let load = |s: Option<&FuzzySource>, f| s.map(|s| LoadedFis::from_source(s, f)).transpose();
+            (load(g, gf)?, load(l, lf)?)
+        };
+        #[cfg(any(feature = "std", feature = "serde"))]
+        let gain_tuner = |r: &[f64; 2]| -> Result<Tuned<T>, Error> {
+            match &own_gain {
+                Some(LoadedFis::Table(t)) => Ok(Tuned::Fuzzy(t.cast())),
+                Some(LoadedFis::General(g)) => Ok(Tuned::General(g.clone())),
+                None => PaperTable::gain_tuner_in(r[0], r[1]).map(Tuned::Fuzzy),
+            }
+        };
+        #[cfg(any(feature = "std", feature = "serde"))]
+        let slope_tuner = |r: &[f64; 2], rule| -> Result<Tuned<T>, Error> {
+            match &own_slope {
+                Some(LoadedFis::Table(t)) => Ok(Tuned::Fuzzy(t.cast())),
+                Some(LoadedFis::General(g)) => Ok(Tuned::General(g.clone())),
+                None => PaperTable::slope_tuner_in(r[0], r[1], rule).map(Tuned::Fuzzy),
+            }
+        };
         Ok(match self {
             ControllerConfig::Smc { slope, gain } => AnyController::Smc(Smc::new(nominal, *slope, *gain)),
-            ControllerConfig::Fsmc { slope, gain, input_scale } => {
-                AnyController::Fsmc(Fsmc::new(nominal, *slope, *gain, *input_scale, dt))
+            ControllerConfig::Fsmc { slope, gain, input_scale, .. } => {
+                #[allow(unused_mut)]
+                let mut law = Fsmc::new(nominal, *slope, *gain, *input_scale, dt);
+                #[cfg(any(feature = "std", feature = "serde"))]
+                if let Some(own) = own_gain {
+                    law.set_system(own);
+                }
+                AnyController::Fsmc(law)
             }
             ControllerConfig::Rasmc { slope, gain, g, estimator_rate } => AnyController::Rasmc(Rasmc::new(
                 nominal,
@@ -396,10 +527,10 @@ impl ControllerConfig {
                 gamma(g, *estimator_rate),
                 dt,
             )),
-            ControllerConfig::RafsmcK { slope, gain_range, g, estimator_rate } => AnyController::Rasmc(
+            ControllerConfig::RafsmcK { slope, gain_range, g, estimator_rate, .. } => AnyController::Rasmc(
                 Rasmc::new(nominal, gain_tuner(gain_range)?, fixed(slope), gamma(g, *estimator_rate), dt),
             ),
-            ControllerConfig::RafsmcLambda { slope_range, gain, g, estimator_rate, slope_rule } => {
+            ControllerConfig::RafsmcLambda { slope_range, gain, g, estimator_rate, slope_rule, .. } => {
                 AnyController::Rasmc(Rasmc::new(
                     nominal,
                     fixed(gain),
@@ -408,15 +539,20 @@ impl ControllerConfig {
                     dt,
                 ))
             }
-            ControllerConfig::RafsmcKLambda { gain_range, slope_range, g, estimator_rate, slope_rule } => {
-                AnyController::Rasmc(Rasmc::new(
-                    nominal,
-                    gain_tuner(gain_range)?,
-                    slope_tuner(slope_range, *slope_rule)?,
-                    gamma(g, *estimator_rate),
-                    dt,
-                ))
-            }
+            ControllerConfig::RafsmcKLambda {
+                gain_range,
+                slope_range,
+                g,
+                estimator_rate,
+                slope_rule,
+                ..
+            } => AnyController::Rasmc(Rasmc::new(
+                nominal,
+                gain_tuner(gain_range)?,
+                slope_tuner(slope_range, *slope_rule)?,
+                gamma(g, *estimator_rate),
+                dt,
+            )),
             ControllerConfig::Ctc { slope, gain } => AnyController::Ctc(Ctc::new(nominal, *slope, *gain)),
         })
     }

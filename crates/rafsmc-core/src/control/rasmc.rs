@@ -57,16 +57,28 @@ pub enum Tuned<T: Real = f64> {
     Fixed(Vector3<T>),
     /// `value_i = F(e_i, ė_i)`, a 7 × 7 table system (e.g. [`PaperTable::gain_tuner`]).
     Fuzzy(PaperTable<T>),
+    /// `value_i = F(e_i, ė_i)` by a general system (evaluated in f64; a memory per joint).
+    #[cfg(any(feature = "std", feature = "serde"))]
+    General(crate::control::GeneralFis),
 }
 
 impl<T: Real> Tuned<T> {
     #[inline]
-    fn at(&self, e: &Vector3<T>, ed: &Vector3<T>) -> Vector3<T> {
+    fn at(&mut self, e: &Vector3<T>, ed: &Vector3<T>) -> Vector3<T> {
         match self {
             Tuned::Fixed(v) => *v,
             Tuned::Fuzzy(f) => {
                 Vector3::new(f.evaluate(e[0], ed[0]), f.evaluate(e[1], ed[1]), f.evaluate(e[2], ed[2]))
             }
+            #[cfg(any(feature = "std", feature = "serde"))]
+            Tuned::General(g) => Vector3::from_fn(|i, _| T::c(g.evaluate(i, e[i].to_f64(), ed[i].to_f64()))),
+        }
+    }
+
+    fn reset(&mut self) {
+        #[cfg(any(feature = "std", feature = "serde"))]
+        if let Tuned::General(g) = self {
+            g.reset();
         }
     }
 }
@@ -110,10 +122,10 @@ impl<T: Real> Rasmc<T> {
 
     /// `(K, Λ)` in force at `(x, r)`: fixed, or from the supervisors at `(e_i, ė_i)`.
     #[inline(always)]
-    pub(crate) fn gains(&self, x: &State<3, T>, r: &RefSample<3, T>) -> (Vector3<T>, Vector3<T>) {
+    pub(crate) fn gains(&mut self, x: &State<3, T>, r: &RefSample<3, T>) -> (Vector3<T>, Vector3<T>) {
         let e = x.q - r.q;
         let ed = x.qd - r.qd;
-        match (&self.gain, &self.slope) {
+        match (&mut self.gain, &mut self.slope) {
             (Tuned::Fuzzy(g), Tuned::Fuzzy(l)) => {
                 let mut k = Vector3::zeros();
                 let mut lam = Vector3::zeros();
@@ -164,5 +176,7 @@ impl<T: Real> Controller<3, T> for Rasmc<T> {
 
     fn reset(&mut self) {
         self.d_est = Vector3::zeros();
+        self.gain.reset();
+        self.slope.reset();
     }
 }

@@ -454,7 +454,7 @@ struct Prelude {
 }
 
 #[inline(always)]
-fn prelude(c: &AnyController, x: &State<3>, r: &RefSample<3>) -> Prelude {
+fn prelude(c: &mut AnyController, x: &State<3>, r: &RefSample<3>) -> Prelude {
     match c {
         AnyController::Rasmc(c) => {
             let (k, lam) = c.gains(x, r);
@@ -631,9 +631,9 @@ impl<const L: usize> Group<L> {
         let mut trig = JointTrigLanes { sin: [z; 3], cos: [z; 3] };
         for l in 0..L {
             let Some(i) = self.slot[l] else { continue };
-            let sim = &sims[i];
+            let sim = &mut sims[i];
             let (x, r) = (&sim.state, &sim.r_now);
-            pre[l] = prelude(&sim.controller, x, r);
+            pre[l] = prelude(&mut sim.controller, x, r);
             set3(&mut q, l, &x.q);
             set3(&mut qd, l, &x.qd);
             set3(&mut rq, l, &r.q);

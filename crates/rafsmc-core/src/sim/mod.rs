@@ -4,6 +4,9 @@
 //! At step `k` (`t_k = k h`): the controller sees the exact state at `t_k`; the onset is decided
 //! once (`t_k ≥ t_c − h/2`) and holds for every stage; τd is evaluated at the RK4 stage times and
 //! friction at the stage states. [`Simulation::step`] allocates nothing.
+mod config;
+pub use config::SimConfig;
+
 use nalgebra::Vector3;
 
 pub mod lanes;
@@ -14,7 +17,6 @@ use crate::model::plant::{Plant, WaveTable};
 use crate::model::trig::JointTrig;
 use crate::model::State;
 use crate::reference::{RefSample, Reference, ReferenceConfig};
-use crate::scenario::SimConfig;
 use crate::Error;
 
 /// How a run stands.

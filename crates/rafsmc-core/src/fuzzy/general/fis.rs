@@ -505,14 +505,16 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
             "lom" => Defuzzifier::LargestOfMaximum { resolution: default_res },
             "wtaver" => Defuzzifier::WeightedAverage { explicit: true },
             "wtsum" => Defuzzifier::WeightedSum { explicit: true },
-            other => return Err(Error::syntax(
-                n,
-                c,
-                &format!(
+            other => {
+                return Err(Error::syntax(
+                    n,
+                    c,
+                    &format!(
                     "unknown DefuzzMethod '{}': expected centroid, bisector, mom, som, lom, wtaver or wtsum",
                     clip(other)
                 ),
-            )),
+                ))
+            }
         },
     };
     if sugeno != defuzzifier.resolution().is_none() {

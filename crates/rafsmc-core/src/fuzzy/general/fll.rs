@@ -318,7 +318,7 @@ fn locate(e: Error, _text: &str) -> Error {
     Error::syntax(1, 1, &format!("invalid system: {e}"))
 }
 
-// Two terms of one variable may share a name, as in fuzzylite: rules then mean the first.
+// Two terms of one variable may share a name, as in fuzzylite: rules then mean the last.
 fn push_term(terms: &mut heapless::Vec<Term, MAX_TERMS>, t: Term, n: u32, col: u32) -> Result<(), Error> {
     terms.push(t).map_err(|_| Error::syntax(n, col, &format!("more than {MAX_TERMS} terms in one variable")))
 }
@@ -557,13 +557,14 @@ fn term(fis: &mut FuzzyEngine, line: &str, from: usize, n: u32) -> Result<Term, 
 }
 
 /// The system as `.fll` text (every field written; numbers in shortest round-trip form). An
-/// error when a rule names a term that a same-named earlier term of its variable would hide (a
-/// `.fll` rule names terms; a `.fis` rule numbers them).
+/// error when a rule names a term that a same-named later term of its variable would hide (a
+/// `.fll` rule names terms, and a name means the last term that has it, as in fuzzylite 7 and
+/// pyfuzzylite; a `.fis` rule numbers them).
 pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
     for b in 0..fis.blocks().len() {
         for r in fis.rules_of(b) {
-            let first = |terms: &[Term], t: u8| {
-                terms.iter().position(|x| x.name == terms[t as usize].name) == Some(t as usize)
+            let named = |terms: &[Term], t: u8| {
+                terms.iter().rposition(|x| x.name == terms[t as usize].name) == Some(t as usize)
             };
             for n in fis.antecedent(r) {
                 if let super::Node::Is { variable, term, hedges } = *n {
@@ -571,21 +572,21 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
                         super::Operand::Input(i) => &fis.inputs()[i as usize].terms,
                         super::Operand::Output(o) => &fis.outputs()[o as usize].terms,
                     };
-                    if !hedges.ends_with_any() && !first(terms, term) {
+                    if !hedges.ends_with_any() && !named(terms, term) {
                         return Err(Error::invalid(
                             "fll.rule.term",
                             term as f64,
-                            "a rule names a term whose name an earlier term of its variable also has",
+                            "a rule names a term whose name a later term of its variable also has",
                         ));
                     }
                 }
             }
             for c in fis.consequent(r) {
-                if !first(&fis.outputs()[c.output as usize].terms, c.term) {
+                if !named(&fis.outputs()[c.output as usize].terms, c.term) {
                     return Err(Error::invalid(
                         "fll.rule.term",
                         c.term as f64,
-                        "a rule names a term whose name an earlier term of its variable also has",
+                        "a rule names a term whose name a later term of its variable also has",
                     ));
                 }
             }

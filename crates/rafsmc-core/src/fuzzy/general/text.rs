@@ -225,7 +225,7 @@ fn conclusion(
         k += 1;
     }
     let tn = t.get(k).ok_or_else(|| err(k, "expected a term"))?;
-    let term = fis.outputs()[o].terms.iter().position(|x| x.name == tn.text).ok_or_else(|| {
+    let term = fis.outputs()[o].terms.iter().rposition(|x| x.name == tn.text).ok_or_else(|| {
         err(k, &format!("expected a term of `{}`, found \"{}\"", fis.outputs()[o].name, clip(tn.text)))
     })?;
     Ok((Conclusion { output: o as u8, term: term as u8, hedges }, k + 1))
@@ -319,7 +319,7 @@ impl<'b> Parser<'_, 'b> {
                     Operand::Output(o) => &self.fis.outputs()[o as usize].terms,
                 };
                 let tn = self.peek().ok_or_else(|| self.err("expected a hedge or a term"))?;
-                let term = terms.iter().position(|t| t.name == tn).ok_or_else(|| {
+                let term = terms.iter().rposition(|t| t.name == tn).ok_or_else(|| {
                     self.err(&format!("expected a hedge or a term of `{name}`, found \"{}\"", clip(tn)))
                 })?;
                 self.pos += 1;
