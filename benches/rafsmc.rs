@@ -34,6 +34,29 @@ fn fuzzy(c: &mut Criterion) {
     g.finish();
 }
 
+/// The general engine on systems read from text: a tipper-like Mamdani system (2 inputs, 3 rules,
+/// Centroid 200) and the Table-1 system as 49 rules (center average), with sampled output terms.
+fn fuzzy_general(c: &mut Criterion) {
+    use rafsmc::core::fuzzy::general::{FuzzyEngine, Profile};
+    use rafsmc::fuzzy_file::{self, Evaluator, Format};
+    let tipper =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fuzzy/tipper_matlab.fis"))
+            .unwrap();
+    let tipper =
+        fuzzy_file::read_text(&tipper, Format::Fis, "tipper", Profile::Fuzzylite, Some(200)).unwrap().system;
+    let table =
+        Box::new(FuzzyEngine::from_two_input("fsmc", &PaperSystem::fsmc(), Profile::Fuzzylite).unwrap());
+    let mut g = c.benchmark_group("fuzzy_general");
+    for (name, sys, x) in
+        [("tipper_centroid200", tipper, [6.3, 2.9]), ("table_7x7_center_average", table, [0.137, -0.42])]
+    {
+        let mut ev = Evaluator::new(sys);
+        let mut y = [0.0];
+        g.bench_function(name, |b| b.iter(|| ev.evaluate(black_box(&x), &mut y).map(|_| y[0])));
+    }
+    g.finish();
+}
+
 fn control(c: &mut Criterion) {
     let mut g = c.benchmark_group("control");
     let x = State { q: Vector3::new(0.31, 0.29, 0.33), qd: Vector3::new(1.0, 0.9, 1.1) };
@@ -191,5 +214,17 @@ fn log(c: &mut Criterion) {
     let _ = std::fs::remove_file(&path);
 }
 
-criterion_group!(benches, model, fuzzy, control, firmware, sim, experiment, rollouts, lanes, log);
+criterion_group!(
+    benches,
+    model,
+    fuzzy,
+    fuzzy_general,
+    control,
+    firmware,
+    sim,
+    experiment,
+    rollouts,
+    lanes,
+    log
+);
 criterion_main!(benches);

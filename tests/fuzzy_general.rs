@@ -491,10 +491,7 @@ fn fll_and_fis_round_trip_to_equal_systems() {
                 assert_eq!(again, sys, "{name} through .fis:\n{t}");
                 fis_ok += 1;
             }
-            Err(e) => assert!(
-                matches!(e, CoreError::InvalidParameter { .. } | CoreError::SizeMismatch { .. }),
-                "{e}"
-            ),
+            Err(e) => assert!(matches!(e, CoreError::Unsupported { format: ".fis", .. }), "{e}"),
         }
     }
     assert!(fis_ok >= 2, "{fis_ok}");
@@ -543,7 +540,9 @@ fn fll_and_fis_round_trip_to_equal_systems() {
     // What .fis cannot say is refused: heights, two blocks, lock-range.
     assert!(fis::write(&probe(0.0, 1.0, "Ramp 0 1 0.5", "")).is_err());
     let all = fixtures();
-    assert!(matches!(fis::write(&all[0].1), Err(CoreError::SizeMismatch { field: "fis.rule_blocks", .. })));
+    assert!(
+        matches!(fis::write(&all[0].1), Err(CoreError::Unsupported { what, .. }) if what.contains("fis.rule_blocks"))
+    );
 }
 
 #[test]
@@ -877,4 +876,41 @@ fn the_cli_evaluates_and_converts() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("fis.rule_blocks"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The sampled output terms (`fill_samples`, used by `rafsmc::fuzzy_file::Evaluator` and the
+/// binding) give the bits of computing every membership on the spot, for every fixture and
+/// defuzzifier.
+#[test]
+fn sampled_terms_give_the_same_bits() {
+    let mut rng = SmallRng::seed_from_u64(21);
+    let mut systems = fixtures();
+    for d in
+        ["Centroid 333", "Bisector 200", "MeanOfMaximum 500", "SmallestOfMaximum 100", "LargestOfMaximum 100"]
+    {
+        for (imp, agg) in [
+            ("Minimum", "Maximum"),
+            ("AlgebraicProduct", "Maximum"),
+            ("Minimum", "AlgebraicSum"),
+            ("EinsteinProduct", "Maximum"),
+        ] {
+            systems.push((format!("{d} {imp} {agg}"), Box::new(mamdani("Triangle 0 2 10", d, imp, agg))));
+        }
+    }
+    for (name, sys) in &systems {
+        let mut table = vec![0.0; sys.samples_len()];
+        sys.fill_samples(&mut table).unwrap();
+        let ranges: Vec<(f64, f64)> = sys.inputs().iter().map(|v| (v.min, v.max)).collect();
+        for _ in 0..300 {
+            let x: Vec<f64> = ranges.iter().map(|&(lo, hi)| rng.random_range(lo - 0.1..=hi + 0.1)).collect();
+            let a = eval(sys, &x);
+            let mut b = vec![0.0; sys.n_outputs()];
+            sys.evaluate_with(&mut Memory::default(), Some(&table), &x, &mut b).unwrap();
+            assert_eq!(
+                a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "{name} at {x:?}"
+            );
+        }
+    }
 }

@@ -236,6 +236,47 @@ def bench_fuzzy(rows):
     rows.append(("7×7 inference: |rafsmc − fuzzylite|", f"{agree:.1e}", "", "same system, same answer"))
 
 
+def bench_fuzzy_files(rows):
+    """General engine (systems read from .fll) against pyfuzzylite's vectorised evaluation of the same
+    files: fuzzylite's own `tipper` example (read from the installed package, Centroid at resolution
+    200) and the Table-1 7×7 center-average system written by rafsmc."""
+    fl = require("fuzzylite")
+    if fl is None:
+        rows.append(("fuzzy files", "pyfuzzylite not installed (skipped)", "", ""))
+        return
+    import importlib.util
+    import pathlib
+
+    tipper = pathlib.Path(importlib.util.find_spec("fuzzylite").origin).parent / "examples" / "mamdani" / "matlab" / "tipper.fll"
+    cases = [
+        ("tipper (2 inputs, Centroid 200)", tipper.read_text().replace("defuzzifier: Centroid", "defuzzifier: Centroid 200")),
+        ("7×7 center average", rafsmc_rs.FuzzySystem.fsmc().to_fll()),
+    ]
+    rng = np.random.default_rng(0)
+    n = 20000
+    for name, text in cases:
+        ours = rafsmc_rs.FuzzySystem.from_fll(text)
+        eng = fl.FllImporter().from_string(text)
+        ranges = ours.ranges()[: len(ours.inputs)]
+        x = np.stack([rng.uniform(lo, hi, n) for lo, hi in ranges], axis=1)
+
+        def run_fl():
+            for i, v in enumerate(eng.input_variables):
+                v.value = x[:, i]
+            eng.process()
+            return np.asarray(eng.output_variables[0].value, dtype=float)
+
+        y = run_fl()
+        want = ours.evaluate_many(x)[:, 0]
+        agree = float(np.max(np.abs(y - want))) if y.shape == want.shape else float("nan")
+        agree_or_fail("fuzzylite", agree, 1e-7 * max(1.0, float(np.max(np.abs(want)))), f"{name} at {n} points")
+        t_ours, _, _ = median_time(lambda: ours.evaluate_many(x))
+        t_fl, _, _ = median_time(run_fl, repeat=3)
+        rows.append((f"general engine, {name}: fuzzylite vectorised, per point", f"{t_fl / n * 1e9:.0f} ns", "", ""))
+        rows.append((f"general engine, {name}: rafsmc evaluate_many, per point", f"{t_ours / n * 1e9:.1f} ns", "",
+                     f"{t_fl / t_ours:.0f}× faster than fuzzylite (target ≥ 50×); |Δ| = {agree:.1e}"))
+
+
 MJCF = """
 <mujoco model="rafsmc-3r">
   <option timestep="2e-5" integrator="RK4" gravity="0 -9.81 0"><flag contact="disable"/></option>
@@ -516,6 +557,7 @@ SECTIONS = {
     "memory": lambda rows: bench_memory(rows),
     "dynamics": lambda rows: bench_forward_dynamics(rows),
     "fuzzy": lambda rows: bench_fuzzy(rows),
+    "fuzzy_files": lambda rows: bench_fuzzy_files(rows),
     "mujoco": lambda rows: bench_mujoco(rows),
     "lanes": lambda rows: bench_lanes(rows),
     "python": lambda rows: bench_python(rows),

@@ -35,3 +35,14 @@ def test_study_snippet_runs(capsys):
     out = capsys.readouterr().out
     assert out.splitlines()[0] == "(16, 3) ['diverged', 'exceed', 'mean', 'median', 'metric', 'n', 'p95', 'p99', 'worst']"
     assert "[ 8. 10. 12.] (3,)" in out
+
+
+def test_bring_your_own_fuzzy_system_snippet_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Bring your own fuzzy system", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("['e', 'ed'] ['k'] [")
+    assert out[1] == "Name='k_tuner' | True"
+    assert out[2] == "True True"

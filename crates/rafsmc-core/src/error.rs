@@ -56,6 +56,13 @@ pub enum Error {
         /// What is wrong and what was expected.
         message: Message,
     },
+    /// A file format cannot express a feature of the system being written.
+    Unsupported {
+        /// The format, e.g. `".fis"`.
+        format: &'static str,
+        /// What it cannot express.
+        what: &'static str,
+    },
     /// `step()` was called after the run had ended.
     Finished {
         /// Time at which the run ended `[s]`.
@@ -119,6 +126,7 @@ impl fmt::Display for Error {
             }
             #[cfg(any(feature = "std", feature = "serde"))]
             Error::Syntax { line, column, message } => write!(f, "line {line}, column {column}: {message}"),
+            Error::Unsupported { format, what } => write!(f, "a {format} file cannot express {what}"),
             Error::NotPositiveDefinite => f.write_str("inertia matrix is not symmetric positive definite"),
             Error::Finished { t } => write!(f, "the run has ended at t = {t} s; call reset()"),
         }

@@ -171,7 +171,7 @@ pub enum ControllerConfig {
         /// Γ = 1/G or G.
         #[cfg_attr(feature = "serde", serde(default))]
         estimator_rate: EstimatorRate,
-        /// Your own K supervisor (inputs e_i [rad], ė_i [rad/s]; output K [1/s]) instead of the paper's; `gain_range` is then unused.
+        /// Your own K supervisor (inputs `e_i` `[rad]`, `ė_i` `[rad/s]`; output K `[1/s]`) instead of the paper's; `gain_range` is then unused.
         #[cfg(any(feature = "std", feature = "serde"))]
         #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
         gain_tuner: Option<FuzzySource>,
@@ -193,7 +193,7 @@ pub enum ControllerConfig {
         /// Λ supervisor table.
         #[cfg_attr(feature = "serde", serde(default))]
         slope_rule: SlopeRule,
-        /// Your own Λ supervisor (inputs e_i [rad], ė_i [rad/s]; output Λ [1/s]); `slope_range` and `slope_rule` are then unused.
+        /// Your own Λ supervisor (inputs `e_i` `[rad]`, `ė_i` `[rad/s]`; output Λ `[1/s]`); `slope_range` and `slope_rule` are then unused.
         #[cfg(any(feature = "std", feature = "serde"))]
         #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
         slope_tuner: Option<FuzzySource>,

@@ -1,7 +1,10 @@
 //! Fuzzy inference (SPEC A4): membership functions, linguistic variables, two-input rule bases and a
-//! Mamdani engine with center-average and centroid defuzzification, plus the paper's three systems.
+//! Mamdani engine with center-average and centroid defuzzification, plus the paper's three systems
+//! (the laws' fast path); and [`general`], any Mamdani / Takagi–Sugeno system with fuzzylite's or
+//! MATLAB's numbers, read from and written to `.fll` and `.fis`.
 //!
-//! Everything is `no_std` and allocation-free; the sizes of variables and tables are const generics.
+//! Everything is `no_std` and allocation-free; the sizes of variables and tables are const generics
+//! (the general engine: fixed capacities). The `.fll` / `.fis` readers need `alloc`.
 //!
 //! ```
 //! use rafsmc_core::fuzzy::FuzzySystem;

@@ -1,4 +1,4 @@
-//! MATLAB's Fuzzy Logic Toolbox format (`.fis`): [`read`] and [`write`].
+//! MATLAB's Fuzzy Logic Toolbox format (`.fis`): [`read()`] and [`write()`].
 //!
 //! Sections `[System]`, `[Input1]`…, `[Output1]`…, `[Rules]`; `key=value` lines with quoted
 //! names and bracketed parameter lists; `%` starts a comment. A rule line is
@@ -11,7 +11,7 @@
 //! `Sigmoid c a`, `gauss2mf`, `dsigmf`, `psigmf` likewise); fuzzylite's own terms are spelled as
 //! its `FisExporter` does (`rectmf`, `rampmf`, `cosinemf`, `spikemf`, `concavemf`, `binarymf`,
 //! `discretemf`). A parameter list longer than the function's arity (old MATLAB files pad with
-//! zeros) is cut, with a warning. [`write`] refuses what `.fis` cannot say (several rule blocks,
+//! zeros) is cut, with a warning. [`write()`] refuses what `.fis` cannot say (several rule blocks,
 //! heights, locks, defaults other than NaN, disabled parts, descriptions, nested or mixed
 //! `and`/`or`, an input used twice in a rule, output variables in antecedents).
 use alloc::format;
@@ -801,28 +801,35 @@ fn code_of(term: u8, hedges: &Hedges) -> Option<f64> {
 
 /// The system as `.fis` text, or an error naming the feature `.fis` cannot express.
 pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
-    let no = |what: &'static str| Error::invalid("fis", f64::NAN, what);
+    let no = |what: &'static str| Error::Unsupported { format: ".fis", what };
     if fis.blocks().len() != 1 {
-        return Err(Error::SizeMismatch { field: "fis.rule_blocks", expected: 1, found: fis.blocks().len() });
+        return Err(Error::Unsupported {
+            format: ".fis",
+            what: "several rule blocks (fis.rule_blocks: one block)",
+        });
     }
     let blk = &fis.blocks()[0];
     if !blk.enabled || !blk.description.is_empty() || !fis.description.is_empty() {
-        return Err(no("a .fis file cannot express a disabled rule block or descriptions"));
+        return Err(no("a disabled rule block or descriptions"));
     }
     let outs = fis.outputs();
     let sugeno = outs[0].defuzzifier.is_some_and(|d| d.resolution().is_none());
     let d0 = outs[0].defuzzifier;
     for o in outs {
         if o.defuzzifier != d0 || o.aggregation != outs[0].aggregation {
-            return Err(no("a .fis file has one DefuzzMethod and one AggMethod for every output"));
+            return Err(no(
+                "different defuzzifiers or aggregations per output (one DefuzzMethod and AggMethod for all)",
+            ));
         }
         if o.lock_range || o.lock_previous || !o.default.is_nan() || !o.enabled || !o.description.is_empty() {
-            return Err(no("a .fis file cannot express lock-range, lock-previous, a default other than nan, disabled outputs or descriptions"));
+            return Err(no(
+                "lock-range, lock-previous, a default other than nan, disabled outputs or descriptions",
+            ));
         }
     }
     for v in fis.inputs() {
         if v.lock_range || !v.enabled || !v.description.is_empty() {
-            return Err(no("a .fis file cannot express lock-range, disabled inputs or descriptions"));
+            return Err(no("lock-range, disabled inputs or descriptions"));
         }
     }
     let defz = match d0 {
@@ -843,7 +850,10 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
     };
     if let Some(r) = d0.and_then(|d| d.resolution()) {
         if r != expected_res {
-            return Err(Error::invalid("fis.resolution", r as f64, "a .fis file cannot express a resolution other than the profile's default (fuzzylite 1000, matlab 101)"));
+            return Err(Error::Unsupported {
+                format: ".fis",
+                what: "a resolution other than the profile's default (fuzzylite 1000, matlab 101)",
+            });
         }
     }
     let mut s = String::new();
@@ -879,7 +889,7 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
         ));
         for (k, t) in terms.iter().enumerate() {
             if t.height != 1.0 && !t.shape.is_takagi_sugeno() {
-                return Err(no("a .fis file cannot express a term height"));
+                return Err(no("a term height"));
             }
             let (kind, params): (&str, Vec<f64>) = match t.shape {
                 Shape::Discrete { .. } => {
@@ -920,20 +930,20 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
             match *nd {
                 Node::Is { variable: Operand::Input(i), term, hedges } => {
                     if k > 1 && !matches!(nodes[k - 1], Node::And | Node::Or) {
-                        return Err(no("a .fis rule joins its propositions left to right with one connective: no parentheses"));
+                        return Err(no("parentheses in a rule (its propositions join left to right)"));
                     }
                     if codes[i as usize] != 0.0 {
-                        return Err(no("a .fis rule names each input at most once"));
+                        return Err(no("a rule that names an input twice"));
                     }
-                    codes[i as usize] = code_of(term, &hedges)
-                        .ok_or_else(|| no("a .fis rule cannot express this combination of hedges"))?;
+                    codes[i as usize] =
+                        code_of(term, &hedges).ok_or_else(|| no("this combination of hedges"))?;
                 }
                 Node::Is { variable: Operand::Output(_), .. } => {
-                    return Err(no("a .fis rule cannot read an output variable"))
+                    return Err(no("a rule that reads an output variable"))
                 }
                 Node::And | Node::Or => {
                     if op.is_some_and(|o| o != *nd) {
-                        return Err(no("a .fis rule uses one connective: all `and` or all `or`"));
+                        return Err(no("a rule that mixes `and` and `or`"));
                     }
                     op = Some(*nd);
                 }
@@ -942,10 +952,10 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
         let mut oc = alloc::vec![0.0; fis.n_outputs()];
         for c in fis.consequent(r) {
             if oc[c.output as usize] != 0.0 {
-                return Err(no("a .fis rule concludes each output at most once"));
+                return Err(no("a rule that concludes an output twice"));
             }
-            oc[c.output as usize] = code_of(c.term, &c.hedges)
-                .ok_or_else(|| no("a .fis rule cannot express this combination of hedges"))?;
+            oc[c.output as usize] =
+                code_of(c.term, &c.hedges).ok_or_else(|| no("this combination of hedges"))?;
         }
         let ins: Vec<String> = codes.iter().map(|&c| fmt_number(c)).collect();
         let outs: Vec<String> = oc.iter().map(|&c| fmt_number(c)).collect();

@@ -1,4 +1,4 @@
-//! The FuzzyLite Language (`.fll`): [`read`] and [`write`].
+//! The FuzzyLite Language (`.fll`): [`read()`] and [`write()`].
 //!
 //! A file is a list of `key: value` lines in sections `Engine:`, `InputVariable:`,
 //! `OutputVariable:` and `RuleBlock:`; `#` starts a comment. CRLF line ends, a BOM and a missing
@@ -7,7 +7,7 @@
 //! Defaults, as fuzzylite's: `enabled: true`, `lock-range: false`, `lock-previous: false`,
 //! `default: nan`, resolution [`FUZZYLITE_RESOLUTION`] when a defuzzifier gives none, and
 //! `activation: General` (the only activation supported). A term's parameter after its
-//! arity is its height. [`write`] spells every field, the resolution included, with the
+//! arity is its height. [`write()`] spells every field, the resolution included, with the
 //! shortest numbers that read back to the same bits.
 use alloc::format;
 use alloc::string::String;
@@ -252,6 +252,18 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 1,
                 &format!("output variable `{}` has no `defuzzifier:`", v.name),
             ));
+        }
+        if let Some(
+            Defuzzifier::WeightedAverage { explicit: false } | Defuzzifier::WeightedSum { explicit: false },
+        ) = v.defuzzifier
+        {
+            if !v.terms.iter().all(|t| t.shape.is_takagi_sugeno()) {
+                return Err(Error::syntax(
+                    headers.1[i],
+                    1,
+                    &format!("output variable `{}`: Tsukamoto defuzzification (a weighted defuzzifier over terms that are not Constant/Linear) is not supported", v.name),
+                ));
+            }
         }
     }
     if let Some(r) = resolution {
@@ -573,21 +585,19 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
                         super::Operand::Output(o) => &fis.outputs()[o as usize].terms,
                     };
                     if !hedges.ends_with_any() && !named(terms, term) {
-                        return Err(Error::invalid(
-                            "fll.rule.term",
-                            term as f64,
-                            "a rule names a term whose name a later term of its variable also has",
-                        ));
+                        return Err(Error::Unsupported {
+                            format: ".fll",
+                            what: "a rule naming a term hidden by a later term of the same name",
+                        });
                     }
                 }
             }
             for c in fis.consequent(r) {
                 if !named(&fis.outputs()[c.output as usize].terms, c.term) {
-                    return Err(Error::invalid(
-                        "fll.rule.term",
-                        c.term as f64,
-                        "a rule names a term whose name a later term of its variable also has",
-                    ));
+                    return Err(Error::Unsupported {
+                        format: ".fll",
+                        what: "a rule naming a term hidden by a later term of the same name",
+                    });
                 }
             }
         }

@@ -1107,9 +1107,28 @@ impl FuzzyEngine {
         acts: &[Activation],
         cmp: Cmp,
     ) -> f64 {
+        let nodes = self.antecedent(r);
+        let plain = |v: u8, h: &Hedges| h.is_empty() && self.inputs[v as usize].enabled;
+        // The common shapes, without the stack machine (the same operations, so the same bits).
+        match *nodes {
+            [Node::Is { variable: Operand::Input(a), term: ta, hedges: ha }] if plain(a, &ha) => {
+                return deg[a as usize][ta as usize];
+            }
+            [Node::Is { variable: Operand::Input(a), term: ta, hedges: ha }, Node::Is { variable: Operand::Input(c), term: tc, hedges: hc }, op]
+                if plain(a, &ha) && plain(c, &hc) =>
+            {
+                let (l, rr) = (deg[a as usize][ta as usize], deg[c as usize][tc as usize]);
+                match op {
+                    Node::And => return b.conjunction.map_or(f64::NAN, |t| t.compute(l, rr, cmp)),
+                    Node::Or => return b.disjunction.map_or(f64::NAN, |s| s.compute(l, rr, cmp)),
+                    Node::Is { .. } => {}
+                }
+            }
+            _ => {}
+        }
         let mut stack = [0.0f64; MAX_RULE_NODES / 2 + 1];
         let mut top = 0usize;
-        for n in self.antecedent(r) {
+        for n in nodes {
             match *n {
                 Node::Is { variable, term, hedges } => {
                     let v = if hedges.ends_with_any() {
@@ -1206,6 +1225,11 @@ impl FuzzyEngine {
                     }
                 }
             }
+        }
+        if let (true, Some(tab), Defuzzifier::Centroid { .. }, Profile::Fuzzylite) =
+            (collapsible, table, d, self.profile)
+        {
+            return centroid_max_collapsed(tab, r as usize, &collapsed, o.min, o.max);
         }
         let mu = |k: u32, xk: f64| -> f64 {
             let term_mu = |t: u8| -> f64 {
@@ -1366,6 +1390,45 @@ impl FuzzyEngine {
             }
         }
     }
+}
+
+/// The fuzzylite `Centroid` of `Maximum`-aggregated, collapsed activations over sampled terms, in
+/// blocks: each block's memberships fold across the activations (a loop the compiler vectorises),
+/// then add in sample order, so the result has the bits of the one-sample-at-a-time fold
+/// (`fmin`/`fmax` spelled out with fuzzylite's NaN rule; the degrees are never NaN).
+fn centroid_max_collapsed(tab: &[f64], r: usize, collapsed: &[(u8, TNorm, f64)], min: f64, max: f64) -> f64 {
+    const B: usize = 128;
+    let dx = (max - min) / r as f64;
+    let (mut xc, mut area) = (0.0, 0.0);
+    let mut k0 = 0;
+    while k0 < r {
+        let n = B.min(r - k0);
+        let mut buf = [0.0f64; B];
+        for &(t, imp, dg) in collapsed {
+            let row = &tab[t as usize * r + k0..t as usize * r + k0 + n];
+            match imp {
+                TNorm::Minimum => {
+                    for (m, &v) in buf[..n].iter_mut().zip(row) {
+                        let i = if v.is_nan() || v >= dg { dg } else { v };
+                        *m = if *m > i { *m } else { i };
+                    }
+                }
+                _ => {
+                    for (m, &v) in buf[..n].iter_mut().zip(row) {
+                        let i = v * dg;
+                        *m = if *m > i || i.is_nan() { *m } else { i };
+                    }
+                }
+            }
+        }
+        for (j, &y) in buf[..n].iter().enumerate() {
+            let xk = min + ((k0 + j) as f64 + 0.5) * dx;
+            xc += y * xk;
+            area += y;
+        }
+        k0 += n;
+    }
+    xc / area
 }
 
 /// fuzzylite's `Op::bound`: NaN stays NaN.
