@@ -153,3 +153,24 @@ fn scenario_with(mut c: ControllerConfig, file: &str) -> Scenario {
     }
     Scenario::paper_for(Experiment::Tracking, c)
 }
+
+/// A run whose K supervisor came from a file is logged with the system's text and replays bit
+/// for bit without the file.
+#[test]
+fn a_logged_run_with_a_file_system_replays_without_the_file() {
+    let dir = std::env::temp_dir().join(format!("rafsmc-fuzzy-log-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("k.fll"), GAIN_FLL).unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "[controller]\nkind = \"rafsmc-k\"\ngain_tuner = { file = \"k.fll\" }\n[sim]\nduration = 0.05\n",
+    )
+    .unwrap();
+    let s = scenario_io::read(&dir.join("s.toml")).unwrap();
+    let log = dir.join("run.mcap");
+    rafsmc::log::run_logged(&s, &log).unwrap();
+    std::fs::remove_file(dir.join("k.fll")).unwrap();
+    let r = rafsmc::log::replay(&log).unwrap();
+    assert_eq!((r.samples, r.mismatch), (51, None));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1118,10 +1118,10 @@ impl FuzzyEngine {
                 if plain(a, &ha) && plain(c, &hc) =>
             {
                 let (l, rr) = (deg[a as usize][ta as usize], deg[c as usize][tc as usize]);
-                match op {
-                    Node::And => return b.conjunction.map_or(f64::NAN, |t| t.compute(l, rr, cmp)),
-                    Node::Or => return b.disjunction.map_or(f64::NAN, |s| s.compute(l, rr, cmp)),
-                    Node::Is { .. } => {}
+                match (op, b.conjunction, b.disjunction) {
+                    (Node::And, Some(t), _) => return t.compute(l, rr, cmp),
+                    (Node::Or, _, Some(s)) => return s.compute(l, rr, cmp),
+                    _ => {}
                 }
             }
             _ => {}
@@ -1191,7 +1191,11 @@ impl FuzzyEngine {
             let (mut sum, mut weights) = (0.0, 0.0);
             for a in mine() {
                 let w = a.degree;
-                let z = o.terms[a.term as usize].membership(w, cmp, self.pool(), x);
+                let t = &o.terms[a.term as usize];
+                let z = match t.shape {
+                    Shape::Constant { value } => value,
+                    _ => t.membership(w, cmp, self.pool(), x),
+                };
                 sum += w * z;
                 weights += w;
             }

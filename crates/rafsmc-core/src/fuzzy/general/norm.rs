@@ -4,27 +4,28 @@ use num_traits::Float;
 
 use crate::fuzzy::general::term::Cmp;
 
-/// fuzzylite's `Op::min`: a NaN argument is ignored.
+/// fuzzylite's `Op::min`: a NaN argument is ignored; otherwise `a < b ? a : b`. Written as
+/// selects, which compile without branches (`minsd` and blends): the comparison is data-dependent.
 #[inline(always)]
 pub(crate) fn fmin(a: f64, b: f64) -> f64 {
+    let m = if a < b { a } else { b };
+    let m = if b.is_nan() { a } else { m };
     if a.is_nan() {
         b
-    } else if b.is_nan() || a < b {
-        a
     } else {
-        b
+        m
     }
 }
 
-/// fuzzylite's `Op::max`: a NaN argument is ignored.
+/// fuzzylite's `Op::max`: a NaN argument is ignored; otherwise `a > b ? a : b`.
 #[inline(always)]
 pub(crate) fn fmax(a: f64, b: f64) -> f64 {
+    let m = if a > b { a } else { b };
+    let m = if b.is_nan() { a } else { m };
     if a.is_nan() {
         b
-    } else if b.is_nan() || a > b {
-        a
     } else {
-        b
+        m
     }
 }
 
@@ -110,7 +111,7 @@ impl TNorm {
     }
 
     /// `T(a, b)`.
-    #[inline]
+    #[inline(always)]
     pub fn compute(self, a: f64, b: f64, cmp: Cmp) -> f64 {
         match self {
             TNorm::Minimum => fmin(a, b),
@@ -177,7 +178,7 @@ impl SNorm {
     }
 
     /// `S(a, b)`.
-    #[inline]
+    #[inline(always)]
     pub fn compute(self, a: f64, b: f64, cmp: Cmp) -> f64 {
         match self {
             SNorm::Maximum => fmax(a, b),
