@@ -539,6 +539,12 @@ fn fll_and_fis_round_trip_to_equal_systems() {
     assert_eq!(fll::read(&fll::write(&odd).unwrap()).unwrap(), odd);
     // What .fis cannot say is refused: heights, two blocks, lock-range.
     assert!(fis::write(&probe(0.0, 1.0, "Ramp 0 1 0.5", "")).is_err());
+    // Found by cargo-fuzz: .fis has no rule-block names.
+    let named = fll::read(
+        &fll::write(&probe(0.0, 1.0, "Ramp 0 1", "")).unwrap().replace("RuleBlock: ", "RuleBlock: main"),
+    )
+    .unwrap();
+    assert!(matches!(fis::write(&named), Err(CoreError::Unsupported { what: "a rule block's name", .. })));
     let all = fixtures();
     assert!(
         matches!(fis::write(&all[0].1), Err(CoreError::Unsupported { what, .. }) if what.contains("fis.rule_blocks"))
@@ -719,6 +725,9 @@ fn a_battery_of_malformed_files_gives_located_errors() {
         ("term: mid Linear 1 0.5 5", "term: mid Linear 1 x 5"),
         ("term: mid Linear 1 0.5 5", "term: mid Linear"),
         ("term: good Triangle 0 5 10", "term: go-od Triangle 0 5 10"),
+        // Found by cargo-fuzz: a rule word as a term name would not read back in a rule.
+        ("term: good Triangle 0 5 10", "term: somewhat Triangle 0 5 10"),
+        ("InputVariable: food", "InputVariable: then"),
         ("InputVariable: food", "InputVariable: service"),
         ("InputVariable: food", "InputVariable:"),
         ("Engine: hybrid_tip", "Engine: hybrid tip"),
@@ -762,6 +771,7 @@ fn a_battery_of_malformed_files_gives_located_errors() {
         ("[System]", "[Sistem]"),
         ("Name='a'", "Name='a b'"),
         ("Name='a'", "Colour='a'"),
+        ("MF1='lo':'constant',[-5]", "MF1='very':'constant',[-5]"),
     ] {
         assert!(fis_text.contains(from), "{from}");
         add(format!("fis `{to}`"), Format::Fis, fis_text.replacen(from, to, 1));

@@ -292,7 +292,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
         let Some(var) = var else { return Err(Error::syntax(n, col0, "no variable section")) };
         match key {
             "Name" => {
-                var.name = Some((n, vcol, text::ident(unquote(value, n, vcol)?, n, vcol, "a variable name")?))
+                var.name = Some((n, vcol, text::name(unquote(value, n, vcol)?, n, vcol, "a variable name")?))
             }
             "Range" => {
                 let r = numbers(value, n, vcol, line, vfrom)?;
@@ -355,7 +355,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 if parts.len() != 3 {
                     return Err(Error::syntax(n, vcol, "expected MFn='name':'type',[parameters]"));
                 }
-                let name = text::ident(unquote(parts[0], n, vcol)?, n, vcol, "a term name")?;
+                let name = text::name(unquote(parts[0], n, vcol)?, n, vcol, "a term name")?;
                 let kind = unquote(parts[1], n, vcol)?;
                 let pfrom = vfrom + line[vfrom..].find('[').unwrap_or(0);
                 let p = numbers(parts[2], n, vcol, line, pfrom)?;
@@ -811,6 +811,9 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
     let blk = &fis.blocks()[0];
     if !blk.enabled || !blk.description.is_empty() || !fis.description.is_empty() {
         return Err(no("a disabled rule block or descriptions"));
+    }
+    if !blk.name.is_empty() {
+        return Err(no("a rule block's name"));
     }
     let outs = fis.outputs();
     let sugeno = outs[0].defuzzifier.is_some_and(|d| d.resolution().is_none());

@@ -78,7 +78,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 continue;
             }
             "InputVariable" | "OutputVariable" => {
-                let name = ident(value, n, vcol, "a variable name")?;
+                let name = text::name(value, n, vcol, "a variable name")?;
                 if fis.inputs().iter().any(|v| v.name == name) || fis.outputs().iter().any(|v| v.name == name)
                 {
                     return Err(err(&format!("variable `{name}` is defined twice")));
@@ -479,7 +479,7 @@ fn term(fis: &mut FuzzyEngine, line: &str, from: usize, n: u32) -> Result<Term, 
     if t.len() < 2 {
         return Err(Error::syntax(n, column(line, from), "expected `term: name Shape parameters…`"));
     }
-    let name = ident(t[0].text, n, column(line, t[0].at), "a term name")?;
+    let name = text::name(t[0].text, n, column(line, t[0].at), "a term name")?;
     let kind = t[1].text;
     let kcol = column(line, t[1].at);
     let mut p = Vec::with_capacity(t.len() - 2);

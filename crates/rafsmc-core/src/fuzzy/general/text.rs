@@ -105,6 +105,22 @@ pub(crate) fn ident(s: &str, line: u32, col: u32, what: &str) -> Result<Ident, E
     Ok(id)
 }
 
+/// The words of the rule language, which cannot name a variable or a term.
+pub(crate) const KEYWORDS: [&str; 12] =
+    ["if", "is", "then", "and", "or", "with", "not", "very", "somewhat", "extremely", "seldom", "any"];
+
+/// A variable or term name: an [`ident`] that is not a rule keyword.
+pub(crate) fn name(s: &str, line: u32, col: u32, what: &str) -> Result<Ident, Error> {
+    if KEYWORDS.contains(&s) {
+        return Err(Error::syntax(
+            line,
+            col,
+            &format!("`{s}` is a word of the rule language and cannot be {what}"),
+        ));
+    }
+    ident(s, line, col, what)
+}
+
 /// At most 40 characters of `s`, for messages.
 pub(crate) fn clip(s: &str) -> String {
     let mut out: String = s.chars().take(40).collect();
