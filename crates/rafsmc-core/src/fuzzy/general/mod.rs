@@ -1408,24 +1408,27 @@ fn centroid_max_collapsed(tab: &[f64], r: usize, collapsed: &[(u8, TNorm, f64)],
     while k0 < r {
         let n = B.min(r - k0);
         let mut buf = [0.0f64; B];
+        let buf = &mut buf[..n];
         for &(t, imp, dg) in collapsed {
             let row = &tab[t as usize * r + k0..t as usize * r + k0 + n];
             match imp {
+                // fmin(v, dg) with dg never NaN is `v < dg ? v : dg` (a NaN v gives dg), and the
+                // running max is never NaN.
                 TNorm::Minimum => {
-                    for (m, &v) in buf[..n].iter_mut().zip(row) {
-                        let i = if v.is_nan() || v >= dg { dg } else { v };
+                    for (m, &v) in buf.iter_mut().zip(row) {
+                        let i = if v < dg { v } else { dg };
                         *m = if *m > i { *m } else { i };
                     }
                 }
                 _ => {
-                    for (m, &v) in buf[..n].iter_mut().zip(row) {
+                    for (m, &v) in buf.iter_mut().zip(row) {
                         let i = v * dg;
-                        *m = if *m > i || i.is_nan() { *m } else { i };
+                        *m = if (*m > i) | i.is_nan() { *m } else { i };
                     }
                 }
             }
         }
-        for (j, &y) in buf[..n].iter().enumerate() {
+        for (j, &y) in buf.iter().enumerate() {
             let xk = min + ((k0 + j) as f64 + 0.5) * dx;
             xc += y * xk;
             area += y;
