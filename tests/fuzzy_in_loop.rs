@@ -174,3 +174,50 @@ fn a_logged_run_with_a_file_system_replays_without_the_file() {
     assert_eq!((r.samples, r.mismatch), (51, None));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The `table` form (the paper's shape by numbers, tunable field by field) with the paper's
+/// centres gives the paper's runs bit for bit; other centres change the run; bad numbers name the field.
+#[test]
+fn a_table_by_numbers_is_the_papers_supervisor_and_names_its_fields() {
+    use rafsmc::core::control::TableSource;
+    let exp = Experiment::Tracking;
+    let mut c = ControllerConfig::paper(exp, "rafsmc-k-lambda").unwrap();
+    let (gr, sr, rule) = match &c {
+        ControllerConfig::RafsmcKLambda { gain_range, slope_range, slope_rule, .. } => {
+            (*gain_range, *slope_range, *slope_rule)
+        }
+        _ => unreachable!(),
+    };
+    let centres = |p: PaperSystem| -> [f64; 7] { *p.output().centres() };
+    let table = |cs: [f64; 7]| {
+        Some(FuzzySource {
+            table: Some(TableSource { inputs: [[-0.05, 0.05]; 2], centres: cs, rules: None }),
+            ..Default::default()
+        })
+    };
+    if let ControllerConfig::RafsmcKLambda { gain_tuner, slope_tuner, .. } = &mut c {
+        *gain_tuner = table(centres(PaperSystem::gain_tuner(gr[0], gr[1]).unwrap()));
+        *slope_tuner = table(centres(PaperSystem::slope_tuner(sr[0], sr[1], rule).unwrap()));
+    }
+    let mut s = Scenario::paper_for(exp, c.clone());
+    s.sim.duration = 1.0;
+    let mut plain = Scenario::paper(exp.name(), "rafsmc-k-lambda").unwrap();
+    plain.sim.duration = 1.0;
+    let (a, b) = (s.build().unwrap().run(), plain.build().unwrap().run());
+    assert_eq!(a.metrics.iae.map(f64::to_bits), b.metrics.iae.map(f64::to_bits));
+    // Through TOML, as a study writes it.
+    let toml = scenario_io::to_toml(&s);
+    assert!(toml.contains("centres = ["), "{toml}");
+    assert_eq!(scenario_io::from_toml(&toml).unwrap(), s);
+    // Other centres: another run.
+    if let ControllerConfig::RafsmcKLambda { gain_tuner: Some(g), .. } = &mut s.controller {
+        g.table.as_mut().unwrap().centres[0] *= 2.0; // K at zero error
+    }
+    assert_ne!(s.build().unwrap().run().metrics.iae, a.metrics.iae);
+    // Bad numbers name the field.
+    if let ControllerConfig::RafsmcKLambda { gain_tuner: Some(g), .. } = &mut s.controller {
+        g.table.as_mut().unwrap().inputs[0] = [0.05, -0.05];
+    }
+    let e = s.build().unwrap_err();
+    assert!(e.to_string().contains("controller.gain_tuner"), "{e}");
+}

@@ -252,3 +252,25 @@ def test_the_committed_tuned_law_is_a_controller_section_and_reproduces():
         out = rafsmc_rs.rollouts([scenarios[i]])
         assert float(rows[exp, i]["iae_total"]) == out["metrics"]["iae"][0].sum(), (exp, i)
         assert float(rows[exp, i]["chattering_total"]) == out["metrics"]["chattering"][0].sum(), (exp, i)
+
+
+def test_tune_over_the_k_supervisors_table_centres():
+    """With the fuzzy systems as data, a supervisor's table is a `controller.gain_tuner.table`
+    (the paper's shape by numbers) and its centres are fields the tuner can move."""
+    pytest.importorskip("cma")
+    base = short("tracking", "rafsmc-k", 0.1)
+    lo, hi = base["controller"]["gain_range"]
+    base["controller"]["gain_tuner"] = {
+        "table": {"inputs": [[-0.05, 0.05], [-0.05, 0.05]], "centres": [lo + (hi - lo) * i / 6 for i in range(7)]}
+    }
+    unc = {"uncertainty.onset.time": study.Uniform(0.01, 0.05)}
+    space = {"controller.gain_tuner.table.centres[0]": (1000.0, 10000.0), "controller.gain_tuner.table.centres[1]": (1000.0, 12000.0)}
+    r = study.tune(base, space, train=2, validate=2, budget=7, popsize=6, seed=3, uncertainty=unc)
+    assert r.evaluations == 7 and set(r.best) == set(space)
+    c = r.scenarios[0]["controller"]["gain_tuner"]["table"]["centres"]
+    assert c[0] == r.best["controller.gain_tuner.table.centres[0]"] and c[2] == lo + (hi - lo) * 2 / 6
+    # The start (the paper's centres) is the first candidate; the result is never worse on training.
+    t = r.train[0]
+    assert t["best"]["objective"] <= t["reference"]["objective"]
+    # The tuned scenario runs as it is stored.
+    rafsmc_rs.Simulation(r.scenarios[0]).run()

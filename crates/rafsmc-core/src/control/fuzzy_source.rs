@@ -10,12 +10,17 @@ use alloc::string::String;
 use alloc::sync::Arc;
 use alloc::vec::Vec;
 
+use crate::fuzzy::engine::TNorm;
 use crate::fuzzy::general::{fis, fll, FuzzyEngine, Memory, Profile};
+use crate::fuzzy::rules::RuleTable;
+use crate::fuzzy::variable::Variable;
 use crate::fuzzy::PaperTable;
 use crate::Error;
 
 /// Where a law's fuzzy system comes from: exactly one of `file` (read by the std loaders, which
-/// then replace it by its text, so a stored scenario is self-contained), `fll` or `fis` text.
+/// then replace it by its text, so a stored scenario is self-contained), `fll` or `fis` text, or a
+/// `table` of the paper's shape given by numbers (which studies can tune field by field, e.g.
+/// `controller.gain_tuner.table.centres[3]`).
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -29,12 +34,64 @@ pub struct FuzzySource {
     /// The system in MATLAB's `.fis` format.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
     pub fis: Option<String>,
+    /// The paper's shape by numbers.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+    pub table: Option<TableSource>,
     /// Numeric profile.
     #[cfg_attr(feature = "serde", serde(default))]
     pub profile: Profile,
     /// Replaces every integral defuzzifier's resolution.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
     pub resolution: Option<u32>,
+}
+
+/// A system of the paper's shape by numbers: two inputs, each the uniform 7-term partition of its
+/// range (shoulders outside), 49 `and` (min) rules, center-average over seven output centres. It
+/// runs on the fast table path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct TableSource {
+    /// Each input's `[min, max]` (the supervisors: `e` `[rad]`, `ė` `[rad/s]`; the FSMC: the
+    /// normalised `s/Ns`, `ṡ/Nṡ`).
+    pub inputs: [[f64; 2]; 2],
+    /// The seven output centres (the rules' singletons), by term index NB … PB (any values).
+    pub centres: [f64; 7],
+    /// `rules[j][i]`: the output term of input-1 term `i` and input-2 term `j`; absent: the law's
+    /// paper table (Table 1, the K table, or the Λ table of `slope_rule`).
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+    pub rules: Option<[[u8; 7]; 7]>,
+}
+
+impl TableSource {
+    /// The table system, with `paper` as the rules when none are given; `default` is the output
+    /// for a NaN input. Errors name `field`.
+    pub fn build(
+        &self,
+        field: &'static str,
+        paper: &RuleTable<7, 7>,
+        default: f64,
+    ) -> Result<PaperTable, Error> {
+        let v = |r: &[f64; 2]| Variable::<7>::uniform(r[0], r[1]).map_err(|e| rename(e, field));
+        let (a, b) = (v(&self.inputs[0])?, v(&self.inputs[1])?);
+        for (i, &c) in self.centres.iter().enumerate() {
+            if !c.is_finite() {
+                return Err(Error::invalid_at(field, i, c, "table centres must be finite"));
+            }
+        }
+        let rules = self.rules.map(|rows| RuleTable { rows }).unwrap_or(*paper);
+        PaperTable::new(a, b, &self.centres, &rules, TNorm::Min, default).map_err(|e| rename(e, field))
+    }
+}
+
+fn rename(e: Error, field: &'static str) -> Error {
+    match e {
+        Error::InvalidParameter { index, value, reason, .. } => {
+            Error::InvalidParameter { field, index, value, reason }
+        }
+        Error::SizeMismatch { expected, found, .. } => Error::SizeMismatch { field, expected, found },
+        e => e,
+    }
 }
 
 impl FuzzySource {
@@ -47,6 +104,13 @@ impl FuzzySource {
             }
             e => e,
         };
+        if self.table.is_some() {
+            return Err(Error::invalid(
+                field,
+                f64::NAN,
+                "a `table` is not a general system: load it with LoadedFis::from_source",
+            ));
+        }
         match (&self.file, &self.fll, &self.fis) {
             (None, Some(t), None) => fll::read_with(t, self.profile, self.resolution).map_err(located),
             (None, None, Some(t)) => fis::read_with(t, self.profile, self.resolution).map(|r| r.system).map_err(located),
@@ -128,8 +192,24 @@ pub enum LoadedFis {
 }
 
 impl LoadedFis {
-    /// Loads `source` for a law (two inputs, one output; errors name `field`).
-    pub fn from_source(source: &FuzzySource, field: &'static str) -> Result<Self, Error> {
+    /// Loads `source` for a law (two inputs, one output; errors name `field`); a `table` takes
+    /// `paper` as its rules unless it gives its own, and `default` for a NaN input.
+    pub fn from_source(
+        source: &FuzzySource,
+        field: &'static str,
+        paper: &RuleTable<7, 7>,
+        default: f64,
+    ) -> Result<Self, Error> {
+        if let Some(t) = &source.table {
+            if source.file.is_some() || source.fll.is_some() || source.fis.is_some() {
+                return Err(Error::invalid(
+                    field,
+                    f64::NAN,
+                    "give exactly one of `file`, `fll`, `fis`, `table`",
+                ));
+            }
+            return t.build(field, paper, default).map(LoadedFis::Table);
+        }
         let f = source.load_law(field)?;
         Ok(match f.table_system() {
             Some(t) => LoadedFis::Table(t),

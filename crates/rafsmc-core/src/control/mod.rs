@@ -34,7 +34,7 @@ pub use smc::Smc;
 #[cfg(any(feature = "std", feature = "serde"))]
 pub mod fuzzy_source;
 #[cfg(any(feature = "std", feature = "serde"))]
-pub use fuzzy_source::{FuzzySource, GeneralFis, LoadedFis};
+pub use fuzzy_source::{FuzzySource, GeneralFis, LoadedFis, TableSource};
 
 use crate::error::check;
 use crate::experiment::Experiment;
@@ -464,7 +464,19 @@ impl ControllerConfig {
     fn check_sources(&self) -> Result<(), Error> {
         for (src, field) in self.fuzzy_sources() {
             if let Some(s) = src {
-                s.load_law(field)?;
+                match &s.table {
+                    Some(_) => {
+                        LoadedFis::from_source(
+                            s,
+                            field,
+                            &crate::fuzzy::paper::paper_rules(crate::fuzzy::paper::PaperRules::Fsmc),
+                            0.0,
+                        )?;
+                    }
+                    None => {
+                        s.load_law(field)?;
+                    }
+                }
             }
         }
         Ok(())
@@ -489,9 +501,28 @@ impl ControllerConfig {
         let slope_tuner = |r: &[f64; 2], rule| PaperTable::slope_tuner_in(r[0], r[1], rule).map(Tuned::Fuzzy);
         #[cfg(any(feature = "std", feature = "serde"))]
         let (own_gain, own_slope) = {
+            use crate::fuzzy::paper::{paper_rules, PaperRules};
             let [(g, gf), (l, lf)] = self.fuzzy_sources();
-            let load = |s: Option<&FuzzySource>, f| s.map(|s| LoadedFis::from_source(s, f)).transpose();
-            (load(g, gf)?, load(l, lf)?)
+            let (first, second) = match self {
+                ControllerConfig::Fsmc { .. } => (PaperRules::Fsmc, PaperRules::Fsmc),
+                ControllerConfig::RafsmcLambda { slope_rule, .. }
+                | ControllerConfig::RafsmcKLambda { slope_rule, .. } => {
+                    (PaperRules::Gain, PaperRules::Slope(*slope_rule))
+                }
+                _ => (PaperRules::Gain, PaperRules::Gain),
+            };
+            let load = |s: Option<&FuzzySource>, f, which: PaperRules| {
+                s.map(|s| {
+                    // A NaN input gives the smallest centre (the paper's kmin, λmin), or 0 for the FSMC.
+                    let default = match (&s.table, which) {
+                        (_, PaperRules::Fsmc) | (None, _) => 0.0,
+                        (Some(t), _) => t.centres.iter().copied().fold(f64::INFINITY, f64::min),
+                    };
+                    LoadedFis::from_source(s, f, &paper_rules(which), default)
+                })
+                .transpose()
+            };
+            (load(g, gf, first)?, load(l, lf, second)?)
         };
         #[cfg(any(feature = "std", feature = "serde"))]
         let gain_tuner = |r: &[f64; 2]| -> Result<Tuned<T>, Error> {

@@ -80,6 +80,26 @@ fn tuner_parts(
     Ok((input, output, RuleTable::from_fn(f)))
 }
 
+/// Which of the paper's rule tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PaperRules {
+    /// Table 1 (the FSMC).
+    Fsmc,
+    /// The K supervisor's table.
+    Gain,
+    /// The Λ supervisor's table for a slope rule.
+    Slope(SlopeRule),
+}
+
+/// The paper's rule table `which`.
+pub fn paper_rules(which: PaperRules) -> RuleTable<7, 7> {
+    match which {
+        PaperRules::Fsmc => RuleTable { rows: FSMC_TABLE },
+        PaperRules::Gain => RuleTable::from_fn(distance),
+        PaperRules::Slope(r) => RuleTable::from_fn(slope_table(r)),
+    }
+}
+
 /// The Λ supervisor's table for `rule`.
 fn slope_table(rule: SlopeRule) -> fn(usize, usize) -> u8 {
     match rule {
