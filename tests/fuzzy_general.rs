@@ -539,6 +539,10 @@ fn fll_and_fis_round_trip_to_equal_systems() {
     assert_eq!(fll::read(&fll::write(&odd).unwrap()).unwrap(), odd);
     // What .fis cannot say is refused: heights, two blocks, lock-range.
     assert!(fis::write(&probe(0.0, 1.0, "Ramp 0 1 0.5", "")).is_err());
+    // Found by cargo-fuzz: a Takagi-Sugeno output over membership functions is not a .fis sugeno output.
+    let inverse = probe(0.0, 1.0, "Ramp 0 1", "").clone();
+    let text = fll::write(&inverse).unwrap().replace("term: one Constant 1", "term: one Triangle 0 0.5 1");
+    assert!(matches!(fis::write(&fll::read(&text).unwrap()), Err(CoreError::Unsupported { .. })));
     // Found by cargo-fuzz: .fis has no rule-block names.
     let named = fll::read(
         &fll::write(&probe(0.0, 1.0, "Ramp 0 1", "")).unwrap().replace("RuleBlock: ", "RuleBlock: main"),
@@ -772,6 +776,9 @@ fn a_battery_of_malformed_files_gives_located_errors() {
         ("Name='a'", "Name='a b'"),
         ("Name='a'", "Colour='a'"),
         ("MF1='lo':'constant',[-5]", "MF1='very':'constant',[-5]"),
+        // Found by cargo-fuzz: a multi-byte character inside a bracketed list.
+        ("MF1='neg':'sigmf',[-6 0]", "MF1='neg':'sigmf',[-6\u{feff} 0]"),
+        ("Range=[-1 1]", "Range=[\u{e9}-1 1]"),
     ] {
         assert!(fis_text.contains(from), "{from}");
         add(format!("fis `{to}`"), Format::Fis, fis_text.replacen(from, to, 1));

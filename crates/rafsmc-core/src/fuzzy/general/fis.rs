@@ -57,25 +57,24 @@ fn unquote(v: &str, n: u32, col: u32) -> Result<&str, Error> {
     }
 }
 
-fn numbers(v: &str, n: u32, col: u32, line: &str, from: usize) -> Result<Vec<f64>, Error> {
+fn numbers(v: &str, n: u32, col: u32, line: &str, _from: usize) -> Result<Vec<f64>, Error> {
     let v = v.trim();
-    if !(v.starts_with('[') && v.ends_with(']')) {
+    if !(v.len() >= 2 && v.starts_with('[') && v.ends_with(']')) {
         return Err(Error::syntax(
             n,
             col,
             &format!("expected a bracketed list [a b …], found \"{}\"", clip(v)),
         ));
     }
-    let inner_at = from + line[from..].find('[').unwrap_or(0) + 1;
-    let inner = &line[inner_at..inner_at + v.len() - 2];
+    // `v` is a piece of `line`: its offset there gives the numbers' columns.
+    let base = (v.as_ptr() as usize).wrapping_sub(line.as_ptr() as usize);
+    let base = if base <= line.len() { base + 1 } else { 0 };
+    let inner = &v[1..v.len() - 1];
     let mut out = Vec::new();
     for t in text::tokens(&inner.replace(',', " "), 0, false) {
         let x = text::number(t.text).ok_or_else(|| {
-            Error::syntax(
-                n,
-                text::column(line, inner_at + t.at),
-                &format!("expected a number, found \"{}\"", clip(t.text)),
-            )
+            let c = if base > 0 { text::column(line, base + t.at) } else { col };
+            Error::syntax(n, c, &format!("expected a number, found \"{}\"", clip(t.text)))
         })?;
         out.push(x);
     }
@@ -817,6 +816,9 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
     }
     let outs = fis.outputs();
     let sugeno = outs[0].defuzzifier.is_some_and(|d| d.resolution().is_none());
+    if sugeno && outs.iter().any(|o| o.terms.iter().any(|t| !t.shape.is_takagi_sugeno())) {
+        return Err(no("a Takagi-Sugeno output whose terms are not constant or linear"));
+    }
     let d0 = outs[0].defuzzifier;
     for o in outs {
         if o.defuzzifier != d0 || o.aggregation != outs[0].aggregation {
