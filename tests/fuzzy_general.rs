@@ -543,6 +543,13 @@ fn fll_and_fis_round_trip_to_equal_systems() {
     let inverse = probe(0.0, 1.0, "Ramp 0 1", "").clone();
     let text = fll::write(&inverse).unwrap().replace("term: one Constant 1", "term: one Triangle 0 0.5 1");
     assert!(matches!(fis::write(&fll::read(&text).unwrap()), Err(CoreError::Unsupported { .. })));
+    // Found by cargo-fuzz: an output declared before the input, both with Discrete terms, reads
+    // back equal (the point pool is laid out in variable order).
+    let late = "Engine: late\nOutputVariable: y\n  range: 0 1\n  aggregation: Maximum\n  defuzzifier: Centroid 100\n  \
+        term: d Discrete 0 0 0.5 1 1 0\nInputVariable: x\n  range: 0 1\n  term: e Discrete 0 1 1 0\nRuleBlock:\n  \
+        implication: Minimum\n  rule: if x is e then y is d\n";
+    let late = fll::read(late).unwrap();
+    assert_eq!(fll::read(&fll::write(&late).unwrap()).unwrap(), late);
     // Found by cargo-fuzz: .fis has no rule-block names.
     let named = fll::read(
         &fll::write(&probe(0.0, 1.0, "Ramp 0 1", "")).unwrap().replace("RuleBlock: ", "RuleBlock: main"),

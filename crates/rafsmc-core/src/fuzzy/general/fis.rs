@@ -659,6 +659,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
     if !sugeno && aggregation.is_none() {
         return Err(Error::syntax(agg.as_ref().map_or(last, |a| a.0), 1, "a mamdani system needs AggMethod"));
     }
+    fis.canonicalize();
     fis.validate().map_err(|e| Error::syntax(1, 1, &format!("invalid system: {e}")))?;
     Ok(FisRead { system: fis, warnings })
 }

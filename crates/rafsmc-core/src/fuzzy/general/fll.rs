@@ -320,6 +320,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
             }
         }
     }
+    fis.canonicalize();
     fis.validate().map_err(|e| locate(e, text))?;
     Ok(fis)
 }

@@ -627,6 +627,40 @@ impl FuzzyEngine {
         self.valid = false;
         self.blocks[i] = b;
     }
+    /// Lays the `Discrete` points and `Linear` coefficients out in variable order (inputs, then
+    /// outputs, terms in order), so that two systems with the same definition compare equal
+    /// whatever order their file declared the variables in.
+    pub fn canonicalize(&mut self) {
+        let mut points: heapless::Vec<(f64, f64), MAX_POINTS> = heapless::Vec::new();
+        let mut coefficients: heapless::Vec<f64, MAX_COEFFICIENTS> = heapless::Vec::new();
+        let (old_p, old_c) = (self.points.clone(), self.coefficients.clone());
+        let mut fix = |t: &mut Term| match t.shape {
+            Shape::Discrete { start, len } => {
+                let at = points.len() as u16;
+                for &q in &old_p[start as usize..start as usize + len as usize] {
+                    let _ = points.push(q);
+                }
+                t.shape = Shape::Discrete { start: at, len };
+            }
+            Shape::Linear { start, len } => {
+                let at = coefficients.len() as u16;
+                for &c in &old_c[start as usize..start as usize + len as usize] {
+                    let _ = coefficients.push(c);
+                }
+                t.shape = Shape::Linear { start: at, len };
+            }
+            _ => {}
+        };
+        for v in self.inputs.iter_mut() {
+            v.terms.iter_mut().for_each(&mut fix);
+        }
+        for v in self.outputs.iter_mut() {
+            v.terms.iter_mut().for_each(&mut fix);
+        }
+        self.points = points;
+        self.coefficients = coefficients;
+    }
+
     /// Removes every rule block and rule (variables stay).
     pub fn clear_blocks(&mut self) {
         self.valid = false;
