@@ -820,6 +820,7 @@ fn a_battery_of_malformed_files_gives_located_errors() {
     bytes[50] = 0xc3;
     bad.push(("non-UTF-8 fis".into(), Format::Fis, bytes));
     assert!(bad.len() >= 100, "{}", bad.len());
+    println!("{} malformed texts", bad.len());
     for (name, format, bytes) in &bad {
         match fuzzy_file::read_bytes(bytes, *format, "bad.txt", Profile::Fuzzylite, None) {
             Ok(_) => panic!("{name}: accepted"),
