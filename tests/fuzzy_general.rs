@@ -786,6 +786,8 @@ fn a_battery_of_malformed_files_gives_located_errors() {
         // Found by cargo-fuzz: a multi-byte character inside a bracketed list.
         ("MF1='neg':'sigmf',[-6 0]", "MF1='neg':'sigmf',[-6\u{feff} 0]"),
         ("Range=[-1 1]", "Range=[\u{e9}-1 1]"),
+        // Found by cargo-fuzz: two outputs of one name.
+        ("Name='z'", "Name='y'"),
     ] {
         assert!(fis_text.contains(from), "{from}");
         add(format!("fis `{to}`"), Format::Fis, fis_text.replacen(from, to, 1));

@@ -612,6 +612,9 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 .map_err(|e| Error::syntax(*n, *c, &format!("term `{}`: {e}", t.name)))?;
             let _ = terms.push(t);
         }
+        if fis.inputs().iter().any(|x| x.name == name) || fis.outputs().iter().any(|x| x.name == name) {
+            return Err(Error::syntax(v.line, 1, &format!("variable `{name}` is defined twice")));
+        }
         if is_out {
             fis.add_output(OutputVariable {
                 name,
@@ -627,9 +630,6 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 terms,
             })?;
         } else {
-            if fis.inputs().iter().any(|x| x.name == name) {
-                return Err(Error::syntax(v.line, 1, &format!("variable `{name}` is defined twice")));
-            }
             fis.add_input(InputVariable {
                 name,
                 description: Text::new(),
