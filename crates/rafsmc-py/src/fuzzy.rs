@@ -302,8 +302,14 @@ impl PyFuzzySystem {
                 }
                 let shape = a.shape().to_vec();
                 let (va, vb) = (a.to_vec()?, b.to_vec()?);
-                let x: Vec<f64> = va.iter().zip(&vb).flat_map(|(&p, &q)| [p, q]).collect();
-                let out = py.detach(|| self.rows(&x, 2))?;
+                let out = py.detach(|| match &self.inner {
+                    // The paper's systems straight from the two arrays (the fast path, no copy).
+                    Inner::Paper(p) => Ok(va.iter().zip(&vb).map(|(&p1, &p2)| p.evaluate(p1, p2)).collect()),
+                    Inner::General { .. } => {
+                        let x: Vec<f64> = va.iter().zip(&vb).flat_map(|(&p, &q)| [p, q]).collect();
+                        self.rows(&x, 2)
+                    }
+                })?;
                 out.to_pyarray(py).reshape(shape)
             }
             None => {
