@@ -4,7 +4,7 @@
 use rafsmc::batch::run_batch;
 use rafsmc::core::control::FuzzySource;
 use rafsmc::core::fuzzy::general::{fll, FuzzyEngine, Profile};
-use rafsmc::core::fuzzy::{PaperSystem, SlopeRule};
+use rafsmc::core::fuzzy::PaperSystem;
 use rafsmc::core::{ControllerConfig, Error as CoreError, Experiment, Scenario};
 use rafsmc::scenario_io;
 
@@ -113,7 +113,8 @@ fn files_are_read_relative_to_the_scenario_and_stored_as_text() {
     // The stored form reads back without the file.
     let back = scenario_io::from_json(&json).unwrap();
     assert_eq!(back, s);
-    back.build().unwrap().run();
+    let run = back.build().unwrap().run();
+    assert_eq!((run.outcome, run.trajectory.len()), (rafsmc::core::Outcome::Completed, 11));
     // Errors: a missing file names it; a system of the wrong size names the field.
     let e = scenario_io::read_fuzzy_files(
         &mut scenario_with(ControllerConfig::paper(Experiment::Tracking, "fsmc").unwrap(), "nope.fll"),
@@ -144,7 +145,6 @@ fn files_are_read_relative_to_the_scenario_and_stored_as_text() {
     let e = Scenario::paper_for(Experiment::Tracking, c).build().unwrap_err();
     assert!(e.to_string().starts_with("line 4, column 15: controller.gain_tuner: unknown term type"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
-    let _ = SlopeRule::Shrink;
 }
 
 fn scenario_with(mut c: ControllerConfig, file: &str) -> Scenario {

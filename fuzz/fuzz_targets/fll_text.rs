@@ -1,28 +1,8 @@
-//! Arbitrary bytes as a `.fll` file: reading never panics; a system that reads writes back to
-//! text that reads to an equal system, and evaluates without panicking.
+//! Arbitrary bytes as a `.fll` file (see `fuzzy_text.rs` for what is checked).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use rafsmc::core::fuzzy::general::{fis, fll, Profile};
-use rafsmc::fuzzy_file::{self, Format};
 
-fuzz_target!(|data: &[u8]| {
-    let format = if "fll" == "fll" { Format::Fll } else { Format::Fis };
-    for profile in [Profile::Fuzzylite, Profile::Matlab] {
-        let Ok(loaded) = fuzzy_file::read_bytes(data, format, "fuzz", profile, None) else { return };
-        let sys = loaded.system;
-        if let Ok(text) = fll::write(&sys) {
-            let back = fll::read_with(&text, profile, None).expect("written .fll reads back");
-            assert_eq!(back, *sys, "round trip through .fll");
-        }
-        if let Ok(text) = fis::write(&sys) {
-            let back = fis::read_with(&text, profile, None).expect("written .fis reads back").system;
-            assert_eq!(back, *sys, "round trip through .fis");
-        }
-        let n = sys.n_inputs();
-        let mut y = vec![0.0; sys.n_outputs()];
-        for x in [0.0, 1.0, -1e3, 0.5, f64::NAN] {
-            let xs = vec![x; n];
-            sys.evaluate(&xs, &mut y).expect("sizes match");
-        }
-    }
-});
+#[path = "fuzzy_text.rs"]
+mod fuzzy_text;
+
+fuzz_target!(|data: &[u8]| fuzzy_text::exercise(data, rafsmc::fuzzy_file::Format::Fll));

@@ -273,4 +273,5 @@ def test_tune_over_the_k_supervisors_table_centres():
     t = r.train[0]
     assert t["best"]["objective"] <= t["reference"]["objective"]
     # The tuned scenario runs as it is stored.
-    rafsmc_rs.Simulation(r.scenarios[0]).run()
+    run = rafsmc_rs.Simulation(r.scenarios[0]).run()
+    assert run.outcome == {"status": "completed"} and run.k.shape == (len(run), 3)

@@ -57,7 +57,7 @@ fn unquote(v: &str, n: u32, col: u32) -> Result<&str, Error> {
     }
 }
 
-fn numbers(v: &str, n: u32, col: u32, line: &str, _from: usize) -> Result<Vec<f64>, Error> {
+fn numbers(v: &str, n: u32, col: u32, line: &str) -> Result<Vec<f64>, Error> {
     let v = v.trim();
     if !(v.len() >= 2 && v.starts_with('[') && v.ends_with(']')) {
         return Err(Error::syntax(
@@ -81,72 +81,54 @@ fn numbers(v: &str, n: u32, col: u32, line: &str, _from: usize) -> Result<Vec<f6
     Ok(out)
 }
 
-fn tnorm_of(v: &str, n: u32, col: u32) -> Result<Option<TNorm>, Error> {
-    Ok(Some(match v {
-        "" => return Ok(None),
-        "min" => TNorm::Minimum,
-        "prod" => TNorm::AlgebraicProduct,
-        "bounded_difference" => TNorm::BoundedDifference,
-        "drastic_product" => TNorm::DrasticProduct,
-        "einstein_product" => TNorm::EinsteinProduct,
-        "hamacher_product" => TNorm::HamacherProduct,
-        "nilpotent_minimum" => TNorm::NilpotentMinimum,
-        _ => TNorm::from_name(v).ok_or_else(|| {
-            Error::syntax(
-                n,
-                col,
-                &format!("unknown t-norm '{}': expected min, prod or a fuzzylite name", clip(v)),
-            )
-        })?,
-    }))
-}
+/// The `.fis` spelling of every t-norm (MATLAB's `min`/`prod`, fuzzylite `FisExporter`'s others).
+const FIS_TNORMS: [(TNorm, &str); 7] = [
+    (TNorm::Minimum, "min"),
+    (TNorm::AlgebraicProduct, "prod"),
+    (TNorm::BoundedDifference, "bounded_difference"),
+    (TNorm::DrasticProduct, "drastic_product"),
+    (TNorm::EinsteinProduct, "einstein_product"),
+    (TNorm::HamacherProduct, "hamacher_product"),
+    (TNorm::NilpotentMinimum, "nilpotent_minimum"),
+];
 
-fn tnorm_name(t: TNorm) -> &'static str {
-    match t {
-        TNorm::Minimum => "min",
-        TNorm::AlgebraicProduct => "prod",
-        TNorm::BoundedDifference => "bounded_difference",
-        TNorm::DrasticProduct => "drastic_product",
-        TNorm::EinsteinProduct => "einstein_product",
-        TNorm::HamacherProduct => "hamacher_product",
-        TNorm::NilpotentMinimum => "nilpotent_minimum",
+/// The `.fis` spelling of every s-norm (MATLAB's `max`/`probor`/`sum`, fuzzylite's others).
+const FIS_SNORMS: [(SNorm, &str); 9] = [
+    (SNorm::Maximum, "max"),
+    (SNorm::AlgebraicSum, "probor"),
+    (SNorm::UnboundedSum, "sum"),
+    (SNorm::BoundedSum, "bounded_sum"),
+    (SNorm::DrasticSum, "drastic_sum"),
+    (SNorm::EinsteinSum, "einstein_sum"),
+    (SNorm::HamacherSum, "hamacher_sum"),
+    (SNorm::NilpotentMaximum, "nilpotent_maximum"),
+    (SNorm::NormalizedSum, "normalized_sum"),
+];
+
+/// A norm by its `.fis` name or its fuzzylite class name; `''` is none.
+fn norm_of<N: Copy>(
+    table: &[(N, &str)],
+    class: impl Fn(&str) -> Option<N>,
+    v: &str,
+    what: &str,
+    n: u32,
+    col: u32,
+) -> Result<Option<N>, Error> {
+    if v.is_empty() {
+        return Ok(None);
     }
+    table.iter().find(|e| e.1 == v).map(|e| e.0).or_else(|| class(v)).map(Some).ok_or_else(|| {
+        let names: Vec<&str> = table.iter().map(|e| e.1).collect();
+        Error::syntax(
+            n,
+            col,
+            &format!("unknown {what} '{}': expected {} or a fuzzylite name", clip(v), names.join(", ")),
+        )
+    })
 }
 
-fn snorm_of(v: &str, n: u32, col: u32) -> Result<Option<SNorm>, Error> {
-    Ok(Some(match v {
-        "" => return Ok(None),
-        "max" => SNorm::Maximum,
-        "probor" => SNorm::AlgebraicSum,
-        "sum" => SNorm::UnboundedSum,
-        "bounded_sum" => SNorm::BoundedSum,
-        "drastic_sum" => SNorm::DrasticSum,
-        "einstein_sum" => SNorm::EinsteinSum,
-        "hamacher_sum" => SNorm::HamacherSum,
-        "nilpotent_maximum" => SNorm::NilpotentMaximum,
-        "normalized_sum" => SNorm::NormalizedSum,
-        _ => SNorm::from_name(v).ok_or_else(|| {
-            Error::syntax(
-                n,
-                col,
-                &format!("unknown s-norm '{}': expected max, probor, sum or a fuzzylite name", clip(v)),
-            )
-        })?,
-    }))
-}
-
-fn snorm_name(s: SNorm) -> &'static str {
-    match s {
-        SNorm::Maximum => "max",
-        SNorm::AlgebraicSum => "probor",
-        SNorm::UnboundedSum => "sum",
-        SNorm::BoundedSum => "bounded_sum",
-        SNorm::DrasticSum => "drastic_sum",
-        SNorm::EinsteinSum => "einstein_sum",
-        SNorm::HamacherSum => "hamacher_sum",
-        SNorm::NilpotentMaximum => "nilpotent_maximum",
-        SNorm::NormalizedSum => "normalized_sum",
-    }
+fn norm_name<N: PartialEq>(table: &[(N, &'static str)], x: N) -> &'static str {
+    table.iter().find(|e| e.0 == x).map_or("", |e| e.1)
 }
 
 /// MATLAB name → (fuzzylite name, arity, MATLAB → fuzzylite parameter order).
@@ -294,7 +276,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 var.name = Some((n, vcol, text::name(unquote(value, n, vcol)?, n, vcol, "a variable name")?))
             }
             "Range" => {
-                let r = numbers(value, n, vcol, line, vfrom)?;
+                let r = numbers(value, n, vcol, line)?;
                 if r.len() != 2 {
                     return Err(Error::syntax(
                         n,
@@ -356,8 +338,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 }
                 let name = text::name(unquote(parts[0], n, vcol)?, n, vcol, "a term name")?;
                 let kind = unquote(parts[1], n, vcol)?;
-                let pfrom = vfrom + line[vfrom..].find('[').unwrap_or(0);
-                let p = numbers(parts[2], n, vcol, line, pfrom)?;
+                let p = numbers(parts[2], n, vcol, line)?;
                 for &x in &p {
                     if x.is_nan() {
                         return Err(Error::syntax(n, vcol, "parameters must not be NaN"));
@@ -534,9 +515,9 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 None => Ok((None, None)),
                 Some((n, c, v)) => {
                     if t {
-                        Ok((tnorm_of(&v, n, c)?, None))
+                        Ok((norm_of(&FIS_TNORMS, TNorm::from_name, &v, "t-norm", n, c)?, None))
                     } else {
-                        Ok((None, snorm_of(&v, n, c)?))
+                        Ok((None, norm_of(&FIS_SNORMS, SNorm::from_name, &v, "s-norm", n, c)?))
                     }
                 }
             }
@@ -547,7 +528,7 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
     let aggregation = norm(&agg, false)?.1;
     for (k, v) in inputs.iter().chain(outputs.iter()).enumerate() {
         let is_out = k >= inputs.len();
-        let (nl, nc, name) =
+        let (_, _, name) =
             v.name.clone().ok_or_else(|| Error::syntax(v.line, 1, "the variable has no Name"))?;
         let (min, max) =
             v.range.ok_or_else(|| Error::syntax(v.line, 1, &format!("variable `{name}` has no Range")))?;
@@ -560,7 +541,6 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
                 ));
             }
         }
-        let _ = (nl, nc);
         let mut terms = heapless::Vec::new();
         for (n, c, t, pts) in &v.mfs {
             let mut t = t.clone();
@@ -874,10 +854,10 @@ pub fn write(fis: &FuzzyEngine) -> Result<String, Error> {
         fis.n_outputs(),
         fis.n_rules()
     ));
-    s.push_str(&format!("AndMethod={}\n", q(blk.conjunction.map_or("", tnorm_name))));
-    s.push_str(&format!("OrMethod={}\n", q(blk.disjunction.map_or("", snorm_name))));
-    s.push_str(&format!("ImpMethod={}\n", q(blk.implication.map_or("", tnorm_name))));
-    s.push_str(&format!("AggMethod={}\n", q(outs[0].aggregation.map_or("", snorm_name))));
+    s.push_str(&format!("AndMethod={}\n", q(blk.conjunction.map_or("", |t| norm_name(&FIS_TNORMS, t)))));
+    s.push_str(&format!("OrMethod={}\n", q(blk.disjunction.map_or("", |x| norm_name(&FIS_SNORMS, x)))));
+    s.push_str(&format!("ImpMethod={}\n", q(blk.implication.map_or("", |t| norm_name(&FIS_TNORMS, t)))));
+    s.push_str(&format!("AggMethod={}\n", q(outs[0].aggregation.map_or("", |x| norm_name(&FIS_SNORMS, x)))));
     s.push_str(&format!("DefuzzMethod={}\n", q(defz)));
     let var = |s: &mut String,
                head: String,

@@ -279,13 +279,12 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
     fis.clear_blocks();
     for (b, blk) in blocks.into_iter().enumerate() {
         fis.add_block(blk).map_err(|e| Error::syntax(block_starts[b], 1, &format!("{e}")))?;
-        for &(n, raw, vstart, rb) in rules.iter().filter(|r| r.3 == b) {
+        for &(n, raw, vstart, _) in rules.iter().filter(|r| r.3 == b) {
             let line = match raw.find('#') {
                 Some(i) => &raw[..i],
                 None => raw,
             };
-            let (nodes, concl, w) = text::rule(&fis, "", n, line, vstart)?;
-            let _ = rb;
+            let (nodes, concl, w) = text::rule(&fis, n, line, vstart)?;
             let here = |msg: &str| Error::syntax(n, column(line, vstart), msg);
             let blk = &fis.blocks()[b];
             if nodes.contains(&super::Node::And) && blk.conjunction.is_none() {
@@ -321,13 +320,13 @@ pub fn read_with(text: &str, profile: Profile, resolution: Option<u32>) -> Resul
         }
     }
     fis.canonicalize();
-    fis.validate().map_err(|e| locate(e, text))?;
+    fis.validate().map_err(locate)?;
     Ok(fis)
 }
 
 /// A validation error of a read system, placed on the line of the variable or block it is about
 /// when that can be told, else on line 0.
-fn locate(e: Error, _text: &str) -> Error {
+fn locate(e: Error) -> Error {
     Error::syntax(1, 1, &format!("invalid system: {e}"))
 }
 

@@ -878,14 +878,12 @@ impl FuzzyEngine {
                     ));
                 }
             }
-            Shape::Trapezoid { a, b, c, d } => {
-                if !(a <= b && b <= c && c <= d) || a == d || b.is_nan() || c.is_nan() {
-                    return Err(Error::invalid(
-                        "fuzzy.term.trapezoid",
-                        b,
-                        "vertices must satisfy a <= b <= c <= d, a < d",
-                    ));
-                }
+            Shape::Trapezoid { a, b, c, d } if !(a <= b && b <= c && c <= d) || a == d => {
+                return Err(Error::invalid(
+                    "fuzzy.term.trapezoid",
+                    b,
+                    "vertices must satisfy a <= b <= c <= d, a < d",
+                ));
             }
             Shape::Gaussian { mean, sd } => {
                 finite(mean)?;
@@ -943,13 +941,8 @@ impl FuzzyEngine {
                 }
             }
             Shape::Constant { value } => finite(value)?,
-            _ => {
-                for &x in &p[..n] {
-                    if x.is_nan() {
-                        return Err(Error::invalid("fuzzy.term.parameters", x, "must not be NaN"));
-                    }
-                }
-            }
+            // The rest take any non-NaN numbers (checked above).
+            _ => {}
         }
         if t.shape.is_takagi_sugeno() && !output {
             return Err(Error::invalid(

@@ -135,13 +135,11 @@ pub(crate) fn clip(s: &str) -> String {
 /// text for errors.
 pub(crate) fn rule(
     fis: &FuzzyEngine,
-    text: &str,
     line_no: u32,
     line: &str,
     offset: usize,
 ) -> Result<(Vec<Node>, Vec<Conclusion>, f64), Error> {
     let toks = tokens(line, offset, true);
-    let _ = text;
     let err = |t: Option<&Tok<'_>>, msg: &str| -> Error {
         let col = t.map_or(column(line, line.len()), |t| column(line, t.at));
         Error::syntax(line_no, col, msg)
