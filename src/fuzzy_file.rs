@@ -184,11 +184,50 @@ impl Evaluator {
             }
             .into());
         }
-        let rows = x.len() / ni;
-        let mut y = vec![0.0; rows * no];
-        for (xi, yi) in x.chunks_exact(ni).zip(y.chunks_exact_mut(no)) {
-            self.system.evaluate_with(&mut self.memory, Some(&self.samples), xi, yi)?;
-        }
+        let mut y = vec![0.0; x.len() / ni * no];
+        evaluate_rows(&self.system, &self.samples, &mut self.memory, x, &mut y, None)?;
         Ok(y)
     }
+}
+
+/// Rows per parallel task: below twice this a batch runs on the calling thread.
+const ROWS_PER_TASK: usize = 2048;
+
+/// Evaluates rows of inputs (`x`: `n_inputs()` per row; `y`: `n_outputs()` per row) of a
+/// validated `system` with its `samples` ([`FuzzyEngine::fill_samples`]). For a system whose
+/// rows are independent ([`FuzzyEngine::is_stateful`] false) the rows go out in up to `threads`
+/// parallel pieces of at least 2048 rows on the current rayon pool (`None`: as many pieces as
+/// it has threads; the global pool, one thread per core, unless called inside
+/// `ThreadPool::install`). Every row gives the bits of [`FuzzyEngine::evaluate_with`] whatever
+/// the thread count or the batch. A stateful system (`lock-previous`) runs its rows in order with `memory`; otherwise `memory`
+/// is not used.
+pub fn evaluate_rows(
+    system: &FuzzyEngine,
+    samples: &[f64],
+    memory: &mut Memory,
+    x: &[f64],
+    y: &mut [f64],
+    threads: Option<usize>,
+) -> Result<(), Error> {
+    let (ni, no) = (system.n_inputs(), system.n_outputs());
+    let rows = x.len() / ni.max(1);
+    if ni == 0 || x.len() != rows * ni || y.len() != rows * no {
+        return Err(rafsmc_core::Error::SizeMismatch {
+            field: "fuzzy.rows",
+            expected: rows * no,
+            found: y.len(),
+        }
+        .into());
+    }
+    let run = |mem: &mut Memory, x: &[f64], y: &mut [f64]| system.evaluate_rows(mem, Some(samples), x, y);
+    let tasks = threads.unwrap_or_else(rayon::current_num_threads).max(1).min(rows / ROWS_PER_TASK);
+    if system.is_stateful() || tasks <= 1 {
+        return Ok(run(memory, x, y)?);
+    }
+    use rayon::prelude::*;
+    let per = rows.div_ceil(tasks);
+    x.par_chunks(per * ni)
+        .zip(y.par_chunks_mut(per * no))
+        .try_for_each(|(x, y)| run(&mut Memory::default(), x, y))?;
+    Ok(())
 }

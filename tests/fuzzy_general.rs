@@ -941,3 +941,200 @@ fn sampled_terms_give_the_same_bits() {
         }
     }
 }
+
+/// A grid of `n × n` rules `if a is Ti and b is Tj then y is C(i+j)` over `n` triangles per input
+/// on [-1, 1], weighted average over constants, with `conj` as the conjunction; and an `or` rule
+/// and a hedged rule at the end, which are never skipped.
+fn grid(n: usize, conj: &str) -> (FuzzyEngine, Vec<(f64, f64, f64)>) {
+    let step = 2.0 / (n - 1) as f64;
+    let tri: Vec<(f64, f64, f64)> = (0..n)
+        .map(|i| (-1.0 + (i as f64 - 1.0) * step, -1.0 + i as f64 * step, -1.0 + (i as f64 + 1.0) * step))
+        .collect();
+    let mut t = String::from("Engine: grid\n");
+    for v in ["a", "b"] {
+        t += &format!("InputVariable: {v}\n  range: -1 1\n");
+        for (i, (l, m, r)) in tri.iter().enumerate() {
+            t += &format!("  term: T{i} Triangle {l} {m} {r}\n");
+        }
+    }
+    t += "OutputVariable: y\n  range: -10 10\n  defuzzifier: WeightedAverage\n  default: nan\n";
+    for k in 0..2 * n - 1 {
+        t += &format!("  term: C{k} Constant {}\n", k as f64 * 0.37 - 1.1);
+    }
+    t += &format!("RuleBlock:\n  conjunction: {conj}\n  disjunction: Maximum\n  activation: General\n");
+    for j in 0..n {
+        for i in 0..n {
+            t += &format!("  rule: if a is T{i} and b is T{j} then y is C{}\n", i + j);
+        }
+    }
+    t += "  rule: if a is T0 or b is T1 then y is C1\n  rule: if a is very T2 then y is C3 with 0.5\n";
+    (fll::read(&t).unwrap(), tri)
+}
+
+/// The engine evaluates only the rules that can fire (an index of the terms of nonzero degree,
+/// up to and past 64 rules); a plain evaluation of every rule, written here from the
+/// definitions, gives the same bits.
+#[test]
+fn skipping_rules_that_cannot_fire_changes_nothing() {
+    let mu = |x: f64, (l, m, r): (f64, f64, f64)| {
+        if x <= l || x >= r {
+            0.0
+        } else if x < m {
+            (x - l) / (m - l)
+        } else {
+            (r - x) / (r - m)
+        }
+    };
+    let mut rng = SmallRng::seed_from_u64(5);
+    let mut checked = 0;
+    for (n, conj) in [
+        (7, "Minimum"),
+        (9, "Minimum"),
+        (7, "AlgebraicProduct"),
+        (9, "AlgebraicProduct"),
+        (9, "BoundedDifference"),
+    ] {
+        let (sys, tri) = grid(n, conj);
+        let t: fn(f64, f64) -> f64 = match conj {
+            "Minimum" => f64::min,
+            "AlgebraicProduct" => |a, b| a * b,
+            _ => |a: f64, b: f64| (a + b - 1.0).max(0.0),
+        };
+        'points: for _ in 0..3000 {
+            let (a, b) = (rng.random_range(-1.0..=1.0), rng.random_range(-1.0..=1.0));
+            // Away from the breakpoints, where fuzzylite's 1e-6 tolerance would take over.
+            for &(l, m, r) in &tri {
+                if [l, m, r].iter().any(|&p| (a - p).abs() < 1e-5 || (b - p).abs() < 1e-5) {
+                    continue 'points;
+                }
+            }
+            let (mut sum, mut weights) = (0.0, 0.0);
+            let mut fire = |d: f64, k: usize| {
+                if d > 0.0 {
+                    sum += d * (k as f64 * 0.37 - 1.1);
+                    weights += d;
+                }
+            };
+            for j in 0..n {
+                for i in 0..n {
+                    fire(t(mu(a, tri[i]), mu(b, tri[j])), i + j);
+                }
+            }
+            fire(mu(a, tri[0]).max(mu(b, tri[1])), 1);
+            fire(0.5 * (mu(a, tri[2]) * mu(a, tri[2])), 3);
+            let want = sum / weights;
+            let got = eval(&sys, &[a, b])[0];
+            assert_eq!(got.to_bits(), want.to_bits(), "{n}×{n} {conj} at ({a}, {b}): {got} vs {want}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 14_000, "{checked} points checked");
+}
+
+/// fuzzylite's `Centroid` adds its samples in numpy's pairwise order (pyfuzzylite's
+/// `(x * y).sum(axis=1) / y.sum(axis=1)`): the same bits as numpy's `pairwise_sum`, written here
+/// from numpy's C source, over memberships written from the definition — at resolutions below,
+/// at and past numpy's block of 128, and odd ones.
+#[test]
+fn the_centroid_adds_in_numpys_pairwise_order() {
+    fn pairwise(a: &[f64]) -> f64 {
+        let n = a.len();
+        if n < 8 {
+            let mut s = 0.0;
+            for &v in a {
+                s += v;
+            }
+            s
+        } else if n <= 128 {
+            let mut r = [0.0; 8];
+            r.copy_from_slice(&a[..8]);
+            let mut i = 8;
+            while i < n - n % 8 {
+                for j in 0..8 {
+                    r[j] += a[i + j];
+                }
+                i += 8;
+            }
+            let mut s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+            while i < n {
+                s += a[i];
+                i += 1;
+            }
+            s
+        } else {
+            let n2 = n / 2 - (n / 2) % 8;
+            pairwise(&a[..n2]) + pairwise(&a[n2..])
+        }
+    }
+    let mut rng = SmallRng::seed_from_u64(8);
+    for res in [5, 100, 128, 200, 333, 1000, 4097] {
+        let sys = mamdani("Triangle 0 2 10", &format!("Centroid {res}"), "Minimum", "Maximum");
+        let mut table = vec![0.0; sys.samples_len()];
+        sys.fill_samples(&mut table).unwrap();
+        for _ in 0..50 {
+            // One rule of degree `x` (a Ramp 0 1 on [0, 1]): the output triangle clipped at it.
+            let x = rng.random_range(0.05..0.95);
+            let d = x;
+            let dx = 10.0 / res as f64;
+            let xs: Vec<f64> = (0..res).map(|k| 0.0 + (k as f64 + 0.5) * dx).collect();
+            let y: Vec<f64> = xs
+                .iter()
+                .map(|&v| {
+                    let m = if v <= 0.0 || v >= 10.0 {
+                        0.0
+                    } else if v < 2.0 {
+                        v / 2.0
+                    } else {
+                        (10.0 - v) / 8.0
+                    };
+                    m.min(d)
+                })
+                .collect();
+            let xy: Vec<f64> = y.iter().zip(&xs).map(|(a, b)| a * b).collect();
+            let want = pairwise(&xy) / pairwise(&y);
+            let got = eval(&sys, &[x])[0];
+            let mut sampled = [0.0];
+            sys.evaluate_with(&mut Memory::default(), Some(&table), &[x], &mut sampled).unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "resolution {res}, x = {x}: {got} vs {want}");
+            assert_eq!(sampled[0].to_bits(), want.to_bits(), "sampled, resolution {res}, x = {x}");
+        }
+    }
+}
+
+/// `fuzzy_file::evaluate_rows` splits independent rows over threads: the same bits as one row at a
+/// time for any thread count; a `lock-previous` system keeps its rows in order.
+#[test]
+fn rows_give_the_same_bits_on_any_thread_count() {
+    let (grid, _) = grid(9, "Minimum");
+    let path = format!("{DATA}/tipper_matlab.fis");
+    let tipper =
+        fuzzy_file::read_file(std::path::Path::new(&path), Profile::Fuzzylite, Some(200)).unwrap().system;
+    let locked = "Engine: locked\nInputVariable: x\n  range: 0 1\n  term: low Ramp 0.5 0\nOutputVariable: y\n  range: 0 1\n  \
+                  lock-previous: true\n  defuzzifier: WeightedAverage\n  default: 0.25\n  term: c Constant 0.75\n\
+                  RuleBlock:\n  rule: if x is low then y is c\n";
+    let locked = fll::read(locked).unwrap();
+    assert!(locked.is_stateful() && !grid.is_stateful());
+    let mut rng = SmallRng::seed_from_u64(13);
+    for sys in [&grid, &*tipper, &locked] {
+        let ni = sys.n_inputs();
+        let ranges: Vec<(f64, f64)> = sys.inputs().iter().map(|v| (v.min, v.max)).collect();
+        let x: Vec<f64> =
+            (0..9000 * ni).map(|i| rng.random_range(ranges[i % ni].0..=ranges[i % ni].1)).collect();
+        let mut table = vec![0.0; sys.samples_len()];
+        sys.fill_samples(&mut table).unwrap();
+        let mut want = vec![0.0; 9000];
+        let mut mem = Memory::default();
+        for (xi, yi) in x.chunks_exact(ni).zip(want.chunks_exact_mut(1)) {
+            sys.evaluate_with(&mut mem, Some(&table), xi, yi).unwrap();
+        }
+        for threads in [Some(1), Some(2), Some(3), None] {
+            let mut y = vec![0.0; 9000];
+            fuzzy_file::evaluate_rows(sys, &table, &mut Memory::default(), &x, &mut y, threads).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&y), bits(&want), "{} on {threads:?} threads", sys.name);
+        }
+        let err =
+            fuzzy_file::evaluate_rows(sys, &table, &mut Memory::default(), &x[1..], &mut [0.0; 9000], None);
+        assert!(err.is_err(), "{}: a ragged batch is refused", sys.name);
+    }
+}

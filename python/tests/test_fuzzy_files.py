@@ -168,3 +168,52 @@ def test_fuzzylite_examples_agree_with_pyfuzzylite():
     print(f"compared {compared} examples; skipped: " + "; ".join(f"{k} ({v})" for k, v in skipped.items()))
     assert set(skipped) == set(UNSUPPORTED), skipped
     assert compared >= 50 and tight > 40_000
+
+
+PIECEWISE_LINEAR = """Engine: pl
+InputVariable: service
+  range: 0 10
+  term: poor Triangle -5 0 5
+  term: good Triangle 0 5 10
+  term: excellent Trapezoid 5 9 10 11
+InputVariable: food
+  range: 0 10
+  term: rancid Trapezoid 0 0 1 3
+  term: delicious Trapezoid 7 9 10 10
+OutputVariable: tip
+  range: 0 30
+  aggregation: Maximum
+  defuzzifier: Centroid {res}
+  default: nan
+  term: cheap Triangle 0 5 10
+  term: average Triangle 10 15 20
+  term: generous Triangle 20 25 30
+RuleBlock:
+  conjunction: Minimum
+  disjunction: Maximum
+  implication: Minimum
+  activation: General
+  rule: if service is poor or food is rancid then tip is cheap
+  rule: if service is good then tip is average
+  rule: if service is excellent or food is delicious then tip is generous
+"""
+
+
+@pytest.mark.parametrize("res", [100, 200, 1000])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_centroid_has_pyfuzzylites_bits_on_piecewise_linear_terms(res, threads):
+    """The centroid adds its samples in numpy's pairwise order, as pyfuzzylite does: with terms
+    whose memberships both compute alike (no `exp`), the two agree to the last bit, on one
+    thread or split over two."""
+    fl = pytest.importorskip("fuzzylite", reason="pyfuzzylite is not installed")
+    text = PIECEWISE_LINEAR.format(res=res)
+    x = np.random.default_rng(res).uniform(0.0, 10.0, (6000, 2))
+    eng = fl.FllImporter().from_string(text)
+    eng.input_variables[0].value = x[:, 0]
+    eng.input_variables[1].value = x[:, 1]
+    eng.process()
+    want = np.asarray(eng.output_variables[0].value, dtype=float)
+    got = FuzzySystem.from_fll(text).evaluate_many(x, threads=threads)[:, 0]
+    assert got.shape == want.shape == (6000,)
+    assert not np.isnan(want).any()
+    assert np.array_equal(got.view(np.uint64), want.view(np.uint64)), float(np.max(np.abs(got - want)))

@@ -76,15 +76,20 @@ impl PyFuzzySystem {
     }
 
     /// Evaluates rows of `x` (row-major, `ni` columns) in order with one memory.
-    fn rows(&self, x: &[f64], ni: usize) -> Result<Vec<f64>, BindingError> {
+    /// The outputs of rows of `x` (`ni` per row), on `pool` when given (a general system without
+    /// `lock-previous` splits its rows over it; the bits do not depend on the split).
+    fn rows(&self, x: &[f64], ni: usize, pool: Option<&rayon::ThreadPool>) -> Result<Vec<f64>, BindingError> {
         match &self.inner {
             Inner::Paper(p) => Ok(x.chunks_exact(2).map(|r| p.evaluate(r[0], r[1])).collect()),
             Inner::General { system, samples } => {
                 let no = system.n_outputs();
                 let mut y = vec![0.0; x.len() / ni.max(1) * no];
                 let mut mem = Memory::default();
-                for (xi, yi) in x.chunks_exact(ni).zip(y.chunks_exact_mut(no)) {
-                    system.evaluate_with(&mut mem, Some(samples), xi, yi)?;
+                match pool {
+                    Some(p) => {
+                        p.install(|| fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, None))?
+                    }
+                    None => fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, Some(1))?,
                 }
                 Ok(y)
             }
@@ -264,7 +269,7 @@ impl PyFuzzySystem {
                 )));
             }
         }
-        let y = self.rows(&x, ni)?;
+        let y = self.rows(&x, ni, None)?;
         if no == 1 {
             Ok(y[0].into_pyobject(py)?.into_any())
         } else {
@@ -275,15 +280,20 @@ impl PyFuzzySystem {
     /// Many evaluations, the GIL released. `evaluate_many(x)`: `x` of shape `(N, n_inputs)` gives
     /// `(N, n_outputs)`, rows in order (so `lock-previous` sees the row before). The two-array form
     /// `evaluate_many(x1, x2)` (two-input, one-output systems) returns an array of their common shape.
-    /// NaN inputs give the output's empty value (its default).
-    #[pyo3(signature = (x1, x2 = None))]
+    /// NaN inputs give the output's empty value (its default). A general system without
+    /// `lock-previous` splits the rows over `threads` threads (0: one per CPU) once there are a
+    /// few thousand; the results do not depend on `threads`.
+    #[pyo3(signature = (x1, x2 = None, *, threads = 0))]
     fn evaluate_many<'py>(
         &self,
         py: Python<'py>,
         x1: &Bound<'py, PyAny>,
         x2: Option<&Bound<'py, PyAny>>,
+        threads: usize,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (ni, no) = self.shape();
+        let pool =
+            crate::simulation::thread_pool(threads).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
         match x2 {
             Some(x2) => {
                 if (ni, no) != (2, 1) {
@@ -307,7 +317,7 @@ impl PyFuzzySystem {
                     Inner::Paper(p) => Ok(va.iter().zip(&vb).map(|(&p1, &p2)| p.evaluate(p1, p2)).collect()),
                     Inner::General { .. } => {
                         let x: Vec<f64> = va.iter().zip(&vb).flat_map(|(&p, &q)| [p, q]).collect();
-                        self.rows(&x, 2)
+                        self.rows(&x, 2, Some(&pool))
                     }
                 })?;
                 out.to_pyarray(py).reshape(shape)
@@ -326,7 +336,7 @@ impl PyFuzzySystem {
                     }
                 };
                 let x = a.to_vec()?;
-                let out = py.detach(|| self.rows(&x, ni))?;
+                let out = py.detach(|| self.rows(&x, ni, Some(&pool)))?;
                 out.to_pyarray(py).reshape(vec![rows, no])
             }
         }
@@ -417,7 +427,8 @@ impl PyFuzzySystem {
         }
         let ni = base.len();
         let no = names_out.len();
-        let y = py.detach(|| self.rows(&x, ni))?;
+        let pool = crate::simulation::thread_pool(0).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
+        let y = py.detach(|| self.rows(&x, ni, Some(&pool)))?;
         let y: Vec<f64> = y.chunks_exact(no).map(|r| r[o]).collect();
         Ok((a.to_pyarray(py), b.to_pyarray(py), y.to_pyarray(py).reshape([n2, n1])?))
     }

@@ -279,7 +279,7 @@ const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "l
 /// core at once; bit-identical to one-at-a-time runs whatever the thread count or batch.
 /// The rayon pool with `threads` workers (0: one per CPU), built on first use and kept: spawning
 /// threads on every `rollouts` call cost ~0.15 ms, a tenth of a short batch.
-fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
+pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
     use std::sync::{Arc, Mutex};
     static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
     let mut pools = POOLS.lock().map_err(|_| "the thread-pool cache is poisoned".to_string())?;

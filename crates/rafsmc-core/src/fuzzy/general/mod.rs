@@ -14,7 +14,7 @@
 //! | comparisons in terms, norms, hedges | tolerance `ε = 1e-6` (fuzzylite's `macheps`: `a ≈ b` when `|a − b| < ε`) | exact |
 //! | a rule fires when its degree is | `> 0` | `> 0` (a rule of degree 0 adds nothing in MATLAB either) |
 //! | integral defuzzifiers sample | `resolution` midpoints `min + (i + ½)·dx`, `dx = (max − min)/resolution` (default 1000) | `resolution` points `min + k·(max − min)/(n − 1)`, both ends included (default 101) |
-//! | centroid | `Σ μ x / Σ μ` | the same on MATLAB's points |
+//! | centroid | `Σ μ x / Σ μ`, both sums in numpy's pairwise order (pyfuzzylite's; C++ fuzzylite adds left to right, which differs by rounding only) | the same on MATLAB's points, left to right |
 //! | bisector | mean of the midpoints where the running area is closest to half the total | the first point where the running area reaches half |
 //! | mean / smallest / largest of maximum | over the midpoints of largest membership (> 0) | over the points of largest membership; smallest / largest **absolute value** (MATLAB's `defuzz`) |
 //! | nothing fired, or a NaN input | `default` (or the previous finite value with `lock-previous`); a zero area gives NaN | the middle of the output range |
@@ -24,6 +24,16 @@
 //! reference outputs shipped with pyfuzzylite 8 (the tests check against both). Weighted
 //! defuzzifiers sum over every activation, as fuzzylite C++ does (pyfuzzylite 8 first aggregates
 //! the activations of one term; the two agree when each term is concluded once).
+//!
+//! # Speed, at the same bits
+//! [`validate`](FuzzyEngine::validate) prepares the evaluation: an interval per term outside
+//! which its membership is exactly 0 (those terms are not evaluated there), each rule's
+//! antecedent compiled when it has a common shape (`a`, `a and b`, `a or b`), and an index of the
+//! rules that cannot fire while a term has degree 0 (conjunctions of plain propositions, under
+//! every t-norm but `BoundedDifference`), so a grid of rules evaluates only the few whose terms
+//! hold the input. Output terms are sampled once ([`fill_samples`](FuzzyEngine::fill_samples)),
+//! and a `Maximum`-aggregated centroid folds each term only where it can be nonzero. None of this
+//! changes a bit of any output (`tests/fuzzy_general.rs` checks each against plain evaluation).
 //!
 //! In both profiles `lock-range` clamps inputs and outputs to their ranges. Not supported (a
 //! clear error on reading): the terms `Arc`, `SemiEllipse`, `Function`, Tsukamoto
@@ -392,20 +402,195 @@ pub struct FuzzyEngine {
     conclusions: heapless::Vec<Conclusion, MAX_CONSEQUENTS>,
     points: heapless::Vec<(f64, f64), MAX_POINTS>,
     coefficients: heapless::Vec<f64, MAX_COEFFICIENTS>,
+    index: RuleIndex,
     valid: bool,
 }
 
+/// Words of a bit set over the rules.
+const RULE_WORDS: usize = MAX_RULES / 64;
+
+/// What [`validate`](FuzzyEngine::validate) derives for evaluation (so `==` ignores it): which
+/// rules can fire given the input terms whose degree is not 0, and where each term can be
+/// nonzero.
+///
+/// A rule whose antecedent is a conjunction of plain input propositions (no hedges, no `or`, no
+/// output variable) has degree 0 when any proposition has degree 0, under every t-norm but
+/// `BoundedDifference` (`T(0, b) = 0` for `b ≥ 0`; a NaN from `EinsteinProduct` at `b = 2` does
+/// not fire either), and a rule of degree 0 does not fire. Such a rule is *gated* by its first
+/// proposition and skipped while that term's degree is exactly 0; every other rule is always
+/// evaluated. Rules are still evaluated in rule order, so activations, and so the results, keep
+/// their bits.
+#[derive(Debug, Clone)]
+struct RuleIndex {
+    /// The rules evaluated whatever the degrees.
+    always: [u64; RULE_WORDS],
+    /// `gated[start[j]..start[j + 1]]`: the rules gated by input term `j = v·MAX_TERMS + t`.
+    start: [u16; MAX_INPUTS * MAX_TERMS + 1],
+    gated: [u16; MAX_RULES],
+    /// With at most 64 rules: per input term, the pure conjunctions that hold it (they cannot
+    /// fire while its degree is 0), and every rule.
+    kill: [u64; MAX_INPUTS * MAX_TERMS],
+    all: u64,
+    /// Per rule: its antecedent, compiled where it has a common shape.
+    fast: [Fast; MAX_RULES],
+    /// Per input term: outside `[lo, hi]` its membership is `height · 0` ([`Shape::zero_outside`]).
+    support: [[(f64, f64); MAX_TERMS]; MAX_INPUTS],
+    /// Per output term: the samples `lo..hi` of an integral defuzzifier (fuzzylite's midpoints)
+    /// where it can be nonzero.
+    samples: [[(u32, u32); MAX_TERMS]; MAX_OUTPUTS],
+}
+
+/// A rule's antecedent in a common shape, over input terms `v·MAX_TERMS + t` of enabled inputs
+/// without hedges: the same operations as the stack machine, without it.
+#[derive(Debug, Clone, Copy)]
+enum Fast {
+    /// `a`.
+    One(u16),
+    /// `a and b` (the block's conjunction).
+    And(u16, u16),
+    /// `a and b` under a conjunction with `T(a, 0) = 0` (every t-norm but `BoundedDifference`):
+    /// `b = 0` does not fire (`a = 0` is the gate's).
+    AndZero(u16, u16),
+    /// `a or b` (the block's disjunction).
+    Or(u16, u16),
+    /// Anything else: the stack machine.
+    General,
+}
+
+impl Default for RuleIndex {
+    fn default() -> Self {
+        RuleIndex {
+            always: [0; RULE_WORDS],
+            start: [0; MAX_INPUTS * MAX_TERMS + 1],
+            gated: [0; MAX_RULES],
+            fast: [Fast::General; MAX_RULES],
+            kill: [0; MAX_INPUTS * MAX_TERMS],
+            all: 0,
+            support: [[(f64::NEG_INFINITY, f64::INFINITY); MAX_TERMS]; MAX_INPUTS],
+            samples: [[(0, 0); MAX_TERMS]; MAX_OUTPUTS],
+        }
+    }
+}
+
+impl PartialEq for RuleIndex {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl RuleIndex {
+    fn build(e: &FuzzyEngine) -> RuleIndex {
+        let mut ix = RuleIndex::default();
+        let mut gate = [u16::MAX; MAX_RULES];
+        let mut count = [0u16; MAX_INPUTS * MAX_TERMS];
+        for (bi, b) in e.blocks.iter().enumerate() {
+            let safe = b.conjunction != Some(TNorm::BoundedDifference);
+            for (j, r) in e.rules_of(bi).iter().enumerate() {
+                let g = b.rules.0 as usize + j;
+                let nodes = e.antecedent(r);
+                let plain = nodes.iter().all(|n| match *n {
+                    Node::Is { variable: Operand::Input(_), hedges, .. } => hedges.is_empty(),
+                    Node::And => safe,
+                    _ => false,
+                });
+                let at = |n: &Node| match *n {
+                    Node::Is { variable: Operand::Input(v), term, hedges }
+                        if hedges.is_empty() && e.inputs[v as usize].enabled =>
+                    {
+                        Some(v as u16 * MAX_TERMS as u16 + term as u16)
+                    }
+                    _ => None,
+                };
+                ix.fast[g] = match nodes {
+                    [a] => at(a).map_or(Fast::General, Fast::One),
+                    [a, c, Node::And] => match (at(a), at(c), b.conjunction) {
+                        (Some(a), Some(c), Some(_)) if safe => Fast::AndZero(a, c),
+                        (Some(a), Some(c), Some(_)) => Fast::And(a, c),
+                        _ => Fast::General,
+                    },
+                    [a, c, Node::Or] => match (at(a), at(c), b.disjunction) {
+                        (Some(a), Some(c), Some(_)) => Fast::Or(a, c),
+                        _ => Fast::General,
+                    },
+                    _ => Fast::General,
+                };
+                if e.rules.len() <= 64 {
+                    ix.all |= 1 << g;
+                    if plain {
+                        for n in nodes {
+                            if let Node::Is { variable: Operand::Input(v), term, .. } = *n {
+                                ix.kill[v as usize * MAX_TERMS + term as usize] |= 1 << g;
+                            }
+                        }
+                    }
+                }
+                match nodes.first() {
+                    Some(&Node::Is { variable: Operand::Input(v), term, .. }) if plain => {
+                        let at = v as usize * MAX_TERMS + term as usize;
+                        gate[g] = at as u16;
+                        count[at] += 1;
+                    }
+                    _ => ix.always[g / 64] |= 1 << (g % 64),
+                }
+            }
+        }
+        for j in 0..MAX_INPUTS * MAX_TERMS {
+            ix.start[j + 1] = ix.start[j] + count[j];
+        }
+        let mut fill = ix.start;
+        for (g, &at) in gate.iter().enumerate().take(e.rules.len()) {
+            if at != u16::MAX {
+                ix.gated[fill[at as usize] as usize] = g as u16;
+                fill[at as usize] += 1;
+            }
+        }
+        for (i, v) in e.inputs.iter().enumerate() {
+            for (t, term) in v.terms.iter().enumerate() {
+                ix.support[i][t] = term.shape.zero_outside();
+            }
+        }
+        for (o, v) in e.outputs.iter().enumerate() {
+            let Some(r) = v.defuzzifier.and_then(|d| d.resolution()) else { continue };
+            let dx = (v.max - v.min) / r as f64;
+            for (t, term) in v.terms.iter().enumerate() {
+                let (lo, hi) = term.shape.zero_outside();
+                // Samples k with x_k = min + (k + ½)·dx in [lo, hi], widened either side
+                // (the samples inside are read from the table, so a wider range changes nothing).
+                let k = |x: f64| ((x - v.min) / dx - 0.5).clamp(-1.0, r as f64 + 1.0);
+                // (`as` truncates toward zero, so three either side cover the rounding.)
+                let a = if dx > 0.0 { (k(lo) as i64 - 3).max(0) as u32 } else { 0 };
+                let b = if dx > 0.0 { (k(hi) as i64 + 3).clamp(0, r as i64) as u32 } else { r };
+                ix.samples[o][t] = (a, b.max(a));
+            }
+        }
+        ix
+    }
+}
+
 /// What changes between evaluations: each output's last value (fuzzylite's `value` and
-/// `previousValue`, for `lock-previous`). [`reset`](Self::reset) clears it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// `previousValue`, for `lock-previous`). [`reset`](Self::reset) clears it. It also lends each
+/// evaluation its working space for the term degrees (2 KiB, overwritten before it is read), so
+/// that an evaluation need not clear a fresh one; `==` compares the values only.
+#[derive(Debug, Clone, Copy)]
 pub struct Memory {
     value: [f64; MAX_OUTPUTS],
     previous: [f64; MAX_OUTPUTS],
+    degrees: [f64; MAX_INPUTS * MAX_TERMS],
 }
 
 impl Default for Memory {
     fn default() -> Self {
-        Memory { value: [f64::NAN; MAX_OUTPUTS], previous: [f64::NAN; MAX_OUTPUTS] }
+        Memory {
+            value: [f64::NAN; MAX_OUTPUTS],
+            previous: [f64::NAN; MAX_OUTPUTS],
+            degrees: [0.0; MAX_INPUTS * MAX_TERMS],
+        }
+    }
+}
+
+impl PartialEq for Memory {
+    fn eq(&self, o: &Self) -> bool {
+        self.value == o.value && self.previous == o.previous
     }
 }
 
@@ -443,6 +628,7 @@ impl FuzzyEngine {
             conclusions: heapless::Vec::new(),
             points: heapless::Vec::new(),
             coefficients: heapless::Vec::new(),
+            index: RuleIndex::default(),
             valid: false,
         }
     }
@@ -678,6 +864,11 @@ impl FuzzyEngine {
     pub fn n_outputs(&self) -> usize {
         self.outputs.len()
     }
+    /// Whether an evaluation depends on the ones before it (an output with `lock-previous`); if
+    /// not, rows may be evaluated in any order, each with a fresh [`Memory`], to the same bits.
+    pub fn is_stateful(&self) -> bool {
+        self.outputs.iter().any(|o| o.lock_previous)
+    }
     /// Number of rules over all blocks.
     pub fn n_rules(&self) -> usize {
         self.rules.len()
@@ -838,6 +1029,7 @@ impl FuzzyEngine {
                 }
             }
         }
+        self.index = RuleIndex::build(self);
         self.valid = true;
         Ok(())
     }
@@ -961,15 +1153,17 @@ impl FuzzyEngine {
 
     /// Length of the sample table of [`fill_samples`](Self::fill_samples).
     pub fn samples_len(&self) -> usize {
-        self.outputs
-            .iter()
-            .map(|o| o.defuzzifier.and_then(|d| d.resolution()).map_or(0, |r| r as usize * o.terms.len()))
-            .sum()
+        self.outputs.iter().map(|o| self.output_samples_len(o)).sum()
     }
 
-    /// Fills `table` (length [`samples_len`](Self::samples_len)) with every output term's membership
-    /// at every sample point; [`evaluate_with`](Self::evaluate_with) then reads them instead of
-    /// computing them (same bits, fewer operations).
+    fn output_samples_len(&self, o: &OutputVariable) -> usize {
+        o.defuzzifier.and_then(|d| d.resolution()).map_or(0, |r| r as usize * (o.terms.len() + 1))
+    }
+
+    /// Fills `table` (length [`samples_len`](Self::samples_len)) with, per output of an integral
+    /// defuzzifier, its sample points and every term's membership at them (one row each);
+    /// [`evaluate_with`](Self::evaluate_with) then reads them instead of computing them (same
+    /// bits, fewer operations).
     pub fn fill_samples(&self, table: &mut [f64]) -> Result<(), Error> {
         if table.len() != self.samples_len() {
             return Err(Error::SizeMismatch {
@@ -982,6 +1176,10 @@ impl FuzzyEngine {
         let mut at = 0;
         for o in &self.outputs {
             if let Some(r) = o.defuzzifier.and_then(|d| d.resolution()) {
+                for k in 0..r {
+                    table[at] = self.sample_x(o, r, k);
+                    at += 1;
+                }
                 for t in &o.terms {
                     for k in 0..r {
                         table[at] = t.membership(self.sample_x(o, r, k), cmp, self.pool(), &[]);
@@ -1013,6 +1211,38 @@ impl FuzzyEngine {
     /// The outputs at `inputs`, updating `memory` (for `lock-previous`), reading term samples from
     /// `samples` when given (see [`fill_samples`](Self::fill_samples)).
     pub fn evaluate_with(
+        &self,
+        memory: &mut Memory,
+        samples: Option<&[f64]>,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), Error> {
+        self.evaluate_inline(memory, samples, inputs, outputs)
+    }
+
+    /// [`evaluate_with`](Self::evaluate_with) over rows: `x` holds `n_inputs()` values per row,
+    /// `y` receives `n_outputs()` per row (the rows of `x` and `y` must agree), one after another
+    /// with the one `memory`.
+    pub fn evaluate_rows(
+        &self,
+        memory: &mut Memory,
+        samples: Option<&[f64]>,
+        x: &[f64],
+        y: &mut [f64],
+    ) -> Result<(), Error> {
+        let (ni, no) = (self.inputs.len(), self.outputs.len());
+        let rows = x.len() / ni.max(1);
+        if ni == 0 || x.len() != rows * ni || y.len() != rows * no {
+            return Err(Error::SizeMismatch { field: "fuzzy.rows", expected: rows * no, found: y.len() });
+        }
+        for (xi, yi) in x.chunks_exact(ni).zip(y.chunks_exact_mut(no)) {
+            self.evaluate_inline(memory, samples, xi, yi)?;
+        }
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn evaluate_inline(
         &self,
         memory: &mut Memory,
         samples: Option<&[f64]>,
@@ -1057,40 +1287,100 @@ impl FuzzyEngine {
         let x = &x[..n_in];
         let mut acts: heapless::Vec<Activation, MAX_CONSEQUENTS> = heapless::Vec::new();
         if !any_nan {
-            let mut deg = [[0.0f64; MAX_TERMS]; MAX_INPUTS];
+            let deg = &mut memory.degrees;
+            let ix = &self.index;
+            // Up to 64 rules: the pure conjunctions that hold a term of degree 0 (`killed`).
+            let mut killed = 0u64;
             for (i, v) in self.inputs.iter().enumerate() {
-                if v.enabled {
-                    for (t, term) in v.terms.iter().enumerate() {
-                        deg[i][t] = term.membership(x[i], cmp, self.pool(), x);
+                let row = i * MAX_TERMS..i * MAX_TERMS + v.terms.len();
+                if !v.enabled {
+                    deg[row.clone()].fill(0.0);
+                    killed |= ix.kill[row].iter().fold(0, |k, &m| k | m);
+                    continue;
+                }
+                let support = &ix.support[i];
+                for (t, term) in v.terms.iter().enumerate() {
+                    let (lo, hi) = support[t];
+                    let d = if (x[i] >= lo) & (x[i] <= hi) {
+                        term.membership(x[i], cmp, self.pool(), x)
+                    } else {
+                        // What `membership` gives there, sign of the zero included.
+                        term.height * 0.0
+                    };
+                    deg[i * MAX_TERMS + t] = d;
+                    killed |= if d == 0.0 { ix.kill[i * MAX_TERMS + t] } else { 0 };
+                }
+            }
+            // The rules that can fire.
+            let mut live = [0u64; RULE_WORDS];
+            if self.rules.len() <= 64 {
+                live[0] = ix.all & !killed;
+            } else {
+                // The ungated ones and those gated by a term of degree != 0.
+                live = ix.always;
+                for (i, v) in self.inputs.iter().enumerate() {
+                    for j in i * MAX_TERMS..i * MAX_TERMS + v.terms.len() {
+                        if deg[j] != 0.0 {
+                            for &g in &ix.gated[ix.start[j] as usize..ix.start[j + 1] as usize] {
+                                live[g as usize / 64] |= 1 << (g % 64);
+                            }
+                        }
                     }
                 }
             }
             for (bi, b) in self.blocks.iter().enumerate() {
-                if !b.enabled {
+                if !b.enabled || b.rules.1 == 0 {
                     continue;
                 }
-                for r in self.rules_of(bi) {
-                    let d = r.weight * self.antecedent_degree(b, r, &deg, &acts, cmp);
-                    if d.is_nan() || d <= 0.0 {
-                        continue;
-                    }
-                    let mut degree = d;
-                    for c in self.consequent(r) {
-                        if !self.outputs[c.output as usize].enabled {
+                let (lo, hi) = (b.rules.0 as usize, b.rules.0 as usize + b.rules.1 as usize);
+                for w in lo / 64..hi.div_ceil(64) {
+                    // This block's bits of word `w`.
+                    let first = (lo.max(w * 64) - w * 64) as u32;
+                    let end = (hi.min(w * 64 + 64) - w * 64) as u32;
+                    let span =
+                        if end - first == 64 { u64::MAX } else { ((1u64 << (end - first)) - 1) << first };
+                    let mut bits = live[w] & span;
+                    while bits != 0 {
+                        let g = w * 64 + bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        let r = &self.rules[g];
+                        let a = match ix.fast[g] {
+                            Fast::One(a) => deg[a as usize],
+                            Fast::AndZero(_, c) if deg[c as usize] == 0.0 => continue,
+                            Fast::And(a, c) | Fast::AndZero(a, c) => b
+                                .conjunction
+                                .map_or(f64::NAN, |t| t.compute(deg[a as usize], deg[c as usize], cmp)),
+                            Fast::Or(a, c) => b
+                                .disjunction
+                                .map_or(f64::NAN, |t| t.compute(deg[a as usize], deg[c as usize], cmp)),
+                            Fast::General => self.antecedent_degree(b, r, deg, &acts, cmp),
+                        };
+                        let d = r.weight * a;
+                        if d.is_nan() || d <= 0.0 {
                             continue;
                         }
-                        degree = c.hedges.apply(degree, cmp);
-                        let _ =
-                            acts.push(Activation { output: c.output, term: c.term, block: bi as u8, degree });
+                        let mut degree = d;
+                        for c in self.consequent(r) {
+                            if !self.outputs[c.output as usize].enabled {
+                                continue;
+                            }
+                            degree = c.hedges.apply(degree, cmp);
+                            let _ = acts.push(Activation {
+                                output: c.output,
+                                term: c.term,
+                                block: bi as u8,
+                                degree,
+                            });
+                        }
                     }
                 }
             }
         }
         let mut offset = 0usize;
         for (oi, o) in self.outputs.iter().enumerate() {
-            let res = o.defuzzifier.and_then(|d| d.resolution());
-            let table = samples.map(|s| &s[offset..offset + res.map_or(0, |r| r as usize * o.terms.len())]);
-            offset += res.map_or(0, |r| r as usize * o.terms.len());
+            let len = self.output_samples_len(o);
+            let table = samples.map(|s| &s[offset..offset + len]);
+            offset += len;
             if !o.enabled {
                 outputs[oi] = memory.value[oi];
                 continue;
@@ -1130,29 +1420,11 @@ impl FuzzyEngine {
         &self,
         b: &RuleBlock,
         r: &Rule,
-        deg: &[[f64; MAX_TERMS]; MAX_INPUTS],
+        deg: &[f64; MAX_INPUTS * MAX_TERMS],
         acts: &[Activation],
         cmp: Cmp,
     ) -> f64 {
         let nodes = self.antecedent(r);
-        let plain = |v: u8, h: &Hedges| h.is_empty() && self.inputs[v as usize].enabled;
-        // The common shapes, without the stack machine (the same operations, so the same bits).
-        match *nodes {
-            [Node::Is { variable: Operand::Input(a), term: ta, hedges: ha }] if plain(a, &ha) => {
-                return deg[a as usize][ta as usize];
-            }
-            [Node::Is { variable: Operand::Input(a), term: ta, hedges: ha }, Node::Is { variable: Operand::Input(c), term: tc, hedges: hc }, op]
-                if plain(a, &ha) && plain(c, &hc) =>
-            {
-                let (l, rr) = (deg[a as usize][ta as usize], deg[c as usize][tc as usize]);
-                match (op, b.conjunction, b.disjunction) {
-                    (Node::And, Some(t), _) => return t.compute(l, rr, cmp),
-                    (Node::Or, _, Some(s)) => return s.compute(l, rr, cmp),
-                    _ => {}
-                }
-            }
-            _ => {}
-        }
         let mut stack = [0.0f64; MAX_RULE_NODES / 2 + 1];
         let mut top = 0usize;
         for n in nodes {
@@ -1165,7 +1437,9 @@ impl FuzzyEngine {
                         match variable {
                             Operand::Input(i) if !self.inputs[i as usize].enabled => 0.0,
                             Operand::Output(o) if !self.outputs[o as usize].enabled => 0.0,
-                            Operand::Input(i) => hedges.apply(deg[i as usize][term as usize], cmp),
+                            Operand::Input(i) => {
+                                hedges.apply(deg[i as usize * MAX_TERMS + term as usize], cmp)
+                            }
                             Operand::Output(o) => {
                                 hedges.apply(self.activation_degree(o, term, acts, cmp), cmp)
                             }
@@ -1203,6 +1477,7 @@ impl FuzzyEngine {
     }
 
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn defuzzify(
         &self,
         o: &OutputVariable,
@@ -1260,12 +1535,12 @@ impl FuzzyEngine {
         if let (true, Some(tab), Defuzzifier::Centroid { .. }, Profile::Fuzzylite) =
             (collapsible, table, d, self.profile)
         {
-            return centroid_max_collapsed(tab, r as usize, &collapsed, o.min, o.max);
+            return centroid_max_collapsed(tab, r as usize, &collapsed, &self.index.samples[oi as usize]);
         }
         let mu = |k: u32, xk: f64| -> f64 {
             let term_mu = |t: u8| -> f64 {
                 match table {
-                    Some(tab) => tab[t as usize * r as usize + k as usize],
+                    Some(tab) => tab[(t as usize + 1) * r as usize + k as usize],
                     None => o.terms[t as usize].membership(xk, cmp, self.pool(), x),
                 }
             };
@@ -1298,16 +1573,12 @@ impl FuzzyEngine {
         let (min, max) = (o.min, o.max);
         let dx = (max - min) / r as f64;
         match d {
-            Defuzzifier::Centroid { .. } => {
-                let (mut xc, mut area) = (0.0, 0.0);
-                for k in 0..r {
-                    let xk = min + (k as f64 + 0.5) * dx;
-                    let y = mu(k, xk);
-                    xc += y * xk;
-                    area += y;
+            Defuzzifier::Centroid { .. } => centroid_pairwise(r as usize, min, max, &mut |k0, buf| {
+                for (j, y) in buf.iter_mut().enumerate() {
+                    let k = (k0 + j) as u32;
+                    *y = mu(k, min + (k as f64 + 0.5) * dx);
                 }
-                xc / area
-            }
+            }),
             Defuzzifier::Bisector { .. } => {
                 // fuzzylite 7: the running area (rectangle rule) closest to half the total; the mean
                 // of the midpoints where that happens.
@@ -1423,21 +1694,32 @@ impl FuzzyEngine {
     }
 }
 
-/// The fuzzylite `Centroid` of `Maximum`-aggregated, collapsed activations over sampled terms, in
-/// blocks: each block's memberships fold across the activations (a loop the compiler vectorises),
-/// then add in sample order, so the result has the bits of the one-sample-at-a-time fold
-/// (`fmin`/`fmax` spelled out with fuzzylite's NaN rule; the degrees are never NaN).
-fn centroid_max_collapsed(tab: &[f64], r: usize, collapsed: &[(u8, TNorm, f64)], min: f64, max: f64) -> f64 {
-    const B: usize = 128;
-    let dx = (max - min) / r as f64;
-    let (mut xc, mut area) = (0.0, 0.0);
-    let mut k0 = 0;
-    while k0 < r {
-        let n = B.min(r - k0);
-        let mut buf = [0.0f64; B];
-        let buf = &mut buf[..n];
+/// The fuzzylite `Centroid` of `Maximum`-aggregated, collapsed activations over sampled terms,
+/// in numpy's pairwise order ([`centroid_pairwise`]): each block's memberships fold across the
+/// activations (loops the compiler vectorises), each only where its term can be nonzero (its
+/// samples elsewhere are `±0`, and `max(0, I(±0, dg))` is `+0` or `−0`, which add the same to
+/// the sums). The fold has the bits of the one-sample-at-a-time fold (`fmin`/`fmax` spelled out
+/// with fuzzylite's NaN rule; the degrees are never NaN).
+#[inline(always)]
+fn centroid_max_collapsed(
+    tab: &[f64],
+    r: usize,
+    collapsed: &[(u8, TNorm, f64)],
+    nonzero: &[(u32, u32)],
+) -> f64 {
+    let xs = &tab[..r];
+    let mut y = [0.0f64; PAIRWISE_BLOCK];
+    let (xc, area) = pairwise_walk(r, &mut |k0, n| {
+        let buf = &mut y[..n];
+        buf.fill(0.0);
         for &(t, imp, dg) in collapsed {
-            let row = &tab[t as usize * r + k0..t as usize * r + k0 + n];
+            let (lo, hi) = nonzero[t as usize];
+            let (a, b) = ((lo as usize).max(k0), (hi as usize).min(k0 + n));
+            if a >= b {
+                continue;
+            }
+            let buf = &mut buf[a - k0..b - k0];
+            let row = &tab[(t as usize + 1) * r + a..(t as usize + 1) * r + b];
             match imp {
                 // fmin(v, dg) with dg never NaN is `v < dg ? v : dg` (a NaN v gives dg), and the
                 // running max is never NaN.
@@ -1455,14 +1737,109 @@ fn centroid_max_collapsed(tab: &[f64], r: usize, collapsed: &[(u8, TNorm, f64)],
                 }
             }
         }
-        for (j, &y) in buf.iter().enumerate() {
-            let xk = min + ((k0 + j) as f64 + 0.5) * dx;
-            xc += y * xk;
-            area += y;
-        }
-        k0 += n;
-    }
+        block_sums(&xs[k0..k0 + n], buf)
+    });
     xc / area
+}
+
+/// numpy's join of its 8 running sums.
+#[inline(always)]
+fn join8(r: [f64; 8]) -> f64 {
+    ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+}
+
+/// Longest run of samples summed in one block (numpy's `PW_BLOCKSIZE`).
+const PAIRWISE_BLOCK: usize = 128;
+
+/// fuzzylite's `Centroid`, `Σ y·x / Σ y` over the midpoints `x_k = min + (k + ½)·dx` of `r`
+/// samples, with both sums in numpy's pairwise order — the order of pyfuzzylite's
+/// `(x * y).sum(axis=1) / y.sum(axis=1)`, so the two agree to the last bit on the same samples
+/// (C++ fuzzylite adds left to right; the orders differ by rounding only, and the pairwise one is
+/// the more accurate). `fill(k0, buf)` writes the memberships of samples `k0..k0 + buf.len()`
+/// into `buf`, which arrives zeroed.
+fn centroid_pairwise(r: usize, min: f64, max: f64, fill: &mut impl FnMut(usize, &mut [f64])) -> f64 {
+    let dx = (max - min) / r as f64;
+    let mut y = [0.0f64; PAIRWISE_BLOCK];
+    let mut x = [0.0f64; PAIRWISE_BLOCK];
+    let (xc, area) = pairwise_walk(r, &mut |k0, n| {
+        let (y, x) = (&mut y[..n], &mut x[..n]);
+        y.fill(0.0);
+        fill(k0, y);
+        for (j, v) in x.iter_mut().enumerate() {
+            *v = min + ((k0 + j) as f64 + 0.5) * dx;
+        }
+        block_sums(x, y)
+    });
+    xc / area
+}
+
+/// numpy's `pairwise_sum` over samples `0..r`, of the pairs of sums `leaf(k0, n)` gives for
+/// blocks of at most [`PAIRWISE_BLOCK`] samples: a range longer than a block splits at half its
+/// length rounded down to a multiple of 8, and the halves add. numpy's recursion is walked with
+/// explicit stacks, so the whole sum inlines into its caller.
+#[inline(always)]
+fn pairwise_walk(r: usize, leaf: &mut impl FnMut(usize, usize) -> (f64, f64)) -> (f64, f64) {
+    // At most 2 pending ranges and one result per level: 13 levels for r = 10⁶.
+    const DEPTH: usize = 32;
+    const JOIN: u32 = u32::MAX;
+    let (mut todo, mut nt) = ([(0u32, 0u32); DEPTH], 1usize);
+    let (mut done, mut nd) = ([(0.0f64, 0.0f64); DEPTH / 2], 0usize);
+    todo[0] = (0, r as u32);
+    while nt > 0 {
+        nt -= 1;
+        let (k0, n) = todo[nt];
+        if n == JOIN {
+            nd -= 1;
+            let (c, d) = done[nd];
+            let (a, b) = done[nd - 1];
+            done[nd - 1] = (a + c, b + d);
+        } else if n as usize > PAIRWISE_BLOCK {
+            let half = n / 2 - (n / 2) % 8;
+            // Popped in reverse: the left half, the right half, then their join.
+            todo[nt] = (0, JOIN);
+            todo[nt + 1] = (k0 + half, n - half);
+            todo[nt + 2] = (k0, half);
+            nt += 3;
+        } else {
+            done[nd] = leaf(k0 as usize, n as usize);
+            nd += 1;
+        }
+    }
+    done[0]
+}
+
+/// numpy's `pairwise_sum` of at most a block, for `y·x` and `y` at once: below 8 values left to
+/// right from 0; otherwise 8 running sums over the multiples of 8 (started by the first 8, as
+/// numpy loads them), joined as `((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))`, then the
+/// rest left to right.
+#[inline(always)]
+fn block_sums(x: &[f64], y: &[f64]) -> (f64, f64) {
+    let n = y.len().min(x.len());
+    if n < 8 {
+        let (mut sxy, mut sy) = (0.0, 0.0);
+        for (&v, &xk) in y.iter().zip(x) {
+            sxy += v * xk;
+            sy += v;
+        }
+        return (sxy, sy);
+    }
+    let whole = n - n % 8;
+    let (mut rxy, mut ry) = ([0.0f64; 8], [0.0f64; 8]);
+    for j in 0..8 {
+        (rxy[j], ry[j]) = (y[j] * x[j], y[j]);
+    }
+    for (yc, xc) in y[8..whole].chunks_exact(8).zip(x[8..whole].chunks_exact(8)) {
+        for j in 0..8 {
+            rxy[j] += yc[j] * xc[j];
+            ry[j] += yc[j];
+        }
+    }
+    let (mut sxy, mut sy) = (join8(rxy), join8(ry));
+    for (&v, &xk) in y[whole..n].iter().zip(&x[whole..n]) {
+        sxy += v * xk;
+        sy += v;
+    }
+    (sxy, sy)
 }
 
 /// fuzzylite's `Op::bound`: NaN stays NaN.

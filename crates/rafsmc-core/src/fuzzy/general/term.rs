@@ -324,14 +324,49 @@ impl Shape {
         matches!(self, Shape::Constant { .. } | Shape::Linear { .. })
     }
 
+    /// An interval `[lo, hi]` outside which `μ(x)` is exactly `0.0` in either profile (with a
+    /// margin past fuzzylite's `1e-6` tolerance); `(−∞, ∞)` for shapes that are nowhere known to
+    /// vanish. The engine skips the terms that cannot hold `x`.
+    pub fn zero_outside(&self) -> (f64, f64) {
+        // Past a bound by more than the tolerance, and by more than the rounding of `x − bound`.
+        let below = |v: f64| v - (2e-6 + v.abs() * 1e-12);
+        let above = |v: f64| v + (2e-6 + v.abs() * 1e-12);
+        let all = (f64::NEG_INFINITY, f64::INFINITY);
+        match *self {
+            Shape::Triangle { a, c, .. } => (below(a), above(c)),
+            Shape::Trapezoid { a, d, .. } => (below(a), above(d)),
+            Shape::Rectangle { start, end } => (below(start), above(end)),
+            Shape::Ramp { start, end } if start < end => (below(start), f64::INFINITY),
+            Shape::Ramp { start, end } if start > end => (f64::NEG_INFINITY, above(start)),
+            Shape::Cosine { center, width } if width.is_finite() => {
+                let (l, r) = (center - 0.5 * width, center + 0.5 * width);
+                (below(l.min(r)), above(l.max(r)))
+            }
+            _ => all,
+        }
+    }
+
     /// `μ(x)` without the height; `pool` holds the system's `Discrete` points and `Linear`
     /// coefficients, `inputs` the input values (for `Linear`).
-    #[inline]
+    #[inline(always)]
     pub fn membership(&self, x: f64, cmp: Cmp, pool: Pool<'_>, inputs: &[f64]) -> f64 {
-        let points = pool.points;
-        if x.is_nan() && !self.is_takagi_sugeno() {
-            return f64::NAN;
+        // The piecewise-linear shapes inline where they are evaluated; the rest are a call.
+        match *self {
+            Shape::Triangle { .. }
+            | Shape::Trapezoid { .. }
+            | Shape::Rectangle { .. }
+            | Shape::Ramp { .. }
+                if !x.is_nan() =>
+            {
+                self.piecewise_linear(x, cmp)
+            }
+            _ => self.membership_other(x, cmp, pool, inputs),
         }
+    }
+
+    /// `Triangle`, `Trapezoid`, `Rectangle`, `Ramp` at a non-NaN `x` (0 for other shapes).
+    #[inline(always)]
+    fn piecewise_linear(&self, x: f64, cmp: Cmp) -> f64 {
         match *self {
             Shape::Triangle { a, b, c } => {
                 if cmp.lt(x, a) || cmp.gt(x, c) {
@@ -373,13 +408,41 @@ impl Shape {
                     0.0
                 }
             }
-            Shape::Rectangle { start, end } => {
-                if cmp.ge(x, start) && cmp.le(x, end) {
+            Shape::Rectangle { start, end } => f64::from(u8::from(cmp.ge(x, start) && cmp.le(x, end))),
+            Shape::Ramp { start, end } => {
+                if cmp.eq(start, end) {
+                    0.0
+                } else if cmp.lt(start, end) {
+                    if cmp.le(x, start) {
+                        0.0
+                    } else if cmp.ge(x, end) {
+                        1.0
+                    } else {
+                        (x - start) / (end - start)
+                    }
+                } else if cmp.ge(x, start) {
+                    0.0
+                } else if cmp.le(x, end) {
                     1.0
                 } else {
-                    0.0
+                    (start - x) / (start - end)
                 }
             }
+            _ => 0.0,
+        }
+    }
+
+    #[inline(never)]
+    fn membership_other(&self, x: f64, cmp: Cmp, pool: Pool<'_>, inputs: &[f64]) -> f64 {
+        let points = pool.points;
+        if x.is_nan() && !self.is_takagi_sugeno() {
+            return f64::NAN;
+        }
+        match *self {
+            Shape::Triangle { .. }
+            | Shape::Trapezoid { .. }
+            | Shape::Rectangle { .. }
+            | Shape::Ramp { .. } => self.piecewise_linear(x, cmp),
             Shape::Gaussian { mean, sd } => gaussian(x, mean, sd),
             Shape::GaussianProduct { mean_a, sd_a, mean_b, sd_b } => {
                 let a = if cmp.lt(x, mean_a) { gaussian(x, mean_a, sd_a) } else { 1.0 };
@@ -403,25 +466,6 @@ impl Shape {
             }
             Shape::SShape { start, end } => s_shape(x, start, end, cmp),
             Shape::ZShape { start, end } => z_shape(x, start, end, cmp),
-            Shape::Ramp { start, end } => {
-                if cmp.eq(start, end) {
-                    0.0
-                } else if cmp.lt(start, end) {
-                    if cmp.le(x, start) {
-                        0.0
-                    } else if cmp.ge(x, end) {
-                        1.0
-                    } else {
-                        (x - start) / (end - start)
-                    }
-                } else if cmp.ge(x, start) {
-                    0.0
-                } else if cmp.le(x, end) {
-                    1.0
-                } else {
-                    (start - x) / (start - end)
-                }
-            }
             Shape::Cosine { center, width } => {
                 if cmp.lt(x, center - 0.5 * width) || cmp.gt(x, center + 0.5 * width) {
                     0.0
