@@ -50,6 +50,34 @@ fn fuzzy_general(c: &mut Criterion) {
     for (name, sys, x) in
         [("tipper_centroid200", tipper, [6.3, 2.9]), ("table_7x7_center_average", table, [0.137, -0.42])]
     {
+        // 4096 rows of pseudo-random inputs over the ranges, on one thread: per-point cost
+        // across the terms' and rules' branches (divide the time by 4096).
+        let ranges: Vec<(f64, f64)> = sys.inputs().iter().map(|v| (v.min, v.max)).collect();
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let rows: Vec<f64> = (0..4096 * ranges.len())
+            .map(|i| {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                let (lo, hi) = ranges[i % ranges.len()];
+                lo + (hi - lo) * (seed >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .collect();
+        let mut samples = vec![0.0; sys.samples_len()];
+        sys.fill_samples(&mut samples).unwrap();
+        let mut out = vec![0.0; 4096];
+        g.bench_function(format!("{name}/rows4096"), |b| {
+            b.iter(|| {
+                fuzzy_file::evaluate_rows(
+                    &sys,
+                    &samples,
+                    &mut Default::default(),
+                    black_box(&rows),
+                    &mut out,
+                    Some(1),
+                )
+            })
+        });
         let mut ev = Evaluator::new(sys);
         let mut y = [0.0];
         g.bench_function(name, |b| b.iter(|| ev.evaluate(black_box(&x), &mut y).map(|_| y[0])));

@@ -139,8 +139,9 @@ pub fn write_file(system: &FuzzyEngine, path: &Path) -> Result<(), Error> {
     std::fs::write(path, text).map_err(|source| Error::Io { path: path.display().to_string(), source })
 }
 
-/// A system with its output-term samples computed once, evaluating rows of inputs in order (so
-/// `lock-previous` sees the previous row, as fuzzylite's `process()` would).
+/// A system with its output-term samples computed once, evaluating rows of inputs as if in
+/// order (`lock-previous` sees the previous row, as fuzzylite's `process()` would; a system
+/// without it has its rows split over threads, see [`evaluate_rows`]).
 #[derive(Debug, Clone)]
 pub struct Evaluator {
     system: Box<FuzzyEngine>,
@@ -173,7 +174,7 @@ impl Evaluator {
     }
 
     /// Evaluates `x`, row-major with `n_inputs` columns (`n_inputs` must be the system's), and
-    /// returns the outputs row-major.
+    /// returns the outputs row-major ([`evaluate_rows`] on rayon's global pool).
     pub fn evaluate_many(&mut self, x: &[f64], n_inputs: usize) -> Result<Vec<f64>, Error> {
         let (ni, no) = (self.system.n_inputs(), self.system.n_outputs());
         if n_inputs != ni || !x.len().is_multiple_of(ni.max(1)) {
@@ -199,8 +200,8 @@ const ROWS_PER_TASK: usize = 2048;
 /// parallel pieces of at least 2048 rows on the current rayon pool (`None`: as many pieces as
 /// it has threads; the global pool, one thread per core, unless called inside
 /// `ThreadPool::install`). Every row gives the bits of [`FuzzyEngine::evaluate_with`] whatever
-/// the thread count or the batch. A stateful system (`lock-previous`) runs its rows in order with `memory`; otherwise `memory`
-/// is not used.
+/// the thread count or the batch. A stateful system (`lock-previous`) runs its rows in order
+/// with `memory`; otherwise `memory` is not used.
 pub fn evaluate_rows(
     system: &FuzzyEngine,
     samples: &[f64],
