@@ -191,8 +191,9 @@ impl Evaluator {
     }
 }
 
-/// Rows per parallel task: below twice this a batch runs on the calling thread.
-const ROWS_PER_TASK: usize = 2048;
+/// Rows per parallel task of [`evaluate_rows`]: below twice this a batch runs on the calling
+/// thread.
+pub const ROWS_PER_TASK: usize = 2048;
 
 /// Evaluates rows of inputs (`x`: `n_inputs()` per row; `y`: `n_outputs()` per row) of a
 /// validated `system` with its `samples` ([`FuzzyEngine::fill_samples`]). For a system whose

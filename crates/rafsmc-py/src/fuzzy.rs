@@ -85,11 +85,14 @@ impl PyFuzzySystem {
                 let no = system.n_outputs();
                 let mut y = vec![0.0; x.len() / ni.max(1) * no];
                 let mut mem = Memory::default();
+                // Hand the rows to the pool only when they will be split: the hop to a pool
+                // thread costs tens of µs, more than a small batch takes.
+                let split = !system.is_stateful() && x.len() / ni.max(1) >= 2 * fuzzy_file::ROWS_PER_TASK;
                 match pool {
-                    Some(p) => {
+                    Some(p) if split => {
                         p.install(|| fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, None))?
                     }
-                    None => fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, Some(1))?,
+                    _ => fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, Some(1))?,
                 }
                 Ok(y)
             }
