@@ -193,7 +193,17 @@ impl Evaluator {
 
 /// Rows per parallel task of [`evaluate_rows`]: below twice this a batch runs on the calling
 /// thread.
-pub const ROWS_PER_TASK: usize = 2048;
+const ROWS_PER_TASK: usize = 2048;
+
+/// Into how many parallel pieces [`evaluate_rows`] splits `rows` rows of `system` on `threads`
+/// threads: 1 (the calling thread) for a stateful system or fewer than 4096 rows.
+pub fn pieces(system: &FuzzyEngine, rows: usize, threads: usize) -> usize {
+    if system.is_stateful() {
+        1
+    } else {
+        threads.max(1).min(rows / ROWS_PER_TASK).max(1)
+    }
+}
 
 /// Evaluates rows of inputs (`x`: `n_inputs()` per row; `y`: `n_outputs()` per row) of a
 /// validated `system` with its `samples` ([`FuzzyEngine::fill_samples`]). For a system whose
@@ -212,18 +222,10 @@ pub fn evaluate_rows(
     threads: Option<usize>,
 ) -> Result<(), Error> {
     let (ni, no) = (system.n_inputs(), system.n_outputs());
-    let rows = x.len() / ni.max(1);
-    if ni == 0 || x.len() != rows * ni || y.len() != rows * no {
-        return Err(rafsmc_core::Error::SizeMismatch {
-            field: "fuzzy.rows",
-            expected: rows * no,
-            found: y.len(),
-        }
-        .into());
-    }
+    let rows = system.rows(x.len(), y.len())?;
     let run = |mem: &mut Memory, x: &[f64], y: &mut [f64]| system.evaluate_rows(mem, Some(samples), x, y);
-    let tasks = threads.unwrap_or_else(rayon::current_num_threads).max(1).min(rows / ROWS_PER_TASK);
-    if system.is_stateful() || tasks <= 1 {
+    let tasks = pieces(system, rows, threads.unwrap_or_else(rayon::current_num_threads));
+    if tasks == 1 {
         return Ok(run(memory, x, y)?);
     }
     use rayon::prelude::*;

@@ -1135,6 +1135,9 @@ fn rows_give_the_same_bits_on_any_thread_count() {
         }
         let err =
             fuzzy_file::evaluate_rows(sys, &table, &mut Memory::default(), &x[1..], &mut [0.0; 9000], None);
-        assert!(err.is_err(), "{}: a ragged batch is refused", sys.name);
+        let err = err.expect_err("a ragged batch is refused").to_string();
+        assert!(err.contains("fuzzy.rows"), "{}: {err}", sys.name);
+        assert_eq!(fuzzy_file::pieces(sys, 9000, 2), if sys.is_stateful() { 1 } else { 2 }, "{}", sys.name);
+        assert_eq!(fuzzy_file::pieces(sys, 4095, 2), 1, "{}: a small batch stays on one thread", sys.name);
     }
 }

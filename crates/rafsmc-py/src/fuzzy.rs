@@ -75,7 +75,6 @@ impl PyFuzzySystem {
         }
     }
 
-    /// Evaluates rows of `x` (row-major, `ni` columns) in order with one memory.
     /// The outputs of rows of `x` (`ni` per row), on `pool` when given (a general system without
     /// `lock-previous` splits its rows over it; the bits do not depend on the split).
     fn rows(&self, x: &[f64], ni: usize, pool: Option<&rayon::ThreadPool>) -> Result<Vec<f64>, BindingError> {
@@ -87,9 +86,9 @@ impl PyFuzzySystem {
                 let mut mem = Memory::default();
                 // Hand the rows to the pool only when they will be split: the hop to a pool
                 // thread costs tens of µs, more than a small batch takes.
-                let split = !system.is_stateful() && x.len() / ni.max(1) >= 2 * fuzzy_file::ROWS_PER_TASK;
+                let rows = x.len() / ni.max(1);
                 match pool {
-                    Some(p) if split => {
+                    Some(p) if fuzzy_file::pieces(system, rows, p.current_num_threads()) > 1 => {
                         p.install(|| fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, None))?
                     }
                     _ => fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, Some(1))?,

@@ -402,7 +402,7 @@ pub struct FuzzyEngine {
     conclusions: heapless::Vec<Conclusion, MAX_CONSEQUENTS>,
     points: heapless::Vec<(f64, f64), MAX_POINTS>,
     coefficients: heapless::Vec<f64, MAX_COEFFICIENTS>,
-    index: RuleIndex,
+    index: Prepared,
     valid: bool,
 }
 
@@ -421,7 +421,7 @@ const RULE_WORDS: usize = MAX_RULES / 64;
 /// evaluated. Rules are still evaluated in rule order, so activations, and so the results, keep
 /// their bits.
 #[derive(Debug, Clone)]
-struct RuleIndex {
+struct Prepared {
     /// The rules evaluated whatever the degrees.
     always: [u64; RULE_WORDS],
     /// `gated[start[j]..start[j + 1]]`: the rules gated by input term `j = v·MAX_TERMS + t`.
@@ -457,9 +457,9 @@ enum Fast {
     General,
 }
 
-impl Default for RuleIndex {
+impl Default for Prepared {
     fn default() -> Self {
-        RuleIndex {
+        Prepared {
             always: [0; RULE_WORDS],
             start: [0; MAX_INPUTS * MAX_TERMS + 1],
             gated: [0; MAX_RULES],
@@ -472,15 +472,15 @@ impl Default for RuleIndex {
     }
 }
 
-impl PartialEq for RuleIndex {
+impl PartialEq for Prepared {
     fn eq(&self, _: &Self) -> bool {
         true
     }
 }
 
-impl RuleIndex {
-    fn build(e: &FuzzyEngine) -> RuleIndex {
-        let mut ix = RuleIndex::default();
+impl Prepared {
+    fn build(e: &FuzzyEngine) -> Prepared {
+        let mut ix = Prepared::default();
         let mut gate = [u16::MAX; MAX_RULES];
         let mut count = [0u16; MAX_INPUTS * MAX_TERMS];
         for (bi, b) in e.blocks.iter().enumerate() {
@@ -628,7 +628,7 @@ impl FuzzyEngine {
             conclusions: heapless::Vec::new(),
             points: heapless::Vec::new(),
             coefficients: heapless::Vec::new(),
-            index: RuleIndex::default(),
+            index: Prepared::default(),
             valid: false,
         }
     }
@@ -1029,7 +1029,7 @@ impl FuzzyEngine {
                 }
             }
         }
-        self.index = RuleIndex::build(self);
+        self.index = Prepared::build(self);
         self.valid = true;
         Ok(())
     }
@@ -1220,6 +1220,17 @@ impl FuzzyEngine {
         self.evaluate_inline(memory, samples, inputs, outputs)
     }
 
+    /// The number of rows in `x_len` inputs with `y_len` outputs (`n_inputs()` and `n_outputs()`
+    /// per row); a ragged or mismatched batch is a `SizeMismatch` error on `fuzzy.rows`.
+    pub fn rows(&self, x_len: usize, y_len: usize) -> Result<usize, Error> {
+        let (ni, no) = (self.inputs.len(), self.outputs.len());
+        let rows = x_len / ni.max(1);
+        if ni == 0 || x_len != rows * ni || y_len != rows * no {
+            return Err(Error::SizeMismatch { field: "fuzzy.rows", expected: rows * no, found: y_len });
+        }
+        Ok(rows)
+    }
+
     /// [`evaluate_with`](Self::evaluate_with) over rows: `x` holds `n_inputs()` values per row,
     /// `y` receives `n_outputs()` per row (the rows of `x` and `y` must agree), one after another
     /// with the one `memory`.
@@ -1230,11 +1241,8 @@ impl FuzzyEngine {
         x: &[f64],
         y: &mut [f64],
     ) -> Result<(), Error> {
+        self.rows(x.len(), y.len())?;
         let (ni, no) = (self.inputs.len(), self.outputs.len());
-        let rows = x.len() / ni.max(1);
-        if ni == 0 || x.len() != rows * ni || y.len() != rows * no {
-            return Err(Error::SizeMismatch { field: "fuzzy.rows", expected: rows * no, found: y.len() });
-        }
         for (xi, yi) in x.chunks_exact(ni).zip(y.chunks_exact_mut(no)) {
             self.evaluate_inline(memory, samples, xi, yi)?;
         }
@@ -1756,14 +1764,13 @@ const PAIRWISE_BLOCK: usize = 128;
 /// `(x * y).sum(axis=1) / y.sum(axis=1)`, so the two agree to the last bit on the same samples
 /// (C++ fuzzylite adds left to right; the orders differ by rounding only, and the pairwise one is
 /// the more accurate). `fill(k0, buf)` writes the memberships of samples `k0..k0 + buf.len()`
-/// into `buf`, which arrives zeroed.
+/// into `buf`.
 fn centroid_pairwise(r: usize, min: f64, max: f64, fill: &mut impl FnMut(usize, &mut [f64])) -> f64 {
     let dx = (max - min) / r as f64;
     let mut y = [0.0f64; PAIRWISE_BLOCK];
     let mut x = [0.0f64; PAIRWISE_BLOCK];
     let (xc, area) = pairwise_walk(r, &mut |k0, n| {
         let (y, x) = (&mut y[..n], &mut x[..n]);
-        y.fill(0.0);
         fill(k0, y);
         for (j, v) in x.iter_mut().enumerate() {
             *v = min + ((k0 + j) as f64 + 0.5) * dx;

@@ -408,7 +408,8 @@ impl Shape {
                     0.0
                 }
             }
-            Shape::Rectangle { start, end } => f64::from(u8::from(cmp.ge(x, start) && cmp.le(x, end))),
+            Shape::Rectangle { start, end } if cmp.ge(x, start) && cmp.le(x, end) => 1.0,
+            Shape::Rectangle { .. } => 0.0,
             Shape::Ramp { start, end } => {
                 if cmp.eq(start, end) {
                     0.0
