@@ -1,4 +1,6 @@
-//! Batches of closed loops on the lane-batched loop ([`rafsmc_core::sim::lanes`]), with the lane
+//! Batches of closed loops on the lane-batched loop ([`rafsmc_core::sim::lanes`]): whole runs
+//! ([`run_batch`], for `rollouts` and the studies) or one control period at a time with a torque
+//! chosen per lane ([`step_group`], for the vector environment), with the lane
 //! width and instruction set picked at run time: 4 lanes on AVX2 (the default where present),
 //! 8 on AVX-512 (on request, `RAFSMC_ISA=avx512`), 4 on the baseline x86-64 (SSE2) or any other
 //! target. Each choice gives the same bits (the lanes do the
@@ -18,8 +20,10 @@
 //! assert!(isa.lanes() >= 1);
 //! # Ok::<(), rafsmc::core::Error>(())
 //! ```
-use rafsmc_core::sim::lanes::run_lanes;
-use rafsmc_core::{Sample, Simulation};
+use std::borrow::BorrowMut;
+
+use rafsmc_core::sim::lanes::{run_lanes, Drive, LaneGroup};
+use rafsmc_core::{Error, Sample, Simulation};
 
 /// The code path a batch ran on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,6 +130,58 @@ pub fn run_batch_on(isa: Isa, sims: &mut [Simulation], mut observe: impl FnMut(u
     run_lanes::<4>(sims, observe)
 }
 
+/// One control period of a [`LaneGroup`] ([`LaneGroup::step`]) on `isa`: compiled for AVX2 where
+/// the CPU has it (also for [`Isa::Avx512`]: the group's width is the caller's choice, 4 being
+/// the one measured best), the baseline build otherwise, or lane by lane on the scalar calls the
+/// drives name for [`Isa::Scalar`]. The same bits on every path. `sims` is the slice the group
+/// was loaded with. This is how the vector environment steps its lanes.
+///
+/// # Errors
+/// As [`LaneGroup::step`]: a non-finite torque or residual, before any lane moves.
+#[inline]
+pub fn step_group_on<const L: usize, S: BorrowMut<Simulation>>(
+    isa: Isa,
+    group: &mut LaneGroup<L>,
+    sims: &mut [S],
+    drive: &[Drive; L],
+    mut observe: impl FnMut(usize, &Sample),
+) -> Result<(), Error> {
+    match isa {
+        Isa::Scalar => {
+            drive.iter().try_for_each(Drive::check)?;
+            for (l, d) in drive.iter().enumerate() {
+                let Some(sim) = sims.get_mut(l).map(BorrowMut::borrow_mut) else { continue };
+                if sim.is_done() {
+                    continue;
+                }
+                let sample = match d {
+                    Drive::Idle => continue,
+                    Drive::Controller => sim.step()?,
+                    Drive::Torque(u) => sim.step_with_torque(u)?,
+                    Drive::Residual(u) => sim.step_with_residual(u)?,
+                };
+                observe(l, &sample);
+            }
+            Ok(())
+        }
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 | Isa::Avx512 if Isa::Avx2.available() => x86::avx2_group(group, sims, drive, observe),
+        _ => group.step(sims, drive, observe),
+    }
+}
+
+/// [`step_group_on`] on the path [`Isa::detect`] picks (detected once per process).
+#[inline]
+pub fn step_group<const L: usize, S: BorrowMut<Simulation>>(
+    group: &mut LaneGroup<L>,
+    sims: &mut [S],
+    drive: &[Drive; L],
+    observe: impl FnMut(usize, &Sample),
+) -> Result<(), Error> {
+    static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+    step_group_on(*ISA.get_or_init(Isa::detect), group, sims, drive, observe)
+}
+
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
@@ -149,6 +205,28 @@ mod x86 {
         // `is_x86_feature_detected!("avx2")` (via `best_isa`) returned true on this CPU, which is
         // the one precondition of calling a `#[target_feature(enable = "avx2")]` function.
         unsafe { avx2_body(sims, observe) }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn avx2_group_body<const L: usize, S: BorrowMut<Simulation>>(
+        group: &mut LaneGroup<L>,
+        sims: &mut [S],
+        drive: &[Drive; L],
+        observe: impl FnMut(usize, &Sample),
+    ) -> Result<(), Error> {
+        group.step(sims, drive, observe)
+    }
+
+    pub(super) fn avx2_group<const L: usize, S: BorrowMut<Simulation>>(
+        group: &mut LaneGroup<L>,
+        sims: &mut [S],
+        drive: &[Drive; L],
+        observe: impl FnMut(usize, &Sample),
+    ) -> Result<(), Error> {
+        debug_assert!(std::arch::is_x86_feature_detected!("avx2"));
+        // SAFETY: the only caller, `step_group_on`, takes this path only after
+        // `Isa::Avx2.available()` (`is_x86_feature_detected!("avx2")`) returned true.
+        unsafe { avx2_group_body(group, sims, drive, observe) }
     }
 
     pub(super) fn avx512(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {

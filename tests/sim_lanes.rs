@@ -183,3 +183,94 @@ fn lanes_that_share_a_reference_give_the_scalar_bits() {
     assert_eq!(lanes::<4>(&batch), want);
     assert_eq!(lanes::<8>(&batch), want);
 }
+
+/// A random drive for one lane and period: the law, a torque, a residual (zero one time in
+/// four), or idle.
+fn random_drive(rng: &mut SmallRng) -> rafsmc::core::sim::lanes::Drive {
+    use rafsmc::core::sim::lanes::Drive;
+    let tau = nalgebra::Vector3::from_fn(|_, _| rng.random_range(-400.0..400.0));
+    match rng.random_range(0..8) {
+        0 => Drive::Idle,
+        1 | 2 => Drive::Controller,
+        3 | 4 => Drive::Torque(tau),
+        5 => Drive::Residual(nalgebra::Vector3::zeros()),
+        _ => Drive::Residual(tau * 0.1),
+    }
+}
+
+#[test]
+fn a_lane_group_steps_each_drive_with_the_scalar_bits() {
+    use rafsmc::batch::{step_group_on, Isa};
+    use rafsmc::core::sim::lanes::{Drive, LaneGroup};
+    let mut rng = SmallRng::seed_from_u64(314);
+    let mut moved = 0usize;
+    for round in 0..12 {
+        let n = 1 + round % 4;
+        let batch: Vec<Scenario> = (0..n).map(|_| random_scenario(&mut rng)).collect();
+        let periods = 120;
+        let plan: Vec<[Drive; 4]> =
+            (0..periods).map(|_| core::array::from_fn(|_| random_drive(&mut rng))).collect();
+        // A lane replaced mid-run (an environment's reset), at a random period.
+        let swap = (rng.random_range(0..periods), rng.random_range(0..n), random_scenario(&mut rng));
+        // The scalar calls, lane by lane.
+        let mut want_sims: Vec<Simulation> = batch.iter().map(|s| s.build().unwrap()).collect();
+        let mut want_samples = vec![Vec::new(); n];
+        for (p, drive) in plan.iter().enumerate() {
+            if p == swap.0 {
+                want_sims[swap.1] = swap.2.build().unwrap();
+                want_samples[swap.1].clear();
+            }
+            for (l, sim) in want_sims.iter_mut().enumerate() {
+                if sim.is_done() {
+                    continue;
+                }
+                let smp = match drive[l] {
+                    Drive::Idle => continue,
+                    Drive::Controller => sim.step().unwrap(),
+                    Drive::Torque(u) => sim.step_with_torque(&u).unwrap(),
+                    Drive::Residual(u) => sim.step_with_residual(&u).unwrap(),
+                };
+                moved += 1;
+                want_samples[l].push(smp);
+            }
+        }
+        let want: Vec<String> = want_sims.iter().zip(&want_samples).map(|(s, m)| record(s, m)).collect();
+        for isa in [Isa::Scalar, Isa::Portable, Isa::Avx2] {
+            let mut sims: Vec<Simulation> = batch.iter().map(|s| s.build().unwrap()).collect();
+            let mut samples = vec![Vec::new(); n];
+            let mut group = LaneGroup::<4>::new();
+            group.load(&sims);
+            for (p, drive) in plan.iter().enumerate() {
+                if p == swap.0 {
+                    sims[swap.1] = swap.2.build().unwrap();
+                    samples[swap.1].clear();
+                    group.load(&sims);
+                }
+                step_group_on(isa, &mut group, &mut sims, drive, |l, smp| samples[l].push(*smp)).unwrap();
+            }
+            let got: Vec<String> = sims.iter().zip(&samples).map(|(s, m)| record(s, m)).collect();
+            assert_eq!(got, want, "round {round}, {isa:?}");
+        }
+    }
+    assert!(moved > 1500, "{moved} scalar steps");
+}
+
+#[test]
+fn a_lane_group_refuses_a_non_finite_torque_before_any_lane_moves() {
+    use rafsmc::core::sim::lanes::{Drive, LaneGroup};
+    let s = Scenario::paper("tracking", "smc").unwrap();
+    let mut sims = vec![s.build().unwrap(), s.build().unwrap()];
+    let mut group = LaneGroup::<4>::new();
+    group.load(&sims);
+    let bad = nalgebra::Vector3::new(1.0, f64::NAN, 0.0);
+    for (d, field) in [(Drive::Torque(bad), "tau"), (Drive::Residual(bad), "residual")] {
+        let e =
+            group.step(&mut sims, &[Drive::Controller, d, Drive::Idle, Drive::Idle], |_, _| {}).unwrap_err();
+        assert!(e.to_string().contains(field), "{e}");
+        assert_eq!(sims[0].step_index(), 0);
+        assert_eq!(sims[1].step_index(), 0);
+    }
+    // A slice shorter than the lanes loaded.
+    let e = group.step(&mut sims[..1], &[Drive::Controller; 4], |_, _| {}).unwrap_err();
+    assert!(matches!(e, rafsmc::core::Error::SizeMismatch { expected: 2, found: 1, .. }), "{e:?}");
+}

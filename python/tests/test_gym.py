@@ -88,6 +88,40 @@ def test_reach_lanes_are_seeded_seed_plus_i_and_match_the_single_env():
             np.testing.assert_array_equal(env.step(actions[k, i])[0], vsteps[k][i])
 
 
+@pytest.mark.parametrize("task", ["tracking", "pick-and-place"])
+@pytest.mark.parametrize("mode", ["torque", "residual"])
+def test_vector_lanes_step_with_the_single_envs_bits(task, mode):
+    # The vector env steps its lanes 4 at a time on the lane-batched loop; the single env steps
+    # its one lane on the scalar loop. 6 lanes = a full group and a partial one; short episodes
+    # autoreset mid-run; lane 4 runs at full torque (its actions saturate).
+    n, steps = 6, 60
+    opts = {"sim.duration": 0.004}  # 50 env-steps
+    venv = rg.ArmVectorEnv(n, task, action_mode=mode, action_period=4 * H, dtype=np.float64, threads=2)
+    vobs, _ = venv.reset(seed=3, options=opts)
+    rng = np.random.default_rng(7)
+    acts = rng.uniform(-1, 1, size=(steps, n, 3)) * np.array([1, 1, 1, 1, 30, 1])[None, :, None]
+    vout = [venv.step(a) for a in acts]
+    ends = 0
+    for i in range(n):
+        env = rg.ArmEnv(task, action_mode=mode, action_period=4 * H, dtype=np.float64)
+        o, _ = env.reset(seed=3 + i, options=opts)
+        np.testing.assert_array_equal(o, vobs[i])
+        done = False
+        for k in range(steps):
+            vo, vr, vte, vtr, _ = vout[k]
+            if done:  # the vector lane autoresets on this step: reset obs, reward 0, no flags
+                o, _ = env.reset(seed=3 + i, options=opts)
+                assert (vr[i], vte[i], vtr[i]) == (0.0, False, False)
+                done = False
+                ends += 1
+            else:
+                o, r, te, tr, _ = env.step(acts[k, i])
+                assert (vr[i], bool(vte[i]), bool(vtr[i])) == (r, te, tr), (i, k)
+                done = te or tr
+            np.testing.assert_array_equal(o, vo[i], err_msg=f"lane {i}, step {k}")
+    assert ends >= n, f"{ends} autoresets"
+
+
 @pytest.mark.parametrize("task", ["tracking", "reach"])
 def test_same_seed_same_results_at_any_thread_count(task):
     acts = np.random.default_rng(1).uniform(-1, 1, size=(30, 13, 3)).astype(np.float32)

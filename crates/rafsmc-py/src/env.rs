@@ -1,8 +1,11 @@
 //! `rafsmc_rs._rafsmc_rs.EnvCore`: the stepping engine behind `rafsmc_rs.gym` (one lane for
-//! `ArmEnv`, N lanes for `ArmVectorEnv`). Every lane is an independent closed-loop simulation; a
-//! batch steps on a persistent rayon pool over contiguous chunks of lanes with the GIL released,
-//! and writes fresh numpy arrays. A lane's result depends on its own seed and actions only, so
-//! batches are bit-identical at any thread count.
+//! `ArmEnv`, N lanes for `ArmVectorEnv`). Every lane is an independent closed-loop simulation. A
+//! batch steps over contiguous chunks of lanes, one per thread (persistent workers,
+//! `env_workers`), with the GIL released; inside a chunk the lanes advance 4 at a time on the
+//! lane-batched loop (`rafsmc::batch::step_group`, AVX2 where the CPU has it), which gives each
+//! lane the bits of the scalar `Simulation` call (`step_with_torque` / `step_with_residual`) that
+//! `ArmEnv` makes. Each step writes fresh numpy arrays. A lane's result depends on its own seed
+//! and actions only, so batches are bit-identical at any thread count.
 //!
 //! Observation (22 values): `sin q`, `cos q`, `q̇`, `e = q − q_ref`, `ė`, `q_ref`, `q̇_ref` (3 each),
 //! and the time left in the episode `[s]`. Reward: `−(w_e‖e‖² + w_ė‖ė‖² + w_a‖a‖²)` after the
@@ -13,12 +16,14 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArray
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
+use rafsmc_core::sim::lanes::{Drive, LaneGroup};
 use rafsmc_core::{InitialState, Outcome, ReferenceConfig, Scenario, Simulation};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
+use std::borrow::{Borrow, BorrowMut};
 use std::sync::Arc;
 
-use crate::env_workers::{StepFn, Workers};
+use crate::env_workers::{Chunk, StepFn, Workers};
 
 use crate::convert::scenario;
 use crate::error::BindingError;
@@ -55,6 +60,8 @@ struct Config {
     f32_obs: bool,
     /// Upper bounds of the observation space (the lower ones are their negatives, 0 for time).
     high: [f64; OBS_DIM],
+    /// Lower bounds: `-high`, and 0 for the time left.
+    low: [f64; OBS_DIM],
 }
 
 /// One environment: its episode's scenario, simulation and random stream.
@@ -68,6 +75,58 @@ struct Lane {
     /// Set after a terminated or truncated step: the next step resets instead (next-step autoreset).
     pending_reset: bool,
 }
+
+impl Borrow<Simulation> for Lane {
+    fn borrow(&self) -> &Simulation {
+        &self.sim
+    }
+}
+
+impl BorrowMut<Simulation> for Lane {
+    fn borrow_mut(&mut self) -> &mut Simulation {
+        &mut self.sim
+    }
+}
+
+/// Lanes per group of the lane-batched loop (`rafsmc::batch::step_group`).
+const GROUP: usize = 4;
+
+/// One thread's lanes, and the lane-batched loop's groups over them (lanes `4g..4g + 4` in group
+/// `g`), loaded with the lanes' current simulations.
+#[derive(Default)]
+struct LaneChunk {
+    lanes: Vec<Lane>,
+    groups: Vec<LaneGroup<GROUP>>,
+    /// Set when a lane moved outside the groups (`step_one`): reload before the next batch step.
+    stale: bool,
+}
+
+impl LaneChunk {
+    fn new(lanes: Vec<Lane>) -> Self {
+        let mut c = LaneChunk { lanes, groups: Vec::new(), stale: false };
+        c.reload();
+        c
+    }
+
+    /// Loads every group with its lanes' simulations (after a reset or a scalar step).
+    fn reload(&mut self) {
+        self.groups.resize_with(self.lanes.len().div_ceil(GROUP), LaneGroup::new);
+        for (g, quad) in self.groups.iter_mut().zip(self.lanes.chunks(GROUP)) {
+            g.load(quad);
+        }
+        self.stale = false;
+    }
+}
+
+impl Chunk for LaneChunk {
+    fn len(&self) -> usize {
+        self.lanes.len()
+    }
+}
+
+/// Values per lane in a step's output: the observation, the reward, the flags
+/// (`terminated + 2·truncated`) and the lane's time `[s]`.
+const REC: usize = OBS_DIM + 3;
 
 /// What one lane's step produced.
 #[derive(Debug, Clone, Copy, Default)]
@@ -158,11 +217,17 @@ impl Config {
                 break;
             }
         }
+        Ok(self.finish(lane, &a))
+    }
+
+    /// A lane's observation, reward and flags after its step with the clipped action `a`.
+    #[inline]
+    fn finish(&self, lane: &mut Lane, a: &[f64; 3]) -> StepOut {
         let obs = self.observe(&lane.sim);
         let sq = |o: &[f64]| o.iter().map(|v| v * v).sum::<f64>();
         let reward = -(self.weights[0] * sq(&obs[9..12])
             + self.weights[1] * sq(&obs[12..15])
-            + self.weights[2] * sq(&a));
+            + self.weights[2] * sq(a));
         let terminated = self.out_of_bounds(&lane.sim);
         let truncated = !terminated && lane.sim.is_done();
         if terminated || truncated {
@@ -170,19 +235,92 @@ impl Config {
         }
         let obs = self.clip(obs);
         let reward = if reward.is_finite() { reward } else { -1e12 };
-        Ok(StepOut { obs, reward, terminated, truncated })
+        StepOut { obs, reward, terminated, truncated }
+    }
+
+    /// [`finish`](Self::finish) as a record of [`REC`] values.
+    #[inline]
+    fn record(&self, lane: &mut Lane, a: Option<&[f64; 3]>, rec: &mut [f64]) {
+        let o = match a {
+            Some(a) => self.finish(lane, a),
+            None => StepOut { obs: self.clip(self.observe(&lane.sim)), ..StepOut::default() },
+        };
+        rec[..OBS_DIM].copy_from_slice(&o.obs);
+        rec[OBS_DIM] = o.reward;
+        rec[OBS_DIM + 1] = f64::from(u8::from(o.terminated) + 2 * u8::from(o.truncated));
+        rec[OBS_DIM + 2] = lane.sim.time();
+    }
+
+    /// [`step`](Self::step) for the lanes of one group at once, on the lane-batched loop: the
+    /// same bits lane by lane (`rafsmc::batch::step_group` is bit-identical to the scalar calls).
+    fn step_group(
+        &self,
+        group: &mut LaneGroup<GROUP>,
+        quad: &mut [Lane],
+        acts: &[[f64; 3]],
+        out: &mut Vec<f64>,
+    ) -> Result<(), String> {
+        let mut drive = [Drive::Idle; GROUP];
+        let mut a = [[0.0; 3]; GROUP];
+        let mut fresh = [false; GROUP];
+        for (l, (lane, act)) in quad.iter_mut().zip(acts).enumerate() {
+            if lane.pending_reset {
+                lane.sim = self.episode(&lane.scenario, &mut lane.rng).build().map_err(|e| e.to_string())?;
+                lane.pending_reset = false;
+                fresh[l] = true;
+                continue;
+            }
+            a[l] = core::array::from_fn(|i| act[i].clamp(-1.0, 1.0));
+            let tau =
+                Vector3::new(a[l][0] * self.tau_max[0], a[l][1] * self.tau_max[1], a[l][2] * self.tau_max[2]);
+            drive[l] = match self.mode {
+                Mode::Torque => Drive::Torque(tau),
+                Mode::Residual => Drive::Residual(tau),
+            };
+        }
+        if fresh.contains(&true) {
+            group.load(quad);
+        }
+        for _ in 0..self.period {
+            for (d, lane) in drive.iter_mut().zip(quad.iter()) {
+                if lane.sim.is_done() {
+                    *d = Drive::Idle;
+                }
+            }
+            if drive.iter().all(|d| *d == Drive::Idle) {
+                break;
+            }
+            rafsmc::batch::step_group(group, quad, &drive, |_, _| {}).map_err(|e| e.to_string())?;
+            for (d, lane) in drive.iter_mut().zip(quad.iter()) {
+                if *d != Drive::Idle && self.out_of_bounds(&lane.sim) {
+                    *d = Drive::Idle;
+                }
+            }
+        }
+        let base = out.len();
+        out.resize(base + quad.len() * REC, 0.0);
+        for (l, (lane, rec)) in quad.iter_mut().zip(out[base..].chunks_exact_mut(REC)).enumerate() {
+            self.record(lane, (!fresh[l]).then_some(&a[l]), rec);
+        }
+        Ok(())
     }
 
     /// Into the observation space (a terminated lane's state may be huge or NaN; NaN becomes 0).
+    #[inline]
     fn clip(&self, o: [f64; OBS_DIM]) -> [f64; OBS_DIM] {
-        core::array::from_fn(|i| {
-            let lo = if i == 21 { 0.0 } else { -self.high[i] };
-            if o[i].is_nan() {
-                0.0
+        let mut out = [0.0; OBS_DIM];
+        for (((d, &v), &lo), &hi) in out.iter_mut().zip(&o).zip(&self.low).zip(&self.high) {
+            // `f64::clamp` without its check of the bounds (built finite, lo ≤ hi), as selects.
+            let c = if v < lo {
+                lo
+            } else if v > hi {
+                hi
             } else {
-                o[i].clamp(lo, self.high[i])
-            }
-        })
+                v
+            };
+            *d = if v.is_nan() { 0.0 } else { c };
+        }
+        out
     }
 }
 
@@ -231,8 +369,8 @@ fn action_rows<T: numpy::Element + Copy + Into<f64>>(
 pub struct PyEnvCore {
     cfg: Arc<Config>,
     /// The lanes in contiguous chunks, one per thread (chunk 0 runs on the caller).
-    chunks: Vec<Vec<Lane>>,
-    workers: Workers<Lane, [f64; 3], StepOut>,
+    chunks: Vec<LaneChunk>,
+    workers: Workers<LaneChunk, [f64; 3], f64>,
     low: Vec<f64>,
     high: Vec<f64>,
 }
@@ -266,11 +404,11 @@ fn reference_extent(s: &Scenario, reach: Option<&Reach>) -> (f64, f64) {
 
 impl PyEnvCore {
     fn lanes(&self) -> impl Iterator<Item = &Lane> {
-        self.chunks.iter().flatten()
+        self.chunks.iter().flat_map(|c| &c.lanes)
     }
 
     fn n_lanes(&self) -> usize {
-        self.chunks.iter().map(Vec::len).sum()
+        self.chunks.iter().map(|c| c.lanes.len()).sum()
     }
 
     fn obs_array<'py>(
@@ -402,6 +540,7 @@ impl PyEnvCore {
             reach,
             f32_obs,
             high: [0.0; OBS_DIM],
+            low: [0.0; OBS_DIM],
         };
         let mut lanes = Vec::with_capacity(scenarios.len());
         let (mut ref_q, mut ref_qd, mut t_max) = (0.0_f64, 0.0_f64, 0.0_f64);
@@ -420,6 +559,8 @@ impl PyEnvCore {
             lanes.push(Lane { base: s.clone(), scenario: s, sim, rng, pending_reset: false });
         }
         cfg.high = cfg.bounds(ref_q * 1.01 + 1e-9, ref_qd * 1.01 + 1e-9, t_max);
+        cfg.low = cfg.high.map(|v| -v);
+        cfg.low[21] = 0.0;
         let high = cfg.high.to_vec();
         let mut low: Vec<f64> = high.iter().map(|v| -v).collect();
         low[21] = 0.0;
@@ -428,18 +569,24 @@ impl PyEnvCore {
         let threads =
             if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
         let k = threads.clamp(1, lanes.len());
-        let mut chunks: Vec<Vec<Lane>> = Vec::with_capacity(k);
+        let mut chunks: Vec<LaneChunk> = Vec::with_capacity(k);
         let mut rest = lanes.into_iter();
         let n = rest.len();
         for c in 0..k {
             let size = n / k + usize::from(c < n % k);
-            chunks.push(rest.by_ref().take(size).collect());
+            chunks.push(LaneChunk::new(rest.by_ref().take(size).collect()));
         }
         let step_cfg = Arc::clone(&cfg);
-        let step: Arc<StepFn<Lane, [f64; 3], StepOut>> =
-            Arc::new(move |lanes: &mut [Lane], acts: &[[f64; 3]], out: &mut Vec<StepOut>| {
-                for (lane, a) in lanes.iter_mut().zip(acts) {
-                    out.push(step_cfg.step(lane, a)?);
+        let step: Arc<StepFn<LaneChunk, [f64; 3], f64>> =
+            Arc::new(move |chunk: &mut LaneChunk, acts: &[[f64; 3]], out: &mut Vec<f64>| {
+                if chunk.stale {
+                    chunk.reload();
+                }
+                let LaneChunk { lanes, groups, .. } = chunk;
+                for ((group, quad), a) in
+                    groups.iter_mut().zip(lanes.chunks_mut(GROUP)).zip(acts.chunks(GROUP))
+                {
+                    step_cfg.step_group(group, quad, a, out)?;
                 }
                 Ok(())
             });
@@ -498,7 +645,7 @@ impl PyEnvCore {
             }
         }
         let cfg = Arc::clone(&self.cfg);
-        for (i, lane) in self.chunks.iter_mut().flatten().enumerate() {
+        for (i, lane) in self.chunks.iter_mut().flat_map(|c| &mut c.lanes).enumerate() {
             if mask.as_ref().is_some_and(|m| !m[i]) {
                 continue;
             }
@@ -508,6 +655,9 @@ impl PyEnvCore {
             }
             lane.sim = cfg.episode(&lane.scenario, &mut lane.rng).build().map_err(BindingError::from)?;
             lane.pending_reset = false;
+        }
+        for c in &mut self.chunks {
+            c.reload();
         }
         let rows: Vec<_> = self.lanes().map(|l| cfg.clip(cfg.observe(&l.sim))).collect();
         self.obs_array(py, rows.into_iter())
@@ -528,19 +678,33 @@ impl PyEnvCore {
         Bound<'py, PyArray1<f64>>,
     )> {
         let acts = self.actions(actions)?;
+        let (n, f32_obs) = (self.n_lanes(), self.cfg.f32_obs);
         let (chunks, workers) = (&mut self.chunks, &mut self.workers);
-        let outs = py.detach(|| workers.run(chunks, &acts)).map_err(PyValueError::new_err)?;
-        let obs = self.obs_array(py, outs.iter().map(|o| o.obs))?;
-        let reward: Vec<f64> = outs.iter().map(|o| o.reward).collect();
-        let term: Vec<bool> = outs.iter().map(|o| o.terminated).collect();
-        let trunc: Vec<bool> = outs.iter().map(|o| o.truncated).collect();
-        let t: Vec<f64> = self.lanes().map(|l| l.sim.time()).collect();
+        let recs = py.detach(|| workers.run(chunks, &acts)).map_err(PyValueError::new_err)?;
+        // Vectors handed to numpy as they are (no zeroing, no second copy).
+        let obs = if f32_obs {
+            let mut v: Vec<f32> = Vec::with_capacity(n * OBS_DIM);
+            for r in recs.chunks_exact(REC) {
+                v.extend(r[..OBS_DIM].iter().map(|&x| x as f32));
+            }
+            PyArray1::from_vec(py, v).reshape([n, OBS_DIM])?.into_any()
+        } else {
+            let mut v: Vec<f64> = Vec::with_capacity(n * OBS_DIM);
+            for r in recs.chunks_exact(REC) {
+                v.extend_from_slice(&r[..OBS_DIM]);
+            }
+            PyArray1::from_vec(py, v).reshape([n, OBS_DIM])?.into_any()
+        };
+        let col = |j: usize| -> Vec<f64> { recs.chunks_exact(REC).map(|r| r[j]).collect() };
+        let flags = |bit: u8| -> Vec<bool> {
+            recs.chunks_exact(REC).map(|r| (r[OBS_DIM + 1] as u8) & bit != 0).collect()
+        };
         Ok((
             obs,
-            PyArray1::from_vec(py, reward),
-            PyArray1::from_vec(py, term),
-            PyArray1::from_vec(py, trunc),
-            PyArray1::from_vec(py, t),
+            PyArray1::from_vec(py, col(OBS_DIM)),
+            PyArray1::from_vec(py, flags(1)),
+            PyArray1::from_vec(py, flags(2)),
+            PyArray1::from_vec(py, col(OBS_DIM + 2)),
         ))
     }
 
@@ -552,12 +716,13 @@ impl PyEnvCore {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, f64, f64)> {
         let a = action_of(action)?;
-        let lane = &mut self.chunks[0][0];
+        self.chunks[0].stale = true;
+        let lane = &mut self.chunks[0].lanes[0];
         if lane.pending_reset {
             return Err(pyo3::exceptions::PyRuntimeError::new_err("the episode has ended: call reset()"));
         }
         let out = self.cfg.step(lane, &a).map_err(PyValueError::new_err)?;
-        let t = self.chunks[0][0].sim.time();
+        let t = self.chunks[0].lanes[0].sim.time();
         let obs = if self.cfg.f32_obs {
             let v: Vec<f32> = out.obs.iter().map(|&x| x as f32).collect();
             PyArray1::from_vec(py, v).into_any()

@@ -12,11 +12,17 @@ use std::time::{Duration, Instant};
 /// How long a worker spins for the next step before it parks.
 const SPIN: Duration = Duration::from_micros(200);
 
+/// A contiguous run of lanes that one thread steps.
+pub trait Chunk: Default + Send + 'static {
+    /// Lanes in the chunk (its share of the inputs).
+    fn len(&self) -> usize;
+}
+
 /// Work for one chunk: runs `step` on it with its slice of the inputs.
-pub type StepFn<L, A, O> = dyn Fn(&mut [L], &[A], &mut Vec<O>) -> Result<(), String> + Send + Sync;
+pub type StepFn<L, A, O> = dyn Fn(&mut L, &[A], &mut Vec<O>) -> Result<(), String> + Send + Sync;
 
 struct Job<L, A, O> {
-    lanes: Vec<L>,
+    lanes: L,
     inputs: Vec<A>,
     out: Vec<O>,
     result: Result<(), String>,
@@ -33,14 +39,16 @@ struct Shared<L, A, O> {
 }
 
 /// Workers for chunks 1.. of a batch (chunk 0 runs on the caller).
-pub struct Workers<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> {
+pub struct Workers<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> {
     shared: Vec<Arc<Shared<L, A, O>>>,
     handles: Vec<JoinHandle<()>>,
     step: Arc<StepFn<L, A, O>>,
     generation: u64,
+    /// The last step's outputs, kept so that a step allocates nothing.
+    out: Vec<O>,
 }
 
-impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
+impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
     /// `helpers` threads (0: everything on the caller) running `step` on their chunks.
     pub fn new(helpers: usize, step: Arc<StepFn<L, A, O>>) -> Result<Self, String> {
         let mut shared = Vec::with_capacity(helpers);
@@ -48,7 +56,7 @@ impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Workers<L, 
         for w in 0..helpers {
             let s = Arc::new(Shared {
                 job: Mutex::new(Job {
-                    lanes: Vec::new(),
+                    lanes: L::default(),
                     inputs: Vec::new(),
                     out: Vec::new(),
                     result: Ok(()),
@@ -67,12 +75,12 @@ impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Workers<L, 
             shared.push(s);
             handles.push(h);
         }
-        Ok(Workers { shared, handles, step, generation: 0 })
+        Ok(Workers { shared, handles, step, generation: 0, out: Vec::new() })
     }
 
     /// Steps `chunks[c]` with `inputs[offsets[c]..]`, chunk 0 on this thread, the others on the
-    /// workers; returns the outputs in lane order. `chunks.len()` is `helpers + 1`.
-    pub fn run(&mut self, chunks: &mut [Vec<L>], inputs: &[A]) -> Result<Vec<O>, String> {
+    /// workers; returns the outputs in chunk order. `chunks.len()` is `helpers + 1`.
+    pub fn run(&mut self, chunks: &mut [L], inputs: &[A]) -> Result<&[O], String> {
         debug_assert_eq!(chunks.len(), self.shared.len() + 1);
         self.generation += 1;
         let g = self.generation;
@@ -94,9 +102,10 @@ impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Workers<L, 
                 s.wake.notify_one();
             }
         }
-        let mut out = Vec::with_capacity(inputs.len());
+        let out = &mut self.out;
+        out.clear();
         let n0 = chunks[0].len();
-        let mine = (self.step)(&mut chunks[0], &inputs[..n0], &mut out);
+        let mine = (self.step)(&mut chunks[0], &inputs[..n0], out);
         let mut result = mine;
         for (w, s) in self.shared.iter().enumerate() {
             let t0 = Instant::now();
@@ -114,7 +123,7 @@ impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Workers<L, 
                 result = std::mem::replace(&mut job.result, Ok(()));
             }
         }
-        result.map(|_| out)
+        result.map(|_| &self.out[..])
     }
 }
 
@@ -162,7 +171,7 @@ fn worker_loop<L, A, O>(s: &Shared<L, A, O>, step: &StepFn<L, A, O>) {
     }
 }
 
-impl<L: Send + 'static, A: Send + Copy + 'static, O: Send + 'static> Drop for Workers<L, A, O> {
+impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Drop for Workers<L, A, O> {
     fn drop(&mut self) {
         for s in &self.shared {
             s.stop.store(true, Ordering::Release);

@@ -11,9 +11,16 @@
 //! code itself, called per lane. A result therefore does not depend on which lanes, which batch or
 //! which thread a scenario ran in.
 //!
+//! Two faces: [`run_lanes`] runs a whole batch to its end (a lane whose run ends takes the next
+//! scenario), and [`LaneGroup`] steps up to `L` simulations one control period at a time, each
+//! with its [`Drive`] — the law, an external torque, the law plus a residual, or idle — for
+//! callers that choose the torque every period (a vector environment).
+//!
 //! Scenarios in a group may differ in anything: controller kind, gains, plant, reference, initial
 //! state, `dt`, `substeps`, duration. A lane whose run ends (completed or diverged) takes the next
 //! scenario at once; a diverging lane stops on its own and its NaNs never reach another lane.
+use core::borrow::{Borrow, BorrowMut};
+
 use nalgebra::{Matrix3, Vector3};
 
 use super::{Outcome, Sample, Simulation};
@@ -518,7 +525,7 @@ pub fn run_lanes<const L: usize>(sims: &mut [Simulation], mut observe: impl FnMu
         group.fill(l, sims, &mut next, &mut observe);
     }
     while group.slot.iter().any(Option::is_some) {
-        group.step(sims, &mut observe);
+        group.step(sims, |_| Drive::Controller, false, &mut observe);
         for l in 0..L {
             if let Some(i) = group.slot[l] {
                 if sims[i].is_done() {
@@ -528,6 +535,125 @@ pub fn run_lanes<const L: usize>(sims: &mut [Simulation], mut observe: impl FnMu
                 }
             }
         }
+    }
+}
+
+/// What moves one lane through a control period of [`LaneGroup::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drive {
+    /// The lane does not move this period.
+    Idle,
+    /// The scenario's controller, as [`Simulation::step`].
+    Controller,
+    /// An external torque `[N·m]` in place of the controller, as
+    /// [`Simulation::step_with_torque`] (the controller is not called).
+    Torque(Vector3<f64>),
+    /// The controller plus a residual torque `[N·m]`, as [`Simulation::step_with_residual`].
+    Residual(Vector3<f64>),
+}
+
+impl Drive {
+    /// The check [`Simulation::step_with_torque`] / [`Simulation::step_with_residual`] make:
+    /// every torque component finite (the error names `tau` or `residual` and the index).
+    pub fn check(&self) -> Result<(), crate::Error> {
+        match self {
+            Drive::Torque(u) => crate::error::check::all_finite("tau", u.as_slice()),
+            Drive::Residual(u) => crate::error::check::all_finite("residual", u.as_slice()),
+            Drive::Idle | Drive::Controller => Ok(()),
+        }
+    }
+}
+
+/// Up to `L` simulations stepped one control period at a time, together: the step-by-step face
+/// of the lane loop, for callers that decide each period's torque themselves (a vector
+/// environment). Lane `l` runs `sims[l]` of the slice given to [`load`](Self::load); every
+/// lane's result has the bits of the scalar [`Simulation`] call its [`Drive`] names.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use rafsmc_core::sim::lanes::{Drive, LaneGroup};
+/// use rafsmc_core::Scenario;
+///
+/// let mut s = Scenario::paper("tracking", "rafsmc-k-lambda")?;
+/// s.sim.duration = 0.001;
+/// let mut lanes = vec![s.build()?, s.build()?];
+/// let mut scalar = lanes.clone();
+/// let mut group = LaneGroup::<4>::new();
+/// group.load(&lanes);
+/// let tau = Vector3::new(10.0, -5.0, 1.0);
+/// for _ in 0..20 {
+///     group.step(&mut lanes, &[Drive::Controller, Drive::Torque(tau), Drive::Idle, Drive::Idle], |_, _| {})?;
+///     scalar[0].step()?;
+///     scalar[1].step_with_torque(&tau)?;
+/// }
+/// assert_eq!(lanes[0].state(), scalar[0].state());
+/// assert_eq!(lanes[1].state(), scalar[1].state());
+/// # Ok::<(), rafsmc_core::Error>(())
+/// ```
+pub struct LaneGroup<const L: usize> {
+    group: Group<L>,
+}
+
+impl<const L: usize> Default for LaneGroup<L> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const L: usize> core::fmt::Debug for LaneGroup<L> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("LaneGroup").field("slot", &self.group.slot).finish_non_exhaustive()
+    }
+}
+
+impl<const L: usize> LaneGroup<L> {
+    /// A group with every lane empty.
+    pub fn new() -> Self {
+        LaneGroup { group: Group::new() }
+    }
+
+    /// Lane `l` runs `sims[l]` (for `l < min(L, sims.len())`; the other lanes are empty). Call
+    /// it again whenever a simulation of the slice is replaced (a reset): the group holds
+    /// constants of each lane's scenario.
+    pub fn load<S: Borrow<Simulation>>(&mut self, sims: &[S]) {
+        for l in 0..L {
+            self.group.slot[l] = None;
+            if let Some(sim) = sims.get(l) {
+                self.group.slot[l] = Some(l);
+                self.group.load_lane(l, sim.borrow());
+            }
+        }
+        self.group.relink(sims);
+    }
+
+    /// One control period of every loaded lane whose drive is not [`Drive::Idle`] and whose run
+    /// has not ended (those do not move); `sims` is the slice given to [`load`](Self::load).
+    /// `observe(l, sample)` receives each moving lane's sample, as the scalar step returns it.
+    ///
+    /// # Errors
+    /// A non-finite torque or residual (`tau`, `residual`), before any lane moves;
+    /// [`Error::SizeMismatch`](crate::Error::SizeMismatch) when `sims` is shorter than the
+    /// loaded lanes.
+    #[inline(always)]
+    pub fn step<S: BorrowMut<Simulation>>(
+        &mut self,
+        sims: &mut [S],
+        drive: &[Drive; L],
+        mut observe: impl FnMut(usize, &Sample),
+    ) -> Result<(), crate::Error> {
+        let loaded = self.group.slot.iter().filter(|s| s.is_some()).count();
+        if sims.len() < loaded {
+            return Err(crate::Error::SizeMismatch { field: "lanes", expected: loaded, found: sims.len() });
+        }
+        let mut live = [Drive::Idle; L];
+        for l in 0..L {
+            drive[l].check()?;
+            if self.group.slot[l].is_some_and(|i| !sims[i].borrow().is_done()) {
+                live[l] = drive[l];
+            }
+        }
+        self.group.step(sims, |l| live[l], true, &mut observe);
+        Ok(())
     }
 }
 
@@ -593,36 +719,51 @@ impl<const L: usize> Group<L> {
                 continue;
             }
             self.slot[l] = Some(i);
-            self.nominal.set(l, nominal(&sim.controller));
-            let f = &sim.plant.config().friction;
-            self.plant.friction_on.0[l] = if f.enabled { !0 } else { 0 };
-            for j in 0..3 {
-                self.plant.viscous[j].0[l] = f.viscous[j];
-                self.plant.coulomb[j].0[l] = f.coulomb[j];
-            }
-            self.plant.arm_after[l] = None;
-            self.waves.load(l, &sim.plant, &sim.waves);
-            let m = sim.cfg.substeps as usize;
-            self.substeps[l] = m;
-            self.hs.0[l] = sim.cfg.dt / m as f64;
+            self.load_lane(l, sim);
             break;
         }
         self.relink(sims);
     }
 
+    /// Loads the per-lane constants of `sim` into lane `l`.
+    fn load_lane(&mut self, l: usize, sim: &Simulation) {
+        self.nominal.set(l, nominal(&sim.controller));
+        let f = &sim.plant.config().friction;
+        self.plant.friction_on.0[l] = if f.enabled { !0 } else { 0 };
+        for j in 0..3 {
+            self.plant.viscous[j].0[l] = f.viscous[j];
+            self.plant.coulomb[j].0[l] = f.coulomb[j];
+        }
+        self.plant.arm_after[l] = None;
+        self.waves.load(l, &sim.plant, &sim.waves);
+        let m = sim.cfg.substeps as usize;
+        self.substeps[l] = m;
+        self.hs.0[l] = sim.cfg.dt / m as f64;
+    }
+
     /// Recomputes [`same_ref`](Self::same_ref) after a lane changed scenario.
-    fn relink(&mut self, sims: &[Simulation]) {
+    fn relink<S: Borrow<Simulation>>(&mut self, sims: &[S]) {
         for l in 0..L {
             self.same_ref[l] = self.slot[l].and_then(|i| {
-                (0..l).find(|&m| self.slot[m].is_some_and(|j| sims[j].reference == sims[i].reference))
+                (0..l).find(|&m| {
+                    self.slot[m].is_some_and(|j| sims[j].borrow().reference == sims[i].borrow().reference)
+                })
             });
         }
     }
 
-    /// One control period of every occupied lane (`Simulation::step_inner` without an external
-    /// torque, lane by lane where it is scalar and across lanes where it is arithmetic).
+    /// One control period of every occupied lane whose `drive` is not [`Drive::Idle`]
+    /// (`Simulation::step_inner`, lane by lane where it is scalar and across lanes where it is
+    /// arithmetic). `observe` sees every sample when `every_sample`, else every `log_every`-th.
+    /// Torque and residual drives must be finite (checked by the callers).
     #[inline(always)]
-    fn step(&mut self, sims: &mut [Simulation], observe: &mut impl FnMut(usize, &Sample)) {
+    fn step<S: BorrowMut<Simulation>>(
+        &mut self,
+        sims: &mut [S],
+        drive: impl Fn(usize) -> Drive,
+        every_sample: bool,
+        observe: &mut impl FnMut(usize, &Sample),
+    ) {
         let z = Lanes::<L>::splat(0.0);
         let zv = Vector3::new(z, z, z);
         // Per lane: the law's prelude and the surface's inputs.
@@ -631,9 +772,16 @@ impl<const L: usize> Group<L> {
         let mut trig = JointTrigLanes { sin: [z; 3], cos: [z; 3] };
         for l in 0..L {
             let Some(i) = self.slot[l] else { continue };
-            let sim = &mut sims[i];
+            let d = drive(l);
+            if d == Drive::Idle {
+                continue;
+            }
+            let sim: &mut Simulation = sims[i].borrow_mut();
             let (x, r) = (&sim.state, &sim.r_now);
-            pre[l] = prelude(&mut sim.controller, x, r);
+            // An external torque replaces the law, which is not called (its state does not move).
+            if !matches!(d, Drive::Torque(_)) {
+                pre[l] = prelude(&mut sim.controller, x, r);
+            }
             set3(&mut q, l, &x.q);
             set3(&mut qd, l, &x.qd);
             set3(&mut rq, l, &r.q);
@@ -642,12 +790,19 @@ impl<const L: usize> Group<L> {
             set3(&mut lam, l, &pre[l].lam);
             trig.set(l, &sim.trig);
         }
-        // SurfaceTerms::with_trig across lanes.
+        // SurfaceTerms::with_trig across lanes, unless every moving lane has an external torque.
         let e = q - rq;
-        let ed = qd - rqd;
-        let s = ed + cmul(&lam, &e);
-        let (b, n) = self.nominal.dynamics_terms_trig(&trig, &qd);
-        let ueq = matvec(&b, &(rqdd - cmul(&lam, &ed))) + n;
+        let law = (0..L)
+            .any(|l| self.slot[l].is_some() && matches!(drive(l), Drive::Controller | Drive::Residual(_)));
+        let (ed, s, b, ueq) = if law {
+            let ed = qd - rqd;
+            let s = ed + cmul(&lam, &e);
+            let (b, n) = self.nominal.dynamics_terms_trig(&trig, &qd);
+            let ueq = matvec(&b, &(rqdd - cmul(&lam, &ed))) + n;
+            (ed, s, b, ueq)
+        } else {
+            (zv, zv, M::<L>::from_element(z), zv)
+        };
 
         // Per lane: the law, the metrics, the sample, τd of the first substep.
         let mut u = zv;
@@ -655,23 +810,40 @@ impl<const L: usize> Group<L> {
         for l in 0..L {
             self.moving[l] = false;
             let Some(i) = self.slot[l] else { continue };
-            let sim = &mut sims[i];
-            let st = SurfaceTerms {
-                e: get3(&e, l),
-                ed: get3(&ed, l),
-                s: get3(&s, l),
-                b: b.map(|v| v.0[l]),
-                ueq: get3(&ueq, l),
+            let d = drive(l);
+            if d == Drive::Idle {
+                continue;
+            }
+            let sim: &mut Simulation = sims[i].borrow_mut();
+            let el = get3(&e, l);
+            let control = match d {
+                Drive::Torque(u) => ControlOutput::from_torque(u),
+                _ => {
+                    let st = SurfaceTerms {
+                        e: el,
+                        ed: get3(&ed, l),
+                        s: get3(&s, l),
+                        b: b.map(|v| v.0[l]),
+                        ueq: get3(&ueq, l),
+                    };
+                    let mut c = finish(&mut sim.controller, &st, &pre[l]);
+                    if let Drive::Residual(extra) = d {
+                        // As `step_with_residual`: skipped for zero, so -0.0 + 0.0 cannot flip a sign.
+                        if extra != Vector3::zeros() {
+                            c.u += extra;
+                        }
+                    }
+                    c
+                }
             };
-            let control = finish(&mut sim.controller, &st, &pre[l]);
             let (k, h, t, r) = (sim.k, sim.cfg.dt, sim.time(), sim.r_now);
-            // `st.e` is the scalar loop's `state.q − r.q`, the same operation on the same values.
-            let (x0, e) = (sim.state, st.e);
+            // `el` is the scalar loop's `state.q − r.q`, the same operation on the same values.
+            let (x0, e) = (sim.state, el);
             sim.metrics.push_error(k, t, &e);
             let every = sim.cfg.log_every as usize;
             if let Some(j) = control.u.iter().position(|u| !u.is_finite()) {
                 sim.outcome = Outcome::Diverged { t, joint: j };
-                if k.is_multiple_of(every) {
+                if every_sample || k.is_multiple_of(every) {
                     observe(i, &Sample { k, t, state: x0, reference: r, e, control });
                 }
                 continue;
@@ -684,7 +856,7 @@ impl<const L: usize> Group<L> {
             }
             set3(&mut u, l, &control.u);
             self.moving[l] = true;
-            if k.is_multiple_of(every) {
+            if every_sample || k.is_multiple_of(every) {
                 observe(i, &Sample { k, t, state: x0, reference: r, e, control });
             }
         }
@@ -702,7 +874,7 @@ impl<const L: usize> Group<L> {
                 }
                 run.0[l] = !0;
                 let Some(i) = self.slot[l] else { continue };
-                let sim = &mut sims[i];
+                let sim: &mut Simulation = sims[i].borrow_mut();
                 t0.0[l] = sim.time() + j as f64 * self.hs.0[l];
                 if sim.waves.refresh_anchor(t0.0[l]) {
                     self.waves.refresh(l, &sim.waves);
@@ -730,7 +902,7 @@ impl<const L: usize> Group<L> {
                 continue;
             }
             let Some(i) = self.slot[l] else { continue };
-            let sim = &mut sims[i];
+            let sim: &mut Simulation = sims[i].borrow_mut();
             let xl = State { q: get3(&x.q, l), qd: get3(&x.qd, l) };
             sim.k += 1;
             sim.state = xl;
