@@ -139,6 +139,39 @@ def test_same_seed_same_results_at_any_thread_count(task):
             np.testing.assert_array_equal(x, y)
 
 
+def test_lanes_moving_between_threads_change_no_result():
+    # The vector env balances its threads by moving groups of lanes between their chunks;
+    # `_shift` does the same on demand. Lanes are independent: no result may change.
+    acts = np.random.default_rng(5).uniform(-1, 1, size=(200, 13, 3)).astype(np.float32)
+
+    def run(threads, shifts):
+        env = rg.ArmVectorEnv(13, "tracking", threads=threads, action_period=2e-4)
+        obs, _ = env.reset(seed=42, options={"sim.duration": 0.004})
+        out, sizes = [obs], []
+        for k, a in enumerate(acts):
+            if k in shifts:
+                env._core._shift(*shifts[k])
+                sizes.append(env._core._chunk_sizes())
+            o, r, te, tr, info = env.step(a)
+            out += [o, r, te, tr, info["t"]]
+        assert sum(env._core._chunk_sizes()) == 13
+        return out, sizes
+
+    want, _ = run(1, {})
+    # Shifts before the balancer first looks (every 64 steps), which may move lanes after.
+    got, sizes = run(2, {10: (0, 4), 40: (0, -8), 60: (0, 2)})
+    assert sizes == [[3, 10], [11, 2], [9, 4]]
+    got3, _ = run(3, {5: (1, 3), 30: (0, 2)})
+    for x, y, z in zip(want, got, got3):
+        np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(x, z)
+    env = rg.ArmVectorEnv(13, "tracking", threads=2)
+    with pytest.raises(ValueError, match="boundary"):
+        env._core._shift(1, 1)
+    with pytest.raises(ValueError, match="keep one"):
+        env._core._shift(0, 7)
+
+
 def test_reset_mask_resets_only_its_lanes():
     env = rg.ArmVectorEnv(3, "tracking")
     first, _ = env.reset(seed=0)

@@ -5,7 +5,9 @@
 //! lane-batched loop (`rafsmc::batch::step_group`, AVX2 where the CPU has it), which gives each
 //! lane the bits of the scalar `Simulation` call (`step_with_torque` / `step_with_residual`) that
 //! `ArmEnv` makes. Each step writes fresh numpy arrays. A lane's result depends on its own seed
-//! and actions only, so batches are bit-identical at any thread count.
+//! and actions only, so batches are bit-identical at any thread count and wherever a lane runs:
+//! every 64 steps the chunks are balanced by moving a group of lanes from a slower chunk to its
+//! neighbour (a worker's lanes cost ~15 % more here than the caller's: its outputs cross cores).
 //!
 //! Observation (22 values): `sin q`, `cos q`, `q̇`, `e = q − q_ref`, `ė`, `q_ref`, `q̇_ref` (3 each),
 //! and the time left in the episode `[s]`. Reward: `−(w_e‖e‖² + w_ė‖ė‖² + w_a‖a‖²)` after the
@@ -22,8 +24,9 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use std::borrow::{Borrow, BorrowMut};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-use crate::env_workers::{Chunk, StepFn, Workers};
+use crate::env_workers::{Chunk, Output, StepFn, Workers};
 
 use crate::convert::scenario;
 use crate::error::BindingError;
@@ -76,13 +79,13 @@ struct Lane {
     pending_reset: bool,
 }
 
-impl Borrow<Simulation> for Lane {
+impl Borrow<Simulation> for Box<Lane> {
     fn borrow(&self) -> &Simulation {
         &self.sim
     }
 }
 
-impl BorrowMut<Simulation> for Lane {
+impl BorrowMut<Simulation> for Box<Lane> {
     fn borrow_mut(&mut self) -> &mut Simulation {
         &mut self.sim
     }
@@ -95,14 +98,15 @@ const GROUP: usize = 4;
 /// `g`), loaded with the lanes' current simulations.
 #[derive(Default)]
 struct LaneChunk {
-    lanes: Vec<Lane>,
+    /// Boxed, so that moving lanes between chunks (balancing) moves pointers only.
+    lanes: Vec<Box<Lane>>,
     groups: Vec<LaneGroup<GROUP>>,
     /// Set when a lane moved outside the groups (`step_one`): reload before the next batch step.
     stale: bool,
 }
 
 impl LaneChunk {
-    fn new(lanes: Vec<Lane>) -> Self {
+    fn new(lanes: Vec<Box<Lane>>) -> Self {
         let mut c = LaneChunk { lanes, groups: Vec::new(), stale: false };
         c.reload();
         c
@@ -124,9 +128,49 @@ impl Chunk for LaneChunk {
     }
 }
 
-/// Values per lane in a step's output: the observation, the reward, the flags
-/// (`terminated + 2·truncated`) and the lane's time `[s]`.
-const REC: usize = OBS_DIM + 3;
+/// A step's outputs, lane after lane, as the columns numpy receives (filled on the workers, so
+/// the calling thread only copies them).
+#[derive(Default)]
+struct StepRows {
+    /// The observations, as float32 (`f32_obs`) …
+    obs32: Vec<f32>,
+    /// … or as float64.
+    obs64: Vec<f64>,
+    reward: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    /// Each lane's time `[s]`.
+    t: Vec<f64>,
+    /// How long the chunk's step took (for balancing the chunks).
+    busy: Duration,
+}
+
+impl StepRows {
+    #[inline]
+    fn push(&mut self, f32_obs: bool, o: &StepOut, t: f64) {
+        if f32_obs {
+            self.obs32.extend(o.obs.iter().map(|&x| x as f32));
+        } else {
+            self.obs64.extend_from_slice(&o.obs);
+        }
+        self.reward.push(o.reward);
+        self.terminated.push(o.terminated);
+        self.truncated.push(o.truncated);
+        self.t.push(t);
+    }
+}
+
+impl Output for StepRows {
+    fn clear(&mut self) {
+        self.obs32.clear();
+        self.obs64.clear();
+        self.reward.clear();
+        self.terminated.clear();
+        self.truncated.clear();
+        self.t.clear();
+        self.busy = Duration::ZERO;
+    }
+}
 
 /// What one lane's step produced.
 #[derive(Debug, Clone, Copy, Default)]
@@ -217,18 +261,19 @@ impl Config {
                 break;
             }
         }
-        Ok(self.finish(lane, &a))
+        Ok(self.finish(lane, &a, None))
     }
 
-    /// A lane's observation, reward and flags after its step with the clipped action `a`.
+    /// A lane's observation, reward and flags after its step with the clipped action `a`
+    /// (`terminated`: `out_of_bounds` of the lane's state, when the caller has it already).
     #[inline]
-    fn finish(&self, lane: &mut Lane, a: &[f64; 3]) -> StepOut {
+    fn finish(&self, lane: &mut Lane, a: &[f64; 3], terminated: Option<bool>) -> StepOut {
         let obs = self.observe(&lane.sim);
         let sq = |o: &[f64]| o.iter().map(|v| v * v).sum::<f64>();
         let reward = -(self.weights[0] * sq(&obs[9..12])
             + self.weights[1] * sq(&obs[12..15])
             + self.weights[2] * sq(a));
-        let terminated = self.out_of_bounds(&lane.sim);
+        let terminated = terminated.unwrap_or_else(|| self.out_of_bounds(&lane.sim));
         let truncated = !terminated && lane.sim.is_done();
         if terminated || truncated {
             lane.pending_reset = true;
@@ -238,27 +283,14 @@ impl Config {
         StepOut { obs, reward, terminated, truncated }
     }
 
-    /// [`finish`](Self::finish) as a record of [`REC`] values.
-    #[inline]
-    fn record(&self, lane: &mut Lane, a: Option<&[f64; 3]>, rec: &mut [f64]) {
-        let o = match a {
-            Some(a) => self.finish(lane, a),
-            None => StepOut { obs: self.clip(self.observe(&lane.sim)), ..StepOut::default() },
-        };
-        rec[..OBS_DIM].copy_from_slice(&o.obs);
-        rec[OBS_DIM] = o.reward;
-        rec[OBS_DIM + 1] = f64::from(u8::from(o.terminated) + 2 * u8::from(o.truncated));
-        rec[OBS_DIM + 2] = lane.sim.time();
-    }
-
     /// [`step`](Self::step) for the lanes of one group at once, on the lane-batched loop: the
     /// same bits lane by lane (`rafsmc::batch::step_group` is bit-identical to the scalar calls).
     fn step_group(
         &self,
         group: &mut LaneGroup<GROUP>,
-        quad: &mut [Lane],
+        quad: &mut [Box<Lane>],
         acts: &[[f64; 3]],
-        out: &mut Vec<f64>,
+        out: &mut StepRows,
     ) -> Result<(), String> {
         let mut drive = [Drive::Idle; GROUP];
         let mut a = [[0.0; 3]; GROUP];
@@ -281,6 +313,9 @@ impl Config {
         if fresh.contains(&true) {
             group.load(quad);
         }
+        // `out_of_bounds` after each lane's last move (a lane moves at least once per env-step:
+        // one that ended at the previous step resets instead).
+        let mut oob = [false; GROUP];
         for _ in 0..self.period {
             for (d, lane) in drive.iter_mut().zip(quad.iter()) {
                 if lane.sim.is_done() {
@@ -291,16 +326,22 @@ impl Config {
                 break;
             }
             rafsmc::batch::step_group(group, quad, &drive, |_, _| {}).map_err(|e| e.to_string())?;
-            for (d, lane) in drive.iter_mut().zip(quad.iter()) {
-                if *d != Drive::Idle && self.out_of_bounds(&lane.sim) {
-                    *d = Drive::Idle;
+            for ((d, lane), o) in drive.iter_mut().zip(quad.iter()).zip(&mut oob) {
+                if *d != Drive::Idle {
+                    *o = self.out_of_bounds(&lane.sim);
+                    if *o {
+                        *d = Drive::Idle;
+                    }
                 }
             }
         }
-        let base = out.len();
-        out.resize(base + quad.len() * REC, 0.0);
-        for (l, (lane, rec)) in quad.iter_mut().zip(out[base..].chunks_exact_mut(REC)).enumerate() {
-            self.record(lane, (!fresh[l]).then_some(&a[l]), rec);
+        for (l, lane) in quad.iter_mut().enumerate() {
+            let o = if fresh[l] {
+                StepOut { obs: self.clip(self.observe(&lane.sim)), ..StepOut::default() }
+            } else {
+                self.finish(lane, &a[l], Some(oob[l]))
+            };
+            out.push(self.f32_obs, &o, lane.sim.time());
         }
         Ok(())
     }
@@ -310,14 +351,10 @@ impl Config {
     fn clip(&self, o: [f64; OBS_DIM]) -> [f64; OBS_DIM] {
         let mut out = [0.0; OBS_DIM];
         for (((d, &v), &lo), &hi) in out.iter_mut().zip(&o).zip(&self.low).zip(&self.high) {
-            // `f64::clamp` without its check of the bounds (built finite, lo ≤ hi), as selects.
-            let c = if v < lo {
-                lo
-            } else if v > hi {
-                hi
-            } else {
-                v
-            };
+            // `f64::clamp` without its check of the bounds (built finite, lo ≤ hi), as two
+            // selects the compiler vectorises; NaN passes both and becomes 0.
+            let c = if v < lo { lo } else { v };
+            let c = if c > hi { hi } else { c };
             *d = if v.is_nan() { 0.0 } else { c };
         }
         out
@@ -370,10 +407,17 @@ pub struct PyEnvCore {
     cfg: Arc<Config>,
     /// The lanes in contiguous chunks, one per thread (chunk 0 runs on the caller).
     chunks: Vec<LaneChunk>,
-    workers: Workers<LaneChunk, [f64; 3], f64>,
+    workers: Workers<LaneChunk, [f64; 3], StepRows>,
     low: Vec<f64>,
     high: Vec<f64>,
+    /// Each chunk's step time since the last balancing.
+    busy: Vec<Duration>,
+    /// Steps since the last balancing.
+    since: u32,
 }
+
+/// Steps between two looks at the chunks' balance.
+const BALANCE_EVERY: u32 = 64;
 
 fn pair_list(name: &str, v: Vec<Vec<f64>>) -> PyResult<[[f64; 2]; 3]> {
     if v.len() != 3 || v.iter().any(|p| p.len() != 2 || !p[0].is_finite() || !p[1].is_finite() || p[0] > p[1])
@@ -403,8 +447,51 @@ fn reference_extent(s: &Scenario, reach: Option<&Reach>) -> (f64, f64) {
 }
 
 impl PyEnvCore {
+    /// Moves `m` lanes from chunk `from` to its neighbour `to` (`to = from ± 1`), keeping the
+    /// lanes in order: the last lanes of `from` to the front of `to`, or the first to the end.
+    fn move_lanes(&mut self, from: usize, to: usize, m: usize) {
+        let moved: Vec<Box<Lane>> = if to == from + 1 {
+            let n = self.chunks[from].lanes.len();
+            self.chunks[from].lanes.drain(n - m..).collect()
+        } else {
+            self.chunks[from].lanes.drain(..m).collect()
+        };
+        if to == from + 1 {
+            self.chunks[to].lanes.splice(0..0, moved);
+        } else {
+            self.chunks[to].lanes.extend(moved);
+        }
+        // Reloaded by their own threads at the next step.
+        self.chunks[from].stale = true;
+        self.chunks[to].stale = true;
+    }
+
+    /// Evens out the chunks' step times: one group of lanes moves from a chunk to a neighbour
+    /// when that shortens the slower of the two (the calling thread also converts the results,
+    /// and the machine's cores need not be equally fast). Lanes are independent, so the results
+    /// do not depend on where a lane runs.
+    fn balance(&mut self) {
+        let busy: Vec<f64> = self.busy.iter().map(Duration::as_secs_f64).collect();
+        for i in 0..self.chunks.len().saturating_sub(1) {
+            let (ni, nj) = (self.chunks[i].lanes.len(), self.chunks[i + 1].lanes.len());
+            if ni == 0 || nj == 0 {
+                continue;
+            }
+            // Time per lane on each side; moving a group changes the two by g·c.
+            let (ci, cj) = (busy[i] / ni as f64, busy[i + 1] / nj as f64);
+            let g = GROUP as f64;
+            if busy[i] - busy[i + 1] > g * (ci + cj) && ni > GROUP {
+                self.move_lanes(i, i + 1, GROUP);
+            } else if busy[i + 1] - busy[i] > g * (ci + cj) && nj > GROUP {
+                self.move_lanes(i + 1, i, GROUP);
+            }
+        }
+        self.busy.fill(Duration::ZERO);
+        self.since = 0;
+    }
+
     fn lanes(&self) -> impl Iterator<Item = &Lane> {
-        self.chunks.iter().flat_map(|c| &c.lanes)
+        self.chunks.iter().flat_map(|c| c.lanes.iter().map(|l| &**l))
     }
 
     fn n_lanes(&self) -> usize {
@@ -574,11 +661,12 @@ impl PyEnvCore {
         let n = rest.len();
         for c in 0..k {
             let size = n / k + usize::from(c < n % k);
-            chunks.push(LaneChunk::new(rest.by_ref().take(size).collect()));
+            chunks.push(LaneChunk::new(rest.by_ref().take(size).map(Box::new).collect()));
         }
         let step_cfg = Arc::clone(&cfg);
-        let step: Arc<StepFn<LaneChunk, [f64; 3], f64>> =
-            Arc::new(move |chunk: &mut LaneChunk, acts: &[[f64; 3]], out: &mut Vec<f64>| {
+        let step: Arc<StepFn<LaneChunk, [f64; 3], StepRows>> =
+            Arc::new(move |chunk: &mut LaneChunk, acts: &[[f64; 3]], out: &mut StepRows| {
+                let t0 = Instant::now();
                 if chunk.stale {
                     chunk.reload();
                 }
@@ -588,10 +676,12 @@ impl PyEnvCore {
                 {
                     step_cfg.step_group(group, quad, a, out)?;
                 }
+                out.busy = t0.elapsed();
                 Ok(())
             });
         let workers = Workers::new(k - 1, step).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
-        Ok(PyEnvCore { cfg, chunks, workers, low, high })
+        let busy = vec![Duration::ZERO; chunks.len()];
+        Ok(PyEnvCore { cfg, chunks, workers, low, high, busy, since: 0 })
     }
 
     /// Number of lanes.
@@ -680,32 +770,61 @@ impl PyEnvCore {
         let acts = self.actions(actions)?;
         let (n, f32_obs) = (self.n_lanes(), self.cfg.f32_obs);
         let (chunks, workers) = (&mut self.chunks, &mut self.workers);
-        let recs = py.detach(|| workers.run(chunks, &acts)).map_err(PyValueError::new_err)?;
-        // Vectors handed to numpy as they are (no zeroing, no second copy).
+        let parts = py.detach(|| workers.run(chunks, &acts)).map_err(PyValueError::new_err)?;
+        // One copy of each column, out of the chunks' buffers into a vector numpy then owns.
+        fn join<T: Copy>(parts: &[StepRows], col: impl Fn(&StepRows) -> &Vec<T>) -> Vec<T> {
+            let mut v = Vec::with_capacity(parts.iter().map(|p| col(p).len()).sum());
+            for p in parts {
+                v.extend_from_slice(col(p));
+            }
+            v
+        }
         let obs = if f32_obs {
-            let mut v: Vec<f32> = Vec::with_capacity(n * OBS_DIM);
-            for r in recs.chunks_exact(REC) {
-                v.extend(r[..OBS_DIM].iter().map(|&x| x as f32));
-            }
-            PyArray1::from_vec(py, v).reshape([n, OBS_DIM])?.into_any()
+            PyArray1::from_vec(py, join(parts, |p| &p.obs32)).reshape([n, OBS_DIM])?.into_any()
         } else {
-            let mut v: Vec<f64> = Vec::with_capacity(n * OBS_DIM);
-            for r in recs.chunks_exact(REC) {
-                v.extend_from_slice(&r[..OBS_DIM]);
-            }
-            PyArray1::from_vec(py, v).reshape([n, OBS_DIM])?.into_any()
+            PyArray1::from_vec(py, join(parts, |p| &p.obs64)).reshape([n, OBS_DIM])?.into_any()
         };
-        let col = |j: usize| -> Vec<f64> { recs.chunks_exact(REC).map(|r| r[j]).collect() };
-        let flags = |bit: u8| -> Vec<bool> {
-            recs.chunks_exact(REC).map(|r| (r[OBS_DIM + 1] as u8) & bit != 0).collect()
-        };
-        Ok((
+        let out = (
             obs,
-            PyArray1::from_vec(py, col(OBS_DIM)),
-            PyArray1::from_vec(py, flags(1)),
-            PyArray1::from_vec(py, flags(2)),
-            PyArray1::from_vec(py, col(OBS_DIM + 2)),
-        ))
+            PyArray1::from_vec(py, join(parts, |p| &p.reward)),
+            PyArray1::from_vec(py, join(parts, |p| &p.terminated)),
+            PyArray1::from_vec(py, join(parts, |p| &p.truncated)),
+            PyArray1::from_vec(py, join(parts, |p| &p.t)),
+        );
+        for (b, p) in self.busy.iter_mut().zip(parts) {
+            *b += p.busy;
+        }
+        self.since += 1;
+        if self.since == BALANCE_EVERY {
+            self.balance();
+        }
+        Ok(out)
+    }
+
+    /// Chunk sizes (the lanes each thread steps, the caller's first).
+    fn _chunk_sizes(&self) -> Vec<usize> {
+        self.chunks.iter().map(|c| c.lanes.len()).collect()
+    }
+
+    /// Moves `lanes` lanes across the boundary after chunk `boundary` (positive: from that
+    /// chunk to the next), as the balancing does; for tests (results do not depend on it).
+    fn _shift(&mut self, boundary: usize, lanes: isize) -> PyResult<()> {
+        if boundary + 1 >= self.chunks.len() {
+            return Err(PyValueError::new_err(format!(
+                "boundary must be below {}, got {boundary}",
+                self.chunks.len().saturating_sub(1)
+            )));
+        }
+        let (from, to) = if lanes >= 0 { (boundary, boundary + 1) } else { (boundary + 1, boundary) };
+        let m = lanes.unsigned_abs();
+        if m >= self.chunks[from].lanes.len() {
+            return Err(PyValueError::new_err(format!(
+                "chunk {from} has {} lanes: cannot give {m} and keep one",
+                self.chunks[from].lanes.len()
+            )));
+        }
+        self.move_lanes(from, to, m);
+        Ok(())
     }
 
     /// Lane 0 only, for the single environment: `(obs (22,), reward, terminated, truncated, t)`

@@ -2,8 +2,10 @@
 //! duration of a step, the calling thread steps the first chunk itself, and a worker that has
 //! just finished spins briefly before it parks, so back-to-back steps (an RL loop) pay no thread
 //! wake-up. A general pool (rayon's) costs three futex wake-ups per call, ~80 µs on this machine:
-//! more than stepping 256 arms. No `unsafe`: chunks move in and out of the workers' mutexes as
-//! `Vec`s (a pointer swap), and results come back the same way.
+//! more than stepping 256 arms. No `unsafe`: chunks move in and out of the workers' mutexes by
+//! value (a few pointers), and each chunk's outputs come back the same way, swapped with the
+//! buffer the worker fills next, so a step allocates nothing and the caller copies each output
+//! once.
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
@@ -18,13 +20,19 @@ pub trait Chunk: Default + Send + 'static {
     fn len(&self) -> usize;
 }
 
-/// Work for one chunk: runs `step` on it with its slice of the inputs.
-pub type StepFn<L, A, O> = dyn Fn(&mut L, &[A], &mut Vec<O>) -> Result<(), String> + Send + Sync;
+/// What the chunks of a step produce, appended in chunk order.
+pub trait Output: Default + Send + 'static {
+    /// Empties it, keeping its buffers.
+    fn clear(&mut self);
+}
+
+/// Work for one chunk: runs `step` on it with its slice of the inputs, appending to the output.
+pub type StepFn<L, A, O> = dyn Fn(&mut L, &[A], &mut O) -> Result<(), String> + Send + Sync;
 
 struct Job<L, A, O> {
     lanes: L,
     inputs: Vec<A>,
-    out: Vec<O>,
+    out: O,
     result: Result<(), String>,
 }
 
@@ -39,16 +47,17 @@ struct Shared<L, A, O> {
 }
 
 /// Workers for chunks 1.. of a batch (chunk 0 runs on the caller).
-pub struct Workers<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> {
+pub struct Workers<L: Chunk, A: Send + Copy + 'static, O: Output> {
     shared: Vec<Arc<Shared<L, A, O>>>,
     handles: Vec<JoinHandle<()>>,
     step: Arc<StepFn<L, A, O>>,
     generation: u64,
-    /// The last step's outputs, kept so that a step allocates nothing.
-    out: Vec<O>,
+    /// The last step's outputs, one per chunk (kept, so that a step allocates nothing; a
+    /// worker's is swapped with the buffer it fills next).
+    outs: Vec<O>,
 }
 
-impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
+impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
     /// `helpers` threads (0: everything on the caller) running `step` on their chunks.
     pub fn new(helpers: usize, step: Arc<StepFn<L, A, O>>) -> Result<Self, String> {
         let mut shared = Vec::with_capacity(helpers);
@@ -58,7 +67,7 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
                 job: Mutex::new(Job {
                     lanes: L::default(),
                     inputs: Vec::new(),
-                    out: Vec::new(),
+                    out: O::default(),
                     result: Ok(()),
                 }),
                 start: AtomicU64::new(0),
@@ -75,11 +84,12 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
             shared.push(s);
             handles.push(h);
         }
-        Ok(Workers { shared, handles, step, generation: 0, out: Vec::new() })
+        let outs = (0..=helpers).map(|_| O::default()).collect();
+        Ok(Workers { shared, handles, step, generation: 0, outs })
     }
 
     /// Steps `chunks[c]` with `inputs[offsets[c]..]`, chunk 0 on this thread, the others on the
-    /// workers; returns the outputs in chunk order. `chunks.len()` is `helpers + 1`.
+    /// workers; returns each chunk's outputs, in chunk order. `chunks.len()` is `helpers + 1`.
     pub fn run(&mut self, chunks: &mut [L], inputs: &[A]) -> Result<&[O], String> {
         debug_assert_eq!(chunks.len(), self.shared.len() + 1);
         self.generation += 1;
@@ -102,7 +112,7 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
                 s.wake.notify_one();
             }
         }
-        let out = &mut self.out;
+        let out = &mut self.outs[0];
         out.clear();
         let n0 = chunks[0].len();
         let mine = (self.step)(&mut chunks[0], &inputs[..n0], out);
@@ -118,16 +128,16 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Workers<L, A, O> {
             }
             let mut job = s.job.lock().map_err(|_| "an env worker panicked".to_string())?;
             chunks[w + 1] = std::mem::take(&mut job.lanes);
-            out.append(&mut job.out);
+            std::mem::swap(&mut self.outs[w + 1], &mut job.out);
             if result.is_ok() {
                 result = std::mem::replace(&mut job.result, Ok(()));
             }
         }
-        result.map(|_| &self.out[..])
+        result.map(|_| &self.outs[..])
     }
 }
 
-fn worker_loop<L, A, O>(s: &Shared<L, A, O>, step: &StepFn<L, A, O>) {
+fn worker_loop<L, A, O: Output>(s: &Shared<L, A, O>, step: &StepFn<L, A, O>) {
     let mut seen = 0;
     loop {
         let t0 = Instant::now();
@@ -171,7 +181,7 @@ fn worker_loop<L, A, O>(s: &Shared<L, A, O>, step: &StepFn<L, A, O>) {
     }
 }
 
-impl<L: Chunk, A: Send + Copy + 'static, O: Send + 'static> Drop for Workers<L, A, O> {
+impl<L: Chunk, A: Send + Copy + 'static, O: Output> Drop for Workers<L, A, O> {
     fn drop(&mut self) {
         for s in &self.shared {
             s.stop.store(true, Ordering::Release);
