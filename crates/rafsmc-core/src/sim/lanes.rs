@@ -525,7 +525,7 @@ pub fn run_lanes<const L: usize>(sims: &mut [Simulation], mut observe: impl FnMu
         group.fill(l, sims, &mut next, &mut observe);
     }
     while group.slot.iter().any(Option::is_some) {
-        group.step(sims, |_| Drive::Controller, false, &mut observe);
+        group.step::<false, _>(sims, |_| Drive::Controller, false, &mut observe);
         for l in 0..L {
             if let Some(i) = group.slot[l] {
                 if sims[i].is_done() {
@@ -652,7 +652,11 @@ impl<const L: usize> LaneGroup<L> {
                 live[l] = drive[l];
             }
         }
-        self.group.step(sims, |l| live[l], true, &mut observe);
+        if live.iter().all(|d| matches!(d, Drive::Torque(_) | Drive::Idle)) {
+            self.group.step::<true, _>(sims, |l| live[l], true, &mut observe);
+        } else {
+            self.group.step::<false, _>(sims, |l| live[l], true, &mut observe);
+        }
         Ok(())
     }
 }
@@ -755,9 +759,10 @@ impl<const L: usize> Group<L> {
     /// One control period of every occupied lane whose `drive` is not [`Drive::Idle`]
     /// (`Simulation::step_inner`, lane by lane where it is scalar and across lanes where it is
     /// arithmetic). `observe` sees every sample when `every_sample`, else every `log_every`-th.
-    /// Torque and residual drives must be finite (checked by the callers).
+    /// Torque and residual drives must be finite (checked by the callers); `TORQUE_ONLY`: every
+    /// moving lane's drive is a torque (the surface and nominal model are then skipped).
     #[inline(always)]
-    fn step<S: BorrowMut<Simulation>>(
+    fn step<const TORQUE_ONLY: bool, S: BorrowMut<Simulation>>(
         &mut self,
         sims: &mut [S],
         drive: impl Fn(usize) -> Drive,
@@ -773,7 +778,7 @@ impl<const L: usize> Group<L> {
         for l in 0..L {
             let Some(i) = self.slot[l] else { continue };
             let d = drive(l);
-            if d == Drive::Idle {
+            if matches!(d, Drive::Idle) {
                 continue;
             }
             let sim: &mut Simulation = sims[i].borrow_mut();
@@ -790,19 +795,17 @@ impl<const L: usize> Group<L> {
             set3(&mut lam, l, &pre[l].lam);
             trig.set(l, &sim.trig);
         }
-        // SurfaceTerms::with_trig across lanes, unless every moving lane has an external torque.
+        // SurfaceTerms::with_trig across lanes (not needed when every moving lane has an
+        // external torque: a separate instantiation, so the usual one is not slowed by a choice).
         let e = q - rq;
-        let law = (0..L)
-            .any(|l| self.slot[l].is_some() && matches!(drive(l), Drive::Controller | Drive::Residual(_)));
-        let (ed, s, b, ueq) = if law {
-            let ed = qd - rqd;
-            let s = ed + cmul(&lam, &e);
-            let (b, n) = self.nominal.dynamics_terms_trig(&trig, &qd);
-            let ueq = matvec(&b, &(rqdd - cmul(&lam, &ed))) + n;
-            (ed, s, b, ueq)
+        let ed = if TORQUE_ONLY { zv } else { qd - rqd };
+        let s = if TORQUE_ONLY { zv } else { ed + cmul(&lam, &e) };
+        let (b, n) = if TORQUE_ONLY {
+            (M::<L>::from_element(z), zv)
         } else {
-            (zv, zv, M::<L>::from_element(z), zv)
+            self.nominal.dynamics_terms_trig(&trig, &qd)
         };
+        let ueq = if TORQUE_ONLY { zv } else { matvec(&b, &(rqdd - cmul(&lam, &ed))) + n };
 
         // Per lane: the law, the metrics, the sample, τd of the first substep.
         let mut u = zv;
@@ -811,12 +814,12 @@ impl<const L: usize> Group<L> {
             self.moving[l] = false;
             let Some(i) = self.slot[l] else { continue };
             let d = drive(l);
-            if d == Drive::Idle {
+            if matches!(d, Drive::Idle) {
                 continue;
             }
             let sim: &mut Simulation = sims[i].borrow_mut();
             let el = get3(&e, l);
-            let control = match d {
+            let mut control = match d {
                 Drive::Torque(u) => ControlOutput::from_torque(u),
                 _ => {
                     let st = SurfaceTerms {
@@ -826,16 +829,15 @@ impl<const L: usize> Group<L> {
                         b: b.map(|v| v.0[l]),
                         ueq: get3(&ueq, l),
                     };
-                    let mut c = finish(&mut sim.controller, &st, &pre[l]);
-                    if let Drive::Residual(extra) = d {
-                        // As `step_with_residual`: skipped for zero, so -0.0 + 0.0 cannot flip a sign.
-                        if extra != Vector3::zeros() {
-                            c.u += extra;
-                        }
-                    }
-                    c
+                    finish(&mut sim.controller, &st, &pre[l])
                 }
             };
+            if let Drive::Residual(extra) = d {
+                // As `step_with_residual`: skipped for zero, so -0.0 + 0.0 cannot flip a sign.
+                if extra != Vector3::zeros() {
+                    control.u += extra;
+                }
+            }
             let (k, h, t, r) = (sim.k, sim.cfg.dt, sim.time(), sim.r_now);
             // `el` is the scalar loop's `state.q − r.q`, the same operation on the same values.
             let (x0, e) = (sim.state, el);
