@@ -101,7 +101,8 @@ struct LaneChunk {
     /// Boxed, so that moving lanes between chunks (balancing) moves pointers only.
     lanes: Vec<Box<Lane>>,
     groups: Vec<LaneGroup<GROUP>>,
-    /// Set when a lane moved outside the groups (`step_one`): reload before the next batch step.
+    /// Set when a lane moved outside the groups (`step_one`) or between chunks (balancing):
+    /// reload before the next batch step, on the chunk's own thread.
     stale: bool,
 }
 
@@ -112,7 +113,7 @@ impl LaneChunk {
         c
     }
 
-    /// Loads every group with its lanes' simulations (after a reset or a scalar step).
+    /// Loads every group with its lanes' simulations (after a reset, a scalar step or a move).
     fn reload(&mut self) {
         self.groups.resize_with(self.lanes.len().div_ceil(GROUP), LaneGroup::new);
         for (g, quad) in self.groups.iter_mut().zip(self.lanes.chunks(GROUP)) {
