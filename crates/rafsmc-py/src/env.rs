@@ -241,14 +241,30 @@ impl Config {
             || x.qd.iter().any(|v| v.is_nan() || v.abs() > self.qd_limit)
     }
 
+    /// Next-step autoreset: a new episode for a lane that ended at the previous step.
+    fn reset_lane(&self, lane: &mut Lane) -> Result<(), String> {
+        lane.sim = self.episode(&lane.scenario, &mut lane.rng).build().map_err(|e| e.to_string())?;
+        lane.pending_reset = false;
+        Ok(())
+    }
+
+    /// What an autoreset step returns: the new episode's observation, reward 0, both flags false.
+    fn reset_out(&self, lane: &Lane) -> StepOut {
+        StepOut { obs: self.clip(self.observe(&lane.sim)), ..StepOut::default() }
+    }
+
+    /// The action clipped to [-1, 1], and its torque `a ⊙ τ_max` `[N·m]`.
+    fn torque(&self, action: &[f64; 3]) -> ([f64; 3], Vector3<f64>) {
+        let a: [f64; 3] = core::array::from_fn(|i| action[i].clamp(-1.0, 1.0));
+        (a, Vector3::new(a[0] * self.tau_max[0], a[1] * self.tau_max[1], a[2] * self.tau_max[2]))
+    }
+
     fn step(&self, lane: &mut Lane, action: &[f64; 3]) -> Result<StepOut, String> {
         if lane.pending_reset {
-            lane.sim = self.episode(&lane.scenario, &mut lane.rng).build().map_err(|e| e.to_string())?;
-            lane.pending_reset = false;
-            return Ok(StepOut { obs: self.clip(self.observe(&lane.sim)), ..StepOut::default() });
+            self.reset_lane(lane)?;
+            return Ok(self.reset_out(lane));
         }
-        let a: [f64; 3] = core::array::from_fn(|i| action[i].clamp(-1.0, 1.0));
-        let tau = Vector3::new(a[0] * self.tau_max[0], a[1] * self.tau_max[1], a[2] * self.tau_max[2]);
+        let (a, tau) = self.torque(action);
         for _ in 0..self.period {
             if lane.sim.is_done() {
                 break;
@@ -298,14 +314,12 @@ impl Config {
         let mut fresh = [false; GROUP];
         for (l, (lane, act)) in quad.iter_mut().zip(acts).enumerate() {
             if lane.pending_reset {
-                lane.sim = self.episode(&lane.scenario, &mut lane.rng).build().map_err(|e| e.to_string())?;
-                lane.pending_reset = false;
+                self.reset_lane(lane)?;
                 fresh[l] = true;
                 continue;
             }
-            a[l] = core::array::from_fn(|i| act[i].clamp(-1.0, 1.0));
-            let tau =
-                Vector3::new(a[l][0] * self.tau_max[0], a[l][1] * self.tau_max[1], a[l][2] * self.tau_max[2]);
+            let tau;
+            (a[l], tau) = self.torque(act);
             drive[l] = match self.mode {
                 Mode::Torque => Drive::Torque(tau),
                 Mode::Residual => Drive::Residual(tau),
@@ -337,11 +351,7 @@ impl Config {
             }
         }
         for (l, lane) in quad.iter_mut().enumerate() {
-            let o = if fresh[l] {
-                StepOut { obs: self.clip(self.observe(&lane.sim)), ..StepOut::default() }
-            } else {
-                self.finish(lane, &a[l], Some(oob[l]))
-            };
+            let o = if fresh[l] { self.reset_out(lane) } else { self.finish(lane, &a[l], Some(oob[l])) };
             out.push(self.f32_obs, &o, lane.sim.time());
         }
         Ok(())
@@ -451,15 +461,12 @@ impl PyEnvCore {
     /// Moves `m` lanes from chunk `from` to its neighbour `to` (`to = from ± 1`), keeping the
     /// lanes in order: the last lanes of `from` to the front of `to`, or the first to the end.
     fn move_lanes(&mut self, from: usize, to: usize, m: usize) {
-        let moved: Vec<Box<Lane>> = if to == from + 1 {
-            let n = self.chunks[from].lanes.len();
-            self.chunks[from].lanes.drain(n - m..).collect()
-        } else {
-            self.chunks[from].lanes.drain(..m).collect()
-        };
         if to == from + 1 {
+            let n = self.chunks[from].lanes.len();
+            let moved: Vec<Box<Lane>> = self.chunks[from].lanes.drain(n - m..).collect();
             self.chunks[to].lanes.splice(0..0, moved);
         } else {
+            let moved: Vec<Box<Lane>> = self.chunks[from].lanes.drain(..m).collect();
             self.chunks[to].lanes.extend(moved);
         }
         // Reloaded by their own threads at the next step.
@@ -472,18 +479,18 @@ impl PyEnvCore {
     /// and the machine's cores need not be equally fast). Lanes are independent, so the results
     /// do not depend on where a lane runs.
     fn balance(&mut self) {
-        let busy: Vec<f64> = self.busy.iter().map(Duration::as_secs_f64).collect();
         for i in 0..self.chunks.len().saturating_sub(1) {
+            let busy = [self.busy[i].as_secs_f64(), self.busy[i + 1].as_secs_f64()];
             let (ni, nj) = (self.chunks[i].lanes.len(), self.chunks[i + 1].lanes.len());
             if ni == 0 || nj == 0 {
                 continue;
             }
             // Time per lane on each side; moving a group changes the two by g·c.
-            let (ci, cj) = (busy[i] / ni as f64, busy[i + 1] / nj as f64);
+            let (ci, cj) = (busy[0] / ni as f64, busy[1] / nj as f64);
             let g = GROUP as f64;
-            if busy[i] - busy[i + 1] > g * (ci + cj) && ni > GROUP {
+            if busy[0] - busy[1] > g * (ci + cj) && ni > GROUP {
                 self.move_lanes(i, i + 1, GROUP);
-            } else if busy[i + 1] - busy[i] > g * (ci + cj) && nj > GROUP {
+            } else if busy[1] - busy[0] > g * (ci + cj) && nj > GROUP {
                 self.move_lanes(i + 1, i, GROUP);
             }
         }
