@@ -42,3 +42,47 @@ fn paper_sums_use_a_1ms_grid() {
     assert_eq!(acc.metrics().iae_sum[0], 11.0);
     assert!((acc.metrics().iae[0] - 0.01).abs() < 1e-15);
 }
+
+#[test]
+fn the_grid_sums_count_every_multiple_of_the_grid_whatever_indices_arrive() {
+    // h = 2e-5: the grid is every 50th index. Indices in order, then jumps forward and back,
+    // repeats and a restart at 0: each push at a multiple of 50 counts its |e| once.
+    let h = 2e-5;
+    let mut ks: Vec<usize> = (0..=230).collect();
+    ks.extend([300, 301, 349, 350, 350, 351, 40, 49, 50, 51, 0, 1, 2, 1000, 999, 1050, 1099, 1100]);
+    let mut acc = MetricsAccumulator::new(h);
+    for &k in &ks {
+        acc.push_error(k, k as f64 * h, &Vector3::new(1.0, 2.0, 0.0));
+    }
+    let on_grid = ks.iter().filter(|&&k| k % 50 == 0).count();
+    // 0, 50, 100, 150, 200; 300, 350, 350; 50; 0; 1000, 1050, 1100.
+    assert_eq!(on_grid, 13);
+    assert_eq!(acc.metrics().iae_sum, [on_grid as f64, 2.0 * on_grid as f64, 0.0]);
+}
+
+#[test]
+fn an_accumulator_turned_off_keeps_its_indices_and_restarts_its_integrals_when_on() {
+    let h = 1e-3;
+    let mut acc = MetricsAccumulator::new(h);
+    let e = Vector3::new(1.0, 0.0, 0.0);
+    for k in 0..=10 {
+        acc.push_error(k, k as f64 * h, &e);
+        acc.push_torque(&Vector3::new(k as f64, 0.0, 0.0));
+    }
+    let before = acc.metrics();
+    assert!((before.iae[0] - 0.01).abs() < 1e-15);
+    acc.set_enabled(false);
+    assert!(!acc.is_enabled());
+    for k in 11..=20 {
+        acc.push_error(k, k as f64 * h, &Vector3::new(5.0, 5.0, 5.0));
+        acc.push_torque(&Vector3::new(100.0, 0.0, 0.0));
+    }
+    // Off: nothing changed (rms and chattering are per pushed torque, so they stay too).
+    assert_eq!(acc.metrics(), before);
+    acc.set_enabled(true);
+    // On again at k = 30: the gap 10 → 30 is not integrated, the next interval is.
+    acc.push_error(30, 30.0 * h, &e);
+    assert_eq!(acc.metrics().iae, before.iae);
+    acc.push_error(31, 31.0 * h, &e);
+    assert!((acc.metrics().iae[0] - 0.011).abs() < 1e-15);
+}

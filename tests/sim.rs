@@ -232,3 +232,22 @@ fn a_zero_residual_is_the_controller_and_a_residual_adds_to_it() {
         .to_string()
         .contains("residual"));
 }
+
+#[test]
+fn a_simulation_without_metrics_moves_with_the_same_bits_and_reports_zeros() {
+    let sc = Scenario::paper("pick-and-place", "rafsmc-k-lambda").unwrap();
+    let (mut on, mut off) = (sc.build().unwrap(), sc.build().unwrap());
+    off.set_metrics(false);
+    for _ in 0..400 {
+        let (a, b) = (on.step().unwrap(), off.step().unwrap());
+        assert_eq!(a.control.u, b.control.u);
+    }
+    assert_eq!(on.state(), off.state());
+    assert!(on.metrics().iae[2] > 0.0);
+    assert_eq!(off.metrics(), rafsmc::core::metrics::Metrics::default());
+    // `reset` keeps the choice.
+    off.reset();
+    off.step().unwrap();
+    assert!(!off.metrics_enabled());
+    assert_eq!(off.metrics().rms_u, [0.0; 3]);
+}

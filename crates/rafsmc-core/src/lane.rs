@@ -8,6 +8,8 @@
 //! `unsafe` or target-specific.
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
+mod sincos;
+
 /// `L` lanes of `f64`.
 ///
 /// ```
@@ -83,6 +85,23 @@ impl<const L: usize> Lanes<L> {
             m.0[l] = if self.0[l] <= b.0[l] { !0 } else { 0 };
         }
         m
+    }
+
+    /// `(sin a_l, cos a_l)` `[a: rad]`, each lane with the bits of `libm::sincos(a_l)` (the
+    /// scalar path's `sin_cos`), computed for all lanes together.
+    ///
+    /// ```
+    /// use rafsmc_core::lane::Lanes;
+    /// let x = [0.3, -1.2, 2.0, 1e9];
+    /// let (s, c) = Lanes(x).sin_cos();
+    /// for l in 0..4 {
+    ///     let (ls, lc) = libm::sincos(x[l]);
+    ///     assert_eq!((s.0[l].to_bits(), c.0[l].to_bits()), (ls.to_bits(), lc.to_bits()));
+    /// }
+    /// ```
+    #[inline(always)]
+    pub fn sin_cos(self) -> (Self, Self) {
+        sincos::sin_cos(self)
     }
 
     /// The sign with `sign(±0) = ±0` and NaN kept — `1`, `−1`, or `x · 0`, as the scalar `sign`.

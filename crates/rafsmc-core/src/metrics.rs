@@ -39,7 +39,12 @@ pub struct Metrics {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricsAccumulator {
     dt: f64,
+    /// Whether pushes accumulate (see [`set_enabled`](Self::set_enabled)).
+    on: bool,
     grid_every: usize,
+    /// The first multiple of `grid_every` after the last `k` pushed (0 before any): the grid
+    /// test divides only at a grid point, not at every push (same answer for any `k`).
+    next_grid: usize,
     prev: Option<(f64, Vector3<f64>)>,
     prev_u: Option<Vector3<f64>>,
     n_u: usize,
@@ -60,7 +65,9 @@ impl MetricsAccumulator {
         let z = Vector3::zeros();
         MetricsAccumulator {
             dt,
+            on: true,
             grid_every,
+            next_grid: 0,
             prev: None,
             prev_u: None,
             n_u: 0,
@@ -75,9 +82,28 @@ impl MetricsAccumulator {
         }
     }
 
+    /// Whether pushes accumulate (on when built). Off, they return at once and the indices keep
+    /// their values; turned on again, the integrals restart from the next sample (the gap is not
+    /// integrated) and the chattering from the next torque.
+    pub fn set_enabled(&mut self, on: bool) {
+        if on && !self.on {
+            self.prev = None;
+            self.prev_u = None;
+        }
+        self.on = on;
+    }
+
+    /// Whether pushes accumulate.
+    pub fn is_enabled(&self) -> bool {
+        self.on
+    }
+
     /// Records the tracking error `e` `[rad]` at grid index `k` (time `t = k·dt` `[s]`).
     #[inline]
     pub fn push_error(&mut self, k: usize, t: f64, e: &Vector3<f64>) {
+        if !self.on {
+            return;
+        }
         let a = e.abs();
         if let Some((t0, a0)) = self.prev {
             let h2 = 0.5 * (t - t0);
@@ -85,9 +111,16 @@ impl MetricsAccumulator {
             self.itae += (a0 * t0 + a * t) * h2;
             self.ise += (a0.component_mul(&a0) + a.component_mul(&a)) * h2;
         }
-        if k.is_multiple_of(self.grid_every) {
-            self.iae_sum += a;
-            self.itae_sum += a * t;
+        let g = self.grid_every;
+        // `k` strictly between the previous grid point and `next_grid` (the usual case, `k` one
+        // more than the last push) is not on the grid; otherwise divide, and re-anchor.
+        let off_grid = self.next_grid.wrapping_sub(k).wrapping_sub(1) < g - 1;
+        if !off_grid {
+            if k.is_multiple_of(g) {
+                self.iae_sum += a;
+                self.itae_sum += a * t;
+            }
+            self.next_grid = (k / g + 1) * g;
         }
         self.max_abs_e = self.max_abs_e.sup(&a);
         self.prev = Some((t, a));
@@ -96,6 +129,9 @@ impl MetricsAccumulator {
     /// Records the torque `u` `[N·m]` held over one control period.
     #[inline]
     pub fn push_torque(&mut self, u: &Vector3<f64>) {
+        if !self.on {
+            return;
+        }
         self.u2 += u.component_mul(u);
         if let Some(p) = self.prev_u {
             self.tv += (u - p).abs();

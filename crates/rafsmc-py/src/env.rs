@@ -150,7 +150,12 @@ impl StepRows {
     #[inline]
     fn push(&mut self, f32_obs: bool, o: &StepOut, t: f64) {
         if f32_obs {
-            self.obs32.extend(o.obs.iter().map(|&x| x as f32));
+            // Converted whole, then appended: one vector conversion, no per-element push.
+            let mut v = [0.0f32; OBS_DIM];
+            for i in 0..OBS_DIM {
+                v[i] = o.obs[i] as f32;
+            }
+            self.obs32.extend_from_slice(&v);
         } else {
             self.obs64.extend_from_slice(&o.obs);
         }
@@ -198,6 +203,14 @@ impl Config {
         s
     }
 
+    /// The episode's simulation ([`episode`](Self::episode), built). No observation or reward
+    /// reads its metrics, so it does not accumulate them (a tenth of a step).
+    fn simulation(&self, base: &Scenario, rng: &mut SmallRng) -> Result<Simulation, rafsmc_core::Error> {
+        let mut sim = self.episode(base, rng).build()?;
+        sim.set_metrics(false);
+        Ok(sim)
+    }
+
     fn observe(&self, sim: &Simulation) -> [f64; OBS_DIM] {
         let x = sim.state();
         // Both computed once when the state was reached (the next control step reads them too).
@@ -236,14 +249,18 @@ impl Config {
 
     fn out_of_bounds(&self, sim: &Simulation) -> bool {
         let x = sim.state();
-        matches!(sim.outcome(), Outcome::Diverged { .. })
-            || x.q.iter().any(|v| v.is_nan() || v.abs() > self.q_limit)
-            || x.qd.iter().any(|v| v.is_nan() || v.abs() > self.qd_limit)
+        // Over the limit or NaN; all six tested, no branch per joint.
+        let over = |v: f64, limit: f64| v.is_nan() | (v.abs() > limit);
+        let mut out = false;
+        for i in 0..3 {
+            out |= over(x.q[i], self.q_limit) | over(x.qd[i], self.qd_limit);
+        }
+        out || matches!(sim.outcome(), Outcome::Diverged { .. })
     }
 
     /// Next-step autoreset: a new episode for a lane that ended at the previous step.
     fn reset_lane(&self, lane: &mut Lane) -> Result<(), String> {
-        lane.sim = self.episode(&lane.scenario, &mut lane.rng).build().map_err(|e| e.to_string())?;
+        lane.sim = self.simulation(&lane.scenario, &mut lane.rng).map_err(|e| e.to_string())?;
         lane.pending_reset = false;
         Ok(())
     }
@@ -361,12 +378,13 @@ impl Config {
     #[inline]
     fn clip(&self, o: [f64; OBS_DIM]) -> [f64; OBS_DIM] {
         let mut out = [0.0; OBS_DIM];
-        for (((d, &v), &lo), &hi) in out.iter_mut().zip(&o).zip(&self.low).zip(&self.high) {
+        for i in 0..OBS_DIM {
             // `f64::clamp` without its check of the bounds (built finite, lo ≤ hi), as two
             // selects the compiler vectorises; NaN passes both and becomes 0.
+            let (v, lo, hi) = (o[i], self.low[i], self.high[i]);
             let c = if v < lo { lo } else { v };
             let c = if c > hi { hi } else { c };
-            *d = if v.is_nan() { 0.0 } else { c };
+            out[i] = if v.is_nan() { 0.0 } else { c };
         }
         out
     }
@@ -650,7 +668,7 @@ impl PyEnvCore {
             }
             t_max = t_max.max(s.sim.duration * 1.001 + s.sim.dt);
             let mut rng = SmallRng::seed_from_u64(i as u64);
-            let sim = cfg.episode(&s, &mut rng).build().map_err(BindingError::from)?;
+            let sim = cfg.simulation(&s, &mut rng).map_err(BindingError::from)?;
             lanes.push(Lane { base: s.clone(), scenario: s, sim, rng, pending_reset: false });
         }
         cfg.high = cfg.bounds(ref_q * 1.01 + 1e-9, ref_qd * 1.01 + 1e-9, t_max);
@@ -751,7 +769,7 @@ impl PyEnvCore {
             if let Some(Some(seed)) = seeds.as_ref().map(|s| s[i]) {
                 lane.rng = SmallRng::seed_from_u64(seed);
             }
-            lane.sim = cfg.episode(&lane.scenario, &mut lane.rng).build().map_err(BindingError::from)?;
+            lane.sim = cfg.simulation(&lane.scenario, &mut lane.rng).map_err(BindingError::from)?;
             lane.pending_reset = false;
         }
         for c in &mut self.chunks {

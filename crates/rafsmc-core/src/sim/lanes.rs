@@ -899,6 +899,8 @@ impl<const L: usize> Group<L> {
 
         // Per lane: the new state, its sines and cosines, the reference, bounds and the end.
         let mut sampled: [Option<(u64, RefSample<3>)>; L] = [None; L];
+        // The new states' sines and cosines, all lanes at once (libm's bits in each).
+        let trig1 = [x.q[0].sin_cos(), x.q[1].sin_cos(), x.q[2].sin_cos()];
         for l in 0..L {
             if !self.moving[l] {
                 continue;
@@ -909,7 +911,10 @@ impl<const L: usize> Group<L> {
             sim.k += 1;
             sim.state = xl;
             let t1 = sim.time();
-            sim.trig = JointTrig::new(&xl.q);
+            sim.trig = JointTrig {
+                sin: [trig1[0].0 .0[l], trig1[1].0 .0[l], trig1[2].0 .0[l]],
+                cos: [trig1[0].1 .0[l], trig1[1].1 .0[l], trig1[2].1 .0[l]],
+            };
             let shared = self.same_ref[l].and_then(|m| sampled[m]).filter(|(t, _)| *t == t1.to_bits());
             sim.r_now = match shared {
                 Some((_, r)) => r,

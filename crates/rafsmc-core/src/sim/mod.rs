@@ -113,7 +113,9 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
         self.trig = JointTrig::new(&self.state.q);
         self.r_now = self.reference.sample(self.time());
         self.controller.reset();
+        let on = self.metrics.is_enabled();
         self.metrics = MetricsAccumulator::new(self.cfg.dt);
+        self.metrics.set_enabled(on);
         self.outcome = if self.n_steps == 0 { Outcome::Completed } else { Outcome::Running };
     }
 
@@ -199,6 +201,28 @@ impl<C: Controller<3>, R: Reference<3>> Simulation<C, R> {
     /// The indices accumulated so far.
     pub fn metrics(&self) -> Metrics {
         self.metrics.metrics()
+    }
+
+    /// Whether the steps accumulate the [metrics](Self::metrics) (on when built; `reset` keeps
+    /// the choice). A caller that never reads them turns them off: each step then skips them,
+    /// about a tenth of its cost, and the state, torques and samples keep their bits. Off from
+    /// the start, `metrics()` stays at zero; turned on mid-run, it covers the steps from then on.
+    ///
+    /// ```
+    /// use rafsmc_core::scenario::Scenario;
+    /// let mut sim = Scenario::paper("tracking", "rafsmc-k-lambda").unwrap().build().unwrap();
+    /// sim.set_metrics(false);
+    /// sim.step().unwrap();
+    /// assert_eq!(sim.metrics().iae, [0.0; 3]);
+    /// assert!(!sim.metrics_enabled());
+    /// ```
+    pub fn set_metrics(&mut self, on: bool) {
+        self.metrics.set_enabled(on);
+    }
+
+    /// Whether the steps accumulate the metrics ([`set_metrics`](Self::set_metrics)).
+    pub fn metrics_enabled(&self) -> bool {
+        self.metrics.is_enabled()
     }
 
     /// One control period with the scenario's controller.
