@@ -270,6 +270,9 @@ def test_divergence_terminates_and_bad_input_is_a_clear_error():
         (np.zeros((3, 3)), ValueError, r"shape \(2, 3\)"),
         (np.zeros((2, 3), dtype=object), TypeError, "numeric"),
         (np.array([[0.0, 0.0, 0.0], [0.0, np.inf, 0.0]]), ValueError, r"actions\[1\]\[1\]"),
+        # A strided view goes the other way through the check; the same message.
+        (np.array([[0.0] * 6, [0.0, 0.0, np.nan, 0.0, 0.0, 0.0]])[:, ::2], ValueError, r"actions\[1\]\[1\] = NaN"),
+        (np.array([[0.0, 0.0, -np.inf], [0.0, 0.0, 0.0]], dtype=np.float32), ValueError, r"actions\[0\]\[2\] = -inf"),
     ]:
         with pytest.raises(exc, match=needle):
             venv.step(bad)

@@ -24,7 +24,7 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use std::borrow::{Borrow, BorrowMut};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::env_workers::{Chunk, Output, StepFn, Workers};
 
@@ -129,8 +129,8 @@ impl Chunk for LaneChunk {
     }
 }
 
-/// A step's outputs, lane after lane, as the columns numpy receives (filled on the workers, so
-/// the calling thread only copies them).
+/// A step's outputs, lane after lane, as the columns numpy receives (the first worker's rows
+/// written in place, the other chunks' appended; see `env_workers`).
 #[derive(Default)]
 struct StepRows {
     /// The observations, as float32 (`f32_obs`) …
@@ -142,11 +142,22 @@ struct StepRows {
     truncated: Vec<bool>,
     /// Each lane's time `[s]`.
     t: Vec<f64>,
-    /// How long the chunk's step took (for balancing the chunks).
-    busy: Duration,
 }
 
 impl StepRows {
+    /// Room for `n` lanes' rows (observations in the one precision used).
+    fn with_capacity(n: usize, f32_obs: bool) -> Self {
+        let obs = n * OBS_DIM;
+        StepRows {
+            obs32: Vec::with_capacity(if f32_obs { obs } else { 0 }),
+            obs64: Vec::with_capacity(if f32_obs { 0 } else { obs }),
+            reward: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
+            t: Vec::with_capacity(n),
+        }
+    }
+
     #[inline]
     fn push(&mut self, f32_obs: bool, o: &StepOut, t: f64) {
         if f32_obs {
@@ -174,7 +185,15 @@ impl Output for StepRows {
         self.terminated.clear();
         self.truncated.clear();
         self.t.clear();
-        self.busy = Duration::ZERO;
+    }
+
+    fn append(&mut self, o: &Self) {
+        self.obs32.extend_from_slice(&o.obs32);
+        self.obs64.extend_from_slice(&o.obs64);
+        self.reward.extend_from_slice(&o.reward);
+        self.terminated.extend_from_slice(&o.terminated);
+        self.truncated.extend_from_slice(&o.truncated);
+        self.t.extend_from_slice(&o.t);
     }
 }
 
@@ -418,12 +437,26 @@ fn action_rows<T: numpy::Element + Copy + Into<f64>>(
     if a.shape() != [n, 3] {
         return Err(PyValueError::new_err(format!("actions must have shape ({n}, 3), got {:?}", a.shape())));
     }
+    let bad = |i: usize, j: usize, x: f64| {
+        PyValueError::new_err(format!("actions[{i}][{j}] = {x}: must be finite"))
+    };
+    if let Ok(flat) = a.as_slice() {
+        // C-contiguous (the usual case): converted and checked in one pass without branches,
+        // the first bad entry looked up only if there is one.
+        let out: Vec<[f64; 3]> =
+            flat.chunks_exact(3).map(|r| [r[0].into(), r[1].into(), r[2].into()]).collect();
+        if out.iter().all(|r| r.iter().fold(true, |ok, x| ok & x.is_finite())) {
+            return Ok(out);
+        }
+        let k = out.iter().flatten().position(|x| !x.is_finite()).unwrap_or(0);
+        return Err(bad(k / 3, k % 3, out[k / 3][k % 3]));
+    }
     let v = a.as_array();
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let row: [f64; 3] = [v[[i, 0]].into(), v[[i, 1]].into(), v[[i, 2]].into()];
         if let Some(j) = row.iter().position(|x| !x.is_finite()) {
-            return Err(PyValueError::new_err(format!("actions[{i}][{j}] = {}: must be finite", row[j])));
+            return Err(bad(i, j, row[j]));
         }
         out.push(row);
     }
@@ -434,13 +467,15 @@ fn action_rows<T: numpy::Element + Copy + Into<f64>>(
 #[pyclass(name = "EnvCore", module = "rafsmc_rs._rafsmc_rs")]
 pub struct PyEnvCore {
     cfg: Arc<Config>,
-    /// The lanes in contiguous chunks, one per thread (chunk 0 runs on the caller).
+    /// The lanes in contiguous chunks, one per thread (the last runs on the caller).
     chunks: Vec<LaneChunk>,
     workers: Workers<LaneChunk, [f64; 3], StepRows>,
     low: Vec<f64>,
     high: Vec<f64>,
     /// Each chunk's step time since the last balancing.
     busy: Vec<Duration>,
+    /// Each chunk's time in the last step.
+    step_busy: Vec<Duration>,
     /// Steps since the last balancing.
     since: u32,
 }
@@ -692,7 +727,6 @@ impl PyEnvCore {
         let step_cfg = Arc::clone(&cfg);
         let step: Arc<StepFn<LaneChunk, [f64; 3], StepRows>> =
             Arc::new(move |chunk: &mut LaneChunk, acts: &[[f64; 3]], out: &mut StepRows| {
-                let t0 = Instant::now();
                 if chunk.stale {
                     chunk.reload();
                 }
@@ -702,12 +736,12 @@ impl PyEnvCore {
                 {
                     step_cfg.step_group(group, quad, a, out)?;
                 }
-                out.busy = t0.elapsed();
                 Ok(())
             });
         let workers = Workers::new(k - 1, step).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
         let busy = vec![Duration::ZERO; chunks.len()];
-        Ok(PyEnvCore { cfg, chunks, workers, low, high, busy, since: 0 })
+        let step_busy = busy.clone();
+        Ok(PyEnvCore { cfg, chunks, workers, low, high, busy, step_busy, since: 0 })
     }
 
     /// Number of lanes.
@@ -796,29 +830,24 @@ impl PyEnvCore {
         let acts = self.actions(actions)?;
         let (n, f32_obs) = (self.n_lanes(), self.cfg.f32_obs);
         let (chunks, workers) = (&mut self.chunks, &mut self.workers);
-        let parts = py.detach(|| workers.run(chunks, &acts)).map_err(PyValueError::new_err)?;
-        // One copy of each column, out of the chunks' buffers into a vector numpy then owns.
-        fn join<T: Copy>(parts: &[StepRows], col: impl Fn(&StepRows) -> &Vec<T>) -> Vec<T> {
-            let mut v = Vec::with_capacity(parts.iter().map(|p| col(p).len()).sum());
-            for p in parts {
-                v.extend_from_slice(col(p));
-            }
-            v
-        }
+        let (fresh, step_busy) = (StepRows::with_capacity(n, f32_obs), &mut self.step_busy);
+        let rows =
+            py.detach(|| workers.run(chunks, &acts, fresh, step_busy)).map_err(PyValueError::new_err)?;
+        // numpy takes the columns over as they are (no copy).
         let obs = if f32_obs {
-            PyArray1::from_vec(py, join(parts, |p| &p.obs32)).reshape([n, OBS_DIM])?.into_any()
+            PyArray1::from_vec(py, rows.obs32).reshape([n, OBS_DIM])?.into_any()
         } else {
-            PyArray1::from_vec(py, join(parts, |p| &p.obs64)).reshape([n, OBS_DIM])?.into_any()
+            PyArray1::from_vec(py, rows.obs64).reshape([n, OBS_DIM])?.into_any()
         };
         let out = (
             obs,
-            PyArray1::from_vec(py, join(parts, |p| &p.reward)),
-            PyArray1::from_vec(py, join(parts, |p| &p.terminated)),
-            PyArray1::from_vec(py, join(parts, |p| &p.truncated)),
-            PyArray1::from_vec(py, join(parts, |p| &p.t)),
+            PyArray1::from_slice(py, &rows.reward),
+            PyArray1::from_slice(py, &rows.terminated),
+            PyArray1::from_slice(py, &rows.truncated),
+            PyArray1::from_slice(py, &rows.t),
         );
-        for (b, p) in self.busy.iter_mut().zip(parts) {
-            *b += p.busy;
+        for (b, d) in self.busy.iter_mut().zip(&self.step_busy) {
+            *b += *d;
         }
         self.since += 1;
         if self.since == BALANCE_EVERY {
@@ -827,7 +856,7 @@ impl PyEnvCore {
         Ok(out)
     }
 
-    /// Chunk sizes (the lanes each thread steps, the caller's first).
+    /// Chunk sizes in lane order (the lanes each thread steps; the caller steps the last).
     fn _chunk_sizes(&self) -> Vec<usize> {
         self.chunks.iter().map(|c| c.lanes.len()).collect()
     }

@@ -1,11 +1,13 @@
 //! The vector environment's persistent workers: each owns a contiguous chunk of lanes for the
-//! duration of a step, the calling thread steps the first chunk itself, and a worker that has
+//! duration of a step, the calling thread steps the last chunk itself, and a worker that has
 //! just finished spins briefly before it parks, so back-to-back steps (an RL loop) pay no thread
 //! wake-up. A general pool (rayon's) costs three futex wake-ups per call, ~80 µs on this machine:
 //! more than stepping 256 arms. No `unsafe`: chunks move in and out of the workers' mutexes by
-//! value (a few pointers), and each chunk's outputs come back the same way, swapped with the
-//! buffer the worker fills next, so a step allocates nothing and the caller copies each output
-//! once.
+//! value (a few pointers), and so do the outputs. The first worker appends its chunk's outputs
+//! straight into the step's result, which the caller then completes with the other chunks' (its
+//! own last): with two threads nothing a worker wrote is copied back across cores (measured
+//! here, that copy made a worker's lanes ~15 % slower than the caller's, through the cache lines
+//! it had to win back every step).
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
@@ -24,6 +26,8 @@ pub trait Chunk: Default + Send + 'static {
 pub trait Output: Default + Send + 'static {
     /// Empties it, keeping its buffers.
     fn clear(&mut self);
+    /// Appends `other`'s rows after its own.
+    fn append(&mut self, other: &Self);
 }
 
 /// Work for one chunk: runs `step` on it with its slice of the inputs, appending to the output.
@@ -34,6 +38,8 @@ struct Job<L, A, O> {
     inputs: Vec<A>,
     out: O,
     result: Result<(), String>,
+    /// How long the last step of the chunk took.
+    busy: Duration,
 }
 
 struct Shared<L, A, O> {
@@ -46,15 +52,14 @@ struct Shared<L, A, O> {
     wake: Condvar,
 }
 
-/// Workers for chunks 1.. of a batch (chunk 0 runs on the caller).
+/// Workers for the chunks of a batch but the last (which runs on the caller).
 pub struct Workers<L: Chunk, A: Send + Copy + 'static, O: Output> {
     shared: Vec<Arc<Shared<L, A, O>>>,
     handles: Vec<JoinHandle<()>>,
     step: Arc<StepFn<L, A, O>>,
     generation: u64,
-    /// The last step's outputs, one per chunk (kept, so that a step allocates nothing; a
-    /// worker's is swapped with the buffer it fills next).
-    outs: Vec<O>,
+    /// The calling thread's chunk's outputs (kept, so that its buffers are reused).
+    mine: O,
 }
 
 impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
@@ -69,6 +74,7 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
                     inputs: Vec::new(),
                     out: O::default(),
                     result: Ok(()),
+                    busy: Duration::ZERO,
                 }),
                 start: AtomicU64::new(0),
                 done: AtomicU64::new(0),
@@ -84,25 +90,37 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
             shared.push(s);
             handles.push(h);
         }
-        let outs = (0..=helpers).map(|_| O::default()).collect();
-        Ok(Workers { shared, handles, step, generation: 0, outs })
+        Ok(Workers { shared, handles, step, generation: 0, mine: O::default() })
     }
 
-    /// Steps `chunks[c]` with `inputs[offsets[c]..]`, chunk 0 on this thread, the others on the
-    /// workers; returns each chunk's outputs, in chunk order. `chunks.len()` is `helpers + 1`.
-    pub fn run(&mut self, chunks: &mut [L], inputs: &[A]) -> Result<&[O], String> {
-        debug_assert_eq!(chunks.len(), self.shared.len() + 1);
+    /// Steps `chunks[c]` with its slice of `inputs` (the chunks' lengths in turn): chunks
+    /// `0..helpers` on the workers, the last on this thread. Returns `fin` (empty; give it the
+    /// capacity of the whole step) with every chunk's outputs appended in chunk order; `busy[c]`
+    /// receives how long chunk `c` took. `chunks.len()` and `busy.len()` are `helpers + 1`.
+    pub fn run(
+        &mut self,
+        chunks: &mut [L],
+        inputs: &[A],
+        mut fin: O,
+        busy: &mut [Duration],
+    ) -> Result<O, String> {
+        let helpers = self.shared.len();
+        debug_assert_eq!(chunks.len(), helpers + 1);
         self.generation += 1;
         let g = self.generation;
-        let mut offset = chunks[0].len();
+        let mut offset = 0;
         for (w, s) in self.shared.iter().enumerate() {
-            let lanes = std::mem::take(&mut chunks[w + 1]);
+            let lanes = std::mem::take(&mut chunks[w]);
             let n = lanes.len();
             {
                 let mut job = s.job.lock().map_err(|_| "an env worker panicked".to_string())?;
                 job.lanes = lanes;
                 job.inputs.clear();
                 job.inputs.extend_from_slice(&inputs[offset..offset + n]);
+                if w == 0 {
+                    // The first chunk's outputs are the result's first rows: written in place.
+                    job.out = std::mem::take(&mut fin);
+                }
             }
             offset += n;
             s.start.store(g, Ordering::Release);
@@ -112,11 +130,11 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
                 s.wake.notify_one();
             }
         }
-        let out = &mut self.outs[0];
-        out.clear();
-        let n0 = chunks[0].len();
-        let mine = (self.step)(&mut chunks[0], &inputs[..n0], out);
-        let mut result = mine;
+        let mine = if helpers == 0 { &mut fin } else { &mut self.mine };
+        mine.clear();
+        let t0 = Instant::now();
+        let mut result = (self.step)(&mut chunks[helpers], &inputs[offset..], mine);
+        busy[helpers] = t0.elapsed();
         for (w, s) in self.shared.iter().enumerate() {
             let t0 = Instant::now();
             while s.done.load(Ordering::Acquire) != g {
@@ -127,13 +145,21 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
                 }
             }
             let mut job = s.job.lock().map_err(|_| "an env worker panicked".to_string())?;
-            chunks[w + 1] = std::mem::take(&mut job.lanes);
-            std::mem::swap(&mut self.outs[w + 1], &mut job.out);
+            chunks[w] = std::mem::take(&mut job.lanes);
+            busy[w] = job.busy;
+            if w == 0 {
+                fin = std::mem::take(&mut job.out);
+            } else {
+                fin.append(&job.out);
+            }
             if result.is_ok() {
                 result = std::mem::replace(&mut job.result, Ok(()));
             }
         }
-        result.map(|_| &self.outs[..])
+        if helpers > 0 {
+            fin.append(&self.mine);
+        }
+        result.map(|_| fin)
     }
 }
 
@@ -169,11 +195,13 @@ fn worker_loop<L, A, O: Output>(s: &Shared<L, A, O>, step: &StepFn<L, A, O>) {
             let job = &mut *job;
             let mut out = std::mem::take(&mut job.out);
             out.clear();
+            let t0 = Instant::now();
             // A panic must not leave the caller waiting for `done` forever.
             job.result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 step(&mut job.lanes, &job.inputs, &mut out)
             }))
             .unwrap_or_else(|_| Err("an env worker panicked".into()));
+            job.busy = t0.elapsed();
             job.out = out;
         }
         seen = g;
