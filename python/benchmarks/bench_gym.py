@@ -67,7 +67,9 @@ def single_env(n=20000):
              f"{ratio:.2f}× CartPole-v1's step ({tb / n * 1e6:.2f} µs: 20 ms of cart-pole Euler); pairs {lo:.2f}–{hi:.2f}")]
 
 
-def vector_env(n_envs=256, threads=2, steps=400):
+def vector_env(n_envs=256, threads=2, steps=2000):
+    # 2000 env-steps (≈ 45 ms) per sample, against 200 of Reacher's (≈ 0.5 s): a sample of ours
+    # much shorter than the peer's would be swung by a single preemption on this shared machine.
     rows = []
     venv = rg.ArmVectorEnv(n_envs, "tracking", action_period=H, threads=threads)
     acts = np.zeros((n_envs, 3), np.float32)
