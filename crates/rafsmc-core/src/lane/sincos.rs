@@ -7,7 +7,8 @@
 //! `π/2` below `9π/4`, else `rint(x·2/π)`), then both kernels. A lane that libm would send down
 //! a rare path — a second reduction round (within about `2⁻¹⁶` of a multiple of `π/2`), or
 //! `|x| ≥ 2²⁰·π/2` — is recomputed by `libm::sincos` itself. So the lane loop and the scalar
-//! simulation agree to the last bit (checked against libm on boundary and random arguments in
+//! simulation agree to the last bit (checked against libm on its path thresholds, near multiples
+//! of `π/2` and on random arguments in `tests/lane.rs`; the lane loop against the scalar loop in
 //! `tests/sim_lanes.rs`).
 use super::{Lanes, Mask};
 
