@@ -42,9 +42,6 @@ pub struct MetricsAccumulator {
     /// Whether pushes accumulate (see [`set_enabled`](Self::set_enabled)).
     on: bool,
     grid_every: usize,
-    /// The first multiple of `grid_every` after the last `k` pushed (0 before any): the grid
-    /// test divides only at a grid point, not at every push (same answer for any `k`).
-    next_grid: usize,
     prev: Option<(f64, Vector3<f64>)>,
     prev_u: Option<Vector3<f64>>,
     n_u: usize,
@@ -67,7 +64,6 @@ impl MetricsAccumulator {
             dt,
             on: true,
             grid_every,
-            next_grid: 0,
             prev: None,
             prev_u: None,
             n_u: 0,
@@ -111,16 +107,9 @@ impl MetricsAccumulator {
             self.itae += (a0 * t0 + a * t) * h2;
             self.ise += (a0.component_mul(&a0) + a.component_mul(&a)) * h2;
         }
-        let g = self.grid_every;
-        // `k` strictly between the previous grid point and `next_grid` (the usual case, `k` one
-        // more than the last push) is not on the grid; otherwise divide, and re-anchor.
-        let off_grid = self.next_grid.wrapping_sub(k).wrapping_sub(1) < g - 1;
-        if !off_grid {
-            if k.is_multiple_of(g) {
-                self.iae_sum += a;
-                self.itae_sum += a * t;
-            }
-            self.next_grid = (k / g + 1) * g;
+        if k.is_multiple_of(self.grid_every) {
+            self.iae_sum += a;
+            self.itae_sum += a * t;
         }
         self.max_abs_e = self.max_abs_e.sup(&a);
         self.prev = Some((t, a));

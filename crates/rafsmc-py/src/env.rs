@@ -7,7 +7,8 @@
 //! `ArmEnv` makes. Each step writes fresh numpy arrays. A lane's result depends on its own seed
 //! and actions only, so batches are bit-identical at any thread count and wherever a lane runs:
 //! every 64 steps the chunks are balanced by moving a group of lanes from a slower chunk to its
-//! neighbour (a worker's lanes cost ~15 % more here than the caller's: its outputs cross cores).
+//! neighbour (the threads' cores need not be equally fast, and the caller also assembles the
+//! result).
 //!
 //! Observation (22 values): `sin q`, `cos q`, `q̇`, `e = q − q_ref`, `ė`, `q_ref`, `q̇_ref` (3 each),
 //! and the time left in the episode `[s]`. Reward: `−(w_e‖e‖² + w_ė‖ė‖² + w_a‖a‖²)` after the
@@ -474,8 +475,6 @@ pub struct PyEnvCore {
     high: Vec<f64>,
     /// Each chunk's step time since the last balancing.
     busy: Vec<Duration>,
-    /// Each chunk's time in the last step.
-    step_busy: Vec<Duration>,
     /// Steps since the last balancing.
     since: u32,
 }
@@ -740,8 +739,7 @@ impl PyEnvCore {
             });
         let workers = Workers::new(k - 1, step).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
         let busy = vec![Duration::ZERO; chunks.len()];
-        let step_busy = busy.clone();
-        Ok(PyEnvCore { cfg, chunks, workers, low, high, busy, step_busy, since: 0 })
+        Ok(PyEnvCore { cfg, chunks, workers, low, high, busy, since: 0 })
     }
 
     /// Number of lanes.
@@ -830,9 +828,8 @@ impl PyEnvCore {
         let acts = self.actions(actions)?;
         let (n, f32_obs) = (self.n_lanes(), self.cfg.f32_obs);
         let (chunks, workers) = (&mut self.chunks, &mut self.workers);
-        let (fresh, step_busy) = (StepRows::with_capacity(n, f32_obs), &mut self.step_busy);
-        let rows =
-            py.detach(|| workers.run(chunks, &acts, fresh, step_busy)).map_err(PyValueError::new_err)?;
+        let (fresh, busy) = (StepRows::with_capacity(n, f32_obs), &mut self.busy);
+        let rows = py.detach(|| workers.run(chunks, &acts, fresh, busy)).map_err(PyValueError::new_err)?;
         // numpy takes the columns over as they are (no copy).
         let obs = if f32_obs {
             PyArray1::from_vec(py, rows.obs32).reshape([n, OBS_DIM])?.into_any()
@@ -846,9 +843,6 @@ impl PyEnvCore {
             PyArray1::from_slice(py, &rows.truncated),
             PyArray1::from_slice(py, &rows.t),
         );
-        for (b, d) in self.busy.iter_mut().zip(&self.step_busy) {
-            *b += *d;
-        }
         self.since += 1;
         if self.since == BALANCE_EVERY {
             self.balance();

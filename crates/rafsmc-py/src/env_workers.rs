@@ -95,8 +95,8 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
 
     /// Steps `chunks[c]` with its slice of `inputs` (the chunks' lengths in turn): chunks
     /// `0..helpers` on the workers, the last on this thread. Returns `fin` (empty; give it the
-    /// capacity of the whole step) with every chunk's outputs appended in chunk order; `busy[c]`
-    /// receives how long chunk `c` took. `chunks.len()` and `busy.len()` are `helpers + 1`.
+    /// capacity of the whole step) with every chunk's outputs appended in chunk order, and adds
+    /// how long chunk `c` took to `busy[c]`. `chunks.len()` and `busy.len()` are `helpers + 1`.
     pub fn run(
         &mut self,
         chunks: &mut [L],
@@ -134,7 +134,7 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
         mine.clear();
         let t0 = Instant::now();
         let mut result = (self.step)(&mut chunks[helpers], &inputs[offset..], mine);
-        busy[helpers] = t0.elapsed();
+        busy[helpers] += t0.elapsed();
         for (w, s) in self.shared.iter().enumerate() {
             let t0 = Instant::now();
             while s.done.load(Ordering::Acquire) != g {
@@ -146,7 +146,7 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
             }
             let mut job = s.job.lock().map_err(|_| "an env worker panicked".to_string())?;
             chunks[w] = std::mem::take(&mut job.lanes);
-            busy[w] = job.busy;
+            busy[w] += job.busy;
             if w == 0 {
                 fin = std::mem::take(&mut job.out);
             } else {

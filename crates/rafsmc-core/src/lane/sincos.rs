@@ -155,28 +155,26 @@ pub(super) fn sin_cos<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
     // libm's second round (the first left fewer than ~16 bits: x near m·π/2), or its large
     // reduction: those lanes again, by libm.
     let y0_bits: [u64; L] = y0.0.map(f64::to_bits);
-    let mut slow = 0u64;
+    let (mut slow, mut any) = (Mask([0; L]), 0u64);
     for l in 0..L {
         let (ex, ey) = ((bits[l] >> 52) & 0x7ff, (y0_bits[l] >> 52) & 0x7ff);
         let again = (ey + 16 < ex) | (hi(bits[l]) >= LARGE_HI);
-        slow |= medium.0[l] & (again as u64).wrapping_neg();
+        slow.0[l] = medium.0[l] & (again as u64).wrapping_neg();
+        any |= slow.0[l];
     }
-    if slow != 0 {
-        rare(x, &medium, &y0, &mut s, &mut c);
+    if any != 0 {
+        rare(x, &slow, &mut s, &mut c);
     }
     (s, c)
 }
 
-/// The lanes libm reduces in two or three rounds, or with its large-argument reduction: libm
-/// itself.
+/// The `slow` lanes (reduced by libm in two or three rounds, or by its large-argument
+/// reduction): libm itself.
 #[cold]
 #[inline(never)]
-fn rare<const L: usize>(x: Lanes<L>, medium: &Mask<L>, y0: &Lanes<L>, s: &mut Lanes<L>, c: &mut Lanes<L>) {
+fn rare<const L: usize>(x: Lanes<L>, slow: &Mask<L>, s: &mut Lanes<L>, c: &mut Lanes<L>) {
     for l in 0..L {
-        let (b, yb) = (x.0[l].to_bits(), y0.0[l].to_bits());
-        let (ex, ey) = ((b >> 52) & 0x7ff, (yb >> 52) & 0x7ff);
-        let hi = (b >> 32) & 0x7fff_ffff;
-        if medium.0[l] != 0 && (ey + 16 < ex || hi >= LARGE_HI) {
+        if slow.0[l] != 0 {
             (s.0[l], c.0[l]) = libm::sincos(x.0[l]);
         }
     }

@@ -79,6 +79,19 @@ struct JointTrigLanes<const L: usize> {
 }
 
 impl<const L: usize> JointTrigLanes<L> {
+    /// [`JointTrig::new`] of every lane at once (libm's bits in each, [`Lanes::sin_cos`]).
+    #[inline(always)]
+    fn new(q: &V<L>) -> Self {
+        let [(s0, c0), (s1, c1), (s2, c2)] = [q[0].sin_cos(), q[1].sin_cos(), q[2].sin_cos()];
+        JointTrigLanes { sin: [s0, s1, s2], cos: [c0, c1, c2] }
+    }
+
+    /// Lane `l`'s.
+    #[inline(always)]
+    fn get(&self, l: usize) -> JointTrig<3> {
+        JointTrig { sin: self.sin.map(|s| s.0[l]), cos: self.cos.map(|c| c.0[l]) }
+    }
+
     fn set(&mut self, l: usize, t: &JointTrig<3>) {
         for i in 0..3 {
             self.sin[i].0[l] = t.sin[i];
@@ -899,8 +912,7 @@ impl<const L: usize> Group<L> {
 
         // Per lane: the new state, its sines and cosines, the reference, bounds and the end.
         let mut sampled: [Option<(u64, RefSample<3>)>; L] = [None; L];
-        // The new states' sines and cosines, all lanes at once (libm's bits in each).
-        let trig1 = [x.q[0].sin_cos(), x.q[1].sin_cos(), x.q[2].sin_cos()];
+        let trig1 = JointTrigLanes::new(&x.q);
         for l in 0..L {
             if !self.moving[l] {
                 continue;
@@ -911,10 +923,7 @@ impl<const L: usize> Group<L> {
             sim.k += 1;
             sim.state = xl;
             let t1 = sim.time();
-            sim.trig = JointTrig {
-                sin: [trig1[0].0 .0[l], trig1[1].0 .0[l], trig1[2].0 .0[l]],
-                cos: [trig1[0].1 .0[l], trig1[1].1 .0[l], trig1[2].1 .0[l]],
-            };
+            sim.trig = trig1.get(l);
             let shared = self.same_ref[l].and_then(|m| sampled[m]).filter(|(t, _)| *t == t1.to_bits());
             sim.r_now = match shared {
                 Some((_, r)) => r,
