@@ -555,7 +555,10 @@ def tune(
     than the reference's — with `margin` (a fraction, one for both or `{"rms_u": …, "chattering": …}`),
     no higher than `(1 − margin)` times it, so that a candidate chosen on the training plants keeps
     the constraint on others. The bases' own values are the first candidate; `budget` evaluations in
-    all. The best feasible candidate and the references are re-run on `validate` held-out plants
+    all. CMA-ES ranks a generation by the objective among feasible candidates, and puts every
+    infeasible one after them, ordered by its violations, each counted in units of the median
+    deviation of its constraint over the candidates so far (RMS torque moves by ~1e-4 of itself
+    where chattering moves by ~1e-2, so raw fractions would let one constraint hide the other). The best feasible candidate and the references are re-run on `validate` held-out plants
     (another stream of the same `seed`). A candidate the scenario rejects (e.g. a range with
     `hi <= lo`) or that diverges is infeasible. Deterministic for a seed, whatever the backend or
     threads."""
@@ -629,7 +632,9 @@ def tune(
         raise ValueError("a reference law diverges on the training plants")
 
     def score(candidates):
-        """(objective, feasible, figures per base) per candidate."""
+        """(objective, feasible, figures per base, constraint deviations) per candidate; a
+        deviation is `value / (keep × reference) − 1` per base for `rms_u` then `chattering`
+        (feasible: all <= 0)."""
         items, index = [], []
         for c in candidates:
             runs = [[_set(t, c) for t in ts] for ts in train_sets]
@@ -646,20 +651,35 @@ def tune(
         for at in index:
             per = None if at is None else figs[at : at + len(bases)]
             if per is None or any(f is None for f in per):
-                out.append((math.inf, False, per))
+                out.append((math.inf, False, per, None))
                 continue
             obj = sum(f[0] / r[0] for f, r in zip(per, ref_figs))
-            feasible = all(f[1] <= keep_u * r[1] and f[2] <= keep_c * r[2] for f, r in zip(per, ref_figs))
-            excess = sum(max(0.0, f[1] / (keep_u * r[1]) - 1.0) + max(0.0, f[2] / (keep_c * r[2]) - 1.0)
-                         for f, r in zip(per, ref_figs))
-            out.append((obj * (1.0 + 10.0 * excess), feasible, per))
+            dev = [d for f, r in zip(per, ref_figs) for d in (f[1] / (keep_u * r[1]) - 1.0, f[2] / (keep_c * r[2]) - 1.0)]
+            out.append((obj, all(d <= 0.0 for d in dev), per, dev))
         return out
+
+    seen: list[list[float]] = []  # every finite candidate's deviations, for their scales
+
+    def ranks(scored):
+        """What CMA-ES minimises for a generation: the objective for a feasible candidate; for an
+        infeasible one, more than any objective of the generation plus its violations, each in
+        units of the typical deviation of its constraint so far (RMS torque moves by 1e-4 where
+        chattering moves by 1e-2, so raw fractions would let one constraint hide the other)."""
+        seen.extend(dev for _, _, _, dev in scored if dev is not None)
+        scale = [max(float(np.median([abs(d[i]) for d in seen])), 1e-12) for i in range(len(seen[0]))] if seen else []
+        top = max([o for o, _, _, dev in scored if dev is not None] or [0.0]) + 1.0
+        return [
+            1e300 if dev is None else o if ok else top + sum(max(0.0, d) / s for d, s in zip(dev, scale))
+            for o, ok, _, dev in scored
+        ]
 
     start = {}
     for p, (lo, hi) in zip(paths, bounds):
         node, k = _locate(templates[0], p)
         start[p] = min(hi, max(lo, float(node[k])))
-    (obj0, feas0, per0), = score([start])
+    (obj0, feas0, per0, dev0), = score([start])
+    if dev0 is not None:
+        seen.append(dev0)
     best, best_obj, best_per, feasible = dict(start), (obj0 if feas0 else math.inf), per0, feas0
     evals, history = 1, [(1, best_obj)]
     x0 = [(start[p] - lo) / (hi - lo) for p, (lo, hi) in zip(paths, bounds)]
@@ -673,14 +693,14 @@ def tune(
         xs = es.ask()[: budget - evals]
         cands = [values(x) for x in xs]
         scored = score(cands)
-        for c, (o, ok, per) in zip(cands, scored):
+        for c, (o, ok, per, _) in zip(cands, scored):
             if ok and o < best_obj:
                 best, best_obj, best_per, feasible = c, o, per, True
         evals += len(cands)
         history.append((evals, best_obj))
         if len(xs) != es.popsize:
             break
-        es.tell(xs, [o if math.isfinite(o) else 1e300 for o, _, _ in scored])
+        es.tell(xs, ranks(scored))
     tuned_valid = [[_set(t, best) for t in vs] for vs in valid_sets]
     studies = []
     for runs in tuned_valid + ref_valid:

@@ -185,6 +185,25 @@ def test_tune_margin_tightens_the_constraints():
             tiny_tune(margin=bad)
 
 
+def test_tune_steers_an_infeasible_start_back_to_the_constraints():
+    pytest.importorskip("cma")
+    # The start (high K and Λ) tracks 3× better than the reference but uses ~0.02 % more RMS
+    # torque: a constraint whose fractions are 100× smaller than the objective's. Ranked by
+    # violations in units of each constraint's own spread, CMA-ES walks back to feasible ranges
+    # (a penalty in raw fractions, as before, never left the start's region in this budget).
+    ref = short("pick-and-place", "rafsmc-k-lambda", 0.3)
+    base = short("pick-and-place", "rafsmc-k-lambda", 0.3)
+    base["controller"]["gain_range"] = [50000.0, 75000.0]
+    base["controller"]["slope_range"] = [2.5, 20.0]
+    space = {"controller.gain_range[0]": (10000.0, 60000.0), "controller.slope_range[1]": (5.0, 30.0)}
+    r = study.tune(base, space, reference=[ref], train=2, validate=2, budget=25, popsize=6, seed=3,
+                   uncertainty={"uncertainty.onset.time": study.Uniform(0.05, 0.1)})
+    (t,) = r.train
+    assert r.feasible and r.history[0] == (1, math.inf) and math.isfinite(r.history[-1][1])
+    assert t["best"]["rms_u"] <= t["reference"]["rms_u"] and t["best"]["chattering"] <= t["reference"]["chattering"]
+    assert r.best["controller.gain_range[0]"] < 50000.0 and r.best["controller.slope_range[1]"] < 20.0
+
+
 def test_tune_rejects_bad_spaces():
     pytest.importorskip("cma")
     base = short(law="rasmc")

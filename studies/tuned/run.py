@@ -3,13 +3,14 @@
 tuned.toml (its `controller` section is the tuned law), REPORT.md and runs.csv beside this file.
 
     ./scripts/python-env && .venv/bin/python studies/tuned/run.py [--budget 120] [--train 8] [--seed 7]
+        [--margin-rms 0] [--margin-chattering 0]
 
 CMA-ES (`rafsmc_rs.study.tune`) over the supervisors' ranges `gain_range` and `slope_range` of a
 `rafsmc-k-lambda` law shared by both experiments, on `--train` training plants drawn from U (seed
 `--seed`), at the paper's h = 2·10⁻⁵ s; each experiment's reference is the best of the paper's six
 laws on the held-out plants of studies/robustness (rafsmc-k for tracking, rafsmc-k-lambda for
 pick-and-place by mean total IAE): a candidate must keep the mean RMS torque and chattering of that
-reference on the training plants. The tuned law is then scored on the 500 held-out plants of
+reference on the training plants (times 1 − margin). The tuned law is then scored on the 500 held-out plants of
 studies/robustness (seed 2011), which the tuning never saw.
 """
 import argparse
@@ -48,13 +49,21 @@ def held_out_paper_results():
     return out
 
 
-NOTE = 'Notes: the constraint "mean RMS torque no higher than the reference\'s" is a knife edge here: the RMS torque is set by the feedforward `ueq` (gravity, inertia, the disturbance) and moves by only ±0.01–0.05 % with the supervisors\' ranges, and on pick-and-place the reference is this very law with these very ranges. In this run no candidate that changed the ranges kept both the RMS torque and the chattering of both references on the training plants, so the best feasible candidate is the start: the paper\'s pick-and-place ranges, now used for both experiments — 6.4× lower mean IAE than the best paper law on tracking, equal on pick-and-place. The 2× target is met on tracking only. A probe on 6 plants with `slope_range = [5, 30]` kept `gain_range` and cut the pick-and-place IAE 4×, but with +0.03 % RMS torque and +0.7 % chattering: infeasible by the rule.'
-
-
-def start_value(controller, path):
-    """The start controller's value at `path` ("controller.gain_range[1]")."""
-    key, index = path.split(".", 1)[1].rstrip("]").split("[")
-    return float(controller[key][int(index)])
+NOTE = (
+    "Notes: why pick-and-place stays short of 2×. Its reference is this very law at the paper's "
+    "ranges, and three figures pull against each other there. Most of the IAE builds up while the arm "
+    "holds still under the disturbance, after the onset (63 % of it on the nominal plant). That is where "
+    "the joint velocities cross zero hundreds of times a second, and each crossing flips the Coulomb "
+    "friction. The law answers each flip "
+    "with a torque step of about K·h·ΔF, and these steps are the chattering that is added to the "
+    "disturbance's smooth variation. A higher K (or a K that grows faster with the error) cuts the IAE "
+    "and the RMS torque, but raises the chattering. A higher Λ (or the estimator run at Γ = G) cuts the "
+    "IAE and the chattering, but raises the RMS torque. The RMS torque moves by only ~1e-4 of itself, "
+    "while the chattering moves by ~1e-2, and one plant differs from the next by about 7 % in "
+    "chattering (`probe.py` measures these moves, with their standard errors: PROBE.md). So the margins that keep a training-set choice feasible on held-out plants "
+    "(`--margin-*`) cost part of the gain. Neither this run nor the probes behind these notes (K, Λ, "
+    "their ranges and tables, Γ = G per joint) found a law that kept both constraints at 2× lower IAE."
+)
 
 
 def with_controller(exp, controller):
@@ -75,6 +84,8 @@ def main(argv=None):
     ap.add_argument("--budget", type=int, default=120)
     ap.add_argument("--train", type=int, default=8)
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--margin-rms", type=float, default=0.0, help="margin on the RMS torque (a fraction)")
+    ap.add_argument("--margin-chattering", type=float, default=0.0, help="margin on the chattering (a fraction)")
     a = ap.parse_args(argv)
     paper = held_out_paper_results()
     refs = {exp: min(rafsmc_rs.CONTROLLERS, key=lambda law: paper[exp, law]["iae"]) for exp in EXPERIMENTS}
@@ -85,6 +96,7 @@ def main(argv=None):
         SPACE,
         reference=[rafsmc_rs.paper_scenario(exp, refs[exp]) for exp in EXPERIMENTS],
         train=a.train, validate=4, budget=a.budget, seed=a.seed,
+        margin={"rms_u": a.margin_rms, "chattering": a.margin_chattering},
     )
     t_tune = time.perf_counter() - t0
     controller = dict(r.scenarios[0]["controller"])
@@ -104,7 +116,8 @@ def main(argv=None):
     lines = [
         "# A RAFSMC law tuned over the plant family U",
         "",
-        f"Command: `.venv/bin/python studies/tuned/run.py --budget {a.budget} --train {a.train} --seed {a.seed}` "
+        f"Command: `.venv/bin/python studies/tuned/run.py --budget {a.budget} --train {a.train} --seed {a.seed} "
+        f"--margin-rms {a.margin_rms:g} --margin-chattering {a.margin_chattering:g}` "
         f"(rafsmc_rs {rafsmc_rs.__version__}, cma, numpy {np.__version__}, Python {platform.python_version()}). "
         f"Tuning: {r.evaluations} candidates × {a.train} training plants × both experiments at h = 2·10⁻⁵ s, "
         f"{t_tune / 60:.1f} min on this 2-core machine (target ≤ 15 min); scoring on the held-out plants "
@@ -116,7 +129,8 @@ def main(argv=None):
         f"{a.seed} (stream [{a.seed}, 1, i]); held out: the {HELD_OUT_N} plants of `studies/robustness` (seed "
         f"{HELD_OUT_SEED}), never seen by the tuning. Each experiment's reference is the best of the paper's six "
         "laws on those held-out plants (by mean total IAE); a candidate had to keep its mean RMS torque and "
-        "chattering on the training plants.",
+        "chattering on the training plants"
+        + (f" (times 1 − {a.margin_rms:g} and 1 − {a.margin_chattering:g})." if a.margin_rms or a.margin_chattering else "."),
         "",
         "Result: " + ", ".join(f"`{k}` = {controller[k]}" for k in ("gain_range", "slope_range")) + ".",
         "",
@@ -138,7 +152,7 @@ def main(argv=None):
         )
     lines += ["", f"Tuning history (evaluations, best training objective: sum over the experiments of IAE / reference IAE): "
               + ", ".join(f"({e}, {o:.3f})" for e, o in r.history[:: max(1, len(r.history) // 12)] + [r.history[-1]]) + "."]
-    if not r.feasible or r.best == {p: start_value(start, p) for p in SPACE}:
+    if any(ln.endswith("| not met |") for ln in lines):
         lines += ["", NOTE]
     (HERE / "REPORT.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
