@@ -9,6 +9,11 @@ Prints one line per candidate: the IAE ratio (reference / candidate, higher is b
 change of the mean total RMS torque and chattering in % of the reference's, ± one standard error
 of the mean over the plants (`--write`: also into PROBE.md beside this file). About 3 s per
 candidate on this 2-core machine at 40 plants.
+
+Then, on the first `--segment-plants` of those plants, where in the run the reference's squared
+torque (what RMS torque sums), chattering (total variation of u) and IAE build up, and how much
+each of a few candidates moves each part, in % of the reference's whole-run total: before the
+onset, the 0.5 s after it, and after that while the reference moves or holds still.
 """
 import argparse
 import pathlib
@@ -54,10 +59,58 @@ CANDIDATES = {
 }
 
 
+SEGMENTS = ("before the onset", "onset + 0.5 s", "after: moving", "after: holding")
+SEGMENT_CANDIDATES = [
+    "K: gain_range [40000, 50000]",
+    "Λ: slope_range [2.5, 15]",
+    "Γ = G, G = 25000",
+    "K and Λ: [40000, 95000], [4, 10]",
+]
+
+
+def parts(scenario):
+    """Per segment: the run's Σ u², Σ |Δu| and Σ |e| (all joints, every control step)."""
+    s = dict(scenario)
+    s["sim"] = dict(s["sim"], log_every=1)
+    r = rafsmc_rs.rollouts([s])
+    t, u, e = r["t"][0], r["u"][0], np.abs(r["e"][0]).sum(axis=1)
+    onset = s["uncertainty"]["onset"]["time"]
+    moving = np.abs(r["qd_ref"][0]).max(axis=1) > 0.05
+    masks = [t < onset, (t >= onset) & (t < onset + 0.5), (t >= onset + 0.5) & moving, (t >= onset + 0.5) & ~moving]
+    tv = np.abs(np.diff(u, axis=0)).sum(axis=1)
+    u2 = (u * u).sum(axis=1)
+    return np.array([[u2[m].sum(), tv[m[1:]].sum(), e[m].sum()] for m in masks]).T  # (3, 4)
+
+
+def row(values, digits):
+    return " ".join(f"{v:+.{digits}f}" for v in values)
+
+
+def segments(scenarios):
+    ref = sum(parts(s) for s in scenarios)
+    total = ref.sum(axis=1, keepdims=True)
+    out = [f"Where it builds up, on the first {len(scenarios)} of those plants (% of the reference's whole-run total; "
+           "columns: " + " | ".join(SEGMENTS) + ")",
+           f"{'reference: shares':36s}        " + "  ".join(f"{k} [{row(100 * ref[i] / total[i, 0], 1)}]"
+                                                          for i, k in enumerate(("u²", "chattering", "IAE")))]
+    for name in SEGMENT_CANDIDATES:
+        runs = []
+        for s in scenarios:
+            s = dict(s)
+            s["controller"] = CANDIDATES[name]
+            runs.append(parts(s))
+        d = 100 * (sum(runs) - ref) / total
+        out.append(f"{name:36s} change: u² [{row(d[0], 4)}]  chattering [{row(d[1], 2)}]  IAE [{row(d[2], 1)}]")
+    for line in out:
+        print(line, flush=True)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--plants", type=int, default=40)
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--segment-plants", type=int, default=6)
     ap.add_argument("--write", action="store_true")
     a = ap.parse_args(argv)
     ref = study.monte_carlo(rafsmc_rs.paper_scenario(EXPERIMENT, "rafsmc-k-lambda"), a.plants, seed=a.seed)
@@ -75,8 +128,10 @@ def main(argv=None):
         ratio = ref.total().mean() / s.total().mean()
         lines.append(f"{name:66s} IAE ×{ratio:.2f}  {cols[0]}  {cols[1]}  diverged {int(s.diverged.sum())}")
         print(lines[-1], flush=True)
+    lines += ["", *segments(ref.scenarios[: a.segment_plants])]
     if a.write:
-        cmd = f".venv/bin/python studies/tuned/probe.py --plants {a.plants} --seed {a.seed} --write"
+        cmd = (f".venv/bin/python studies/tuned/probe.py --plants {a.plants} --seed {a.seed} "
+               f"--segment-plants {a.segment_plants} --write")
         text = ["# Probes of the pick-and-place trade-off", "", f"Command: `{cmd}`", "", "```", *lines, "```", ""]
         (pathlib.Path(__file__).resolve().parent / "PROBE.md").write_text("\n".join(text))
 

@@ -50,19 +50,21 @@ def held_out_paper_results():
 
 
 NOTE = (
-    "Notes: why pick-and-place stays short of 2×. Its reference is this very law at the paper's "
-    "ranges, and three figures pull against each other there. Most of the IAE builds up while the arm "
-    "holds still under the disturbance, after the onset (63 % of it on the nominal plant). That is where "
-    "the joint velocities cross zero hundreds of times a second, and each crossing flips the Coulomb "
-    "friction. The law answers each flip "
-    "with a torque step of about K·h·ΔF, and these steps are the chattering that is added to the "
-    "disturbance's smooth variation. A higher K (or a K that grows faster with the error) cuts the IAE "
-    "and the RMS torque, but raises the chattering. A higher Λ (or the estimator run at Γ = G) cuts the "
-    "IAE and the chattering, but raises the RMS torque. The RMS torque moves by only ~1e-4 of itself, "
-    "while the chattering moves by ~1e-2, and one plant differs from the next by about 7 % in "
-    "chattering (`probe.py` measures these moves, with their standard errors: PROBE.md). So the margins that keep a training-set choice feasible on held-out plants "
-    "(`--margin-*`) cost part of the gain. Neither this run nor the probes behind these notes (K, Λ, "
-    "their ranges and tables, Γ = G per joint) found a law that kept both constraints at 2× lower IAE."
+    "Notes: why pick-and-place stays short of 2× (measured by `probe.py`, in PROBE.md). Its reference is "
+    "this very law at the paper's ranges, and three figures pull against each other there. About 73 % of "
+    "the reference's IAE builds up while the arm holds still after the onset. There the joint velocities "
+    "cross zero hundreds of times a second, each crossing flips the Coulomb friction, and the law answers "
+    "each flip with a torque step of about K·h·ΔF: that is the chattering beyond the torque's smooth "
+    "variation. Holding still before the onset carries ~30 % of the reference's chattering and almost none "
+    "of its IAE. A higher K cuts the IAE and the RMS torque but raises the chattering while holding. A "
+    "higher Λ (or the estimator run at Γ = G) cuts the IAE and the chattering before the onset, but raises "
+    "the RMS torque: holding closer to the reference after the onset costs squared torque that better "
+    "tracking in motion only partly saves. The RMS torque moves by ~1e-4 of itself, the chattering by "
+    "~1e-2, and one plant differs from the next by ~7 % in chattering, so a choice made on a few training "
+    "plants keeps the constraints on others only with margins (`--margin-*`), which cost part of the gain. "
+    "Neither this run nor the probes (K, Λ, their ranges and tables, Γ = G, per-joint G) found a law that "
+    "kept both constraints at 2× lower IAE: [32000, 85000] × [4, 12] reached 2.02× on 40 training plants "
+    "with RMS torque +0.0013 % ± 0.0023 and chattering +0.03 % ± 1.2, on the boundary."
 )
 
 
