@@ -182,6 +182,28 @@ pub fn step_group<const L: usize, S: BorrowMut<Simulation>>(
     step_group_on(*ISA.get_or_init(Isa::detect), group, sims, drive, observe)
 }
 
+/// Runs `f` inside a frame compiled for AVX2 when this CPU has it (detected once per process),
+/// plainly otherwise, and returns its result. Code that `f` inlines — a caller's own loop around
+/// [`step_group`], with its per-lane bookkeeping — is then compiled for AVX2 too; `f` computes the
+/// same bits either way (Rust contracts no `a * b + c` into an FMA, and AVX2 has none). The vector
+/// environment wraps each chunk's step in it.
+///
+/// ```
+/// let sum = rafsmc::batch::on_best_isa(|| (1..=4).map(f64::from).sum::<f64>());
+/// assert_eq!(sum, 10.0);
+/// ```
+#[inline]
+pub fn on_best_isa<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        if *AVX2.get_or_init(|| Isa::Avx2.available()) {
+            return x86::avx2_frame(f);
+        }
+    }
+    f()
+}
+
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
@@ -227,6 +249,18 @@ mod x86 {
         // SAFETY: the only caller, `step_group_on`, takes this path only after
         // `Isa::Avx2.available()` (`is_x86_feature_detected!("avx2")`) returned true.
         unsafe { avx2_group_body(group, sims, drive, observe) }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn avx2_frame_body<R>(f: impl FnOnce() -> R) -> R {
+        f()
+    }
+
+    pub(super) fn avx2_frame<R>(f: impl FnOnce() -> R) -> R {
+        debug_assert!(std::arch::is_x86_feature_detected!("avx2"));
+        // SAFETY: the only caller, `on_best_isa`, takes this path only after
+        // `Isa::Avx2.available()` (`is_x86_feature_detected!("avx2")`) returned true.
+        unsafe { avx2_frame_body(f) }
     }
 
     pub(super) fn avx512(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {

@@ -235,7 +235,7 @@ fn a_lane_group_steps_each_drive_with_the_scalar_bits() {
             }
         }
         let want: Vec<String> = want_sims.iter().zip(&want_samples).map(|(s, m)| record(s, m)).collect();
-        for isa in [Isa::Scalar, Isa::Portable, Isa::Avx2] {
+        let run = |isa: Isa| {
             let mut sims: Vec<Simulation> = batch.iter().map(|s| s.build().unwrap()).collect();
             let mut samples = vec![Vec::new(); n];
             let mut group = LaneGroup::<4>::new();
@@ -248,8 +248,16 @@ fn a_lane_group_steps_each_drive_with_the_scalar_bits() {
                 }
                 step_group_on(isa, &mut group, &mut sims, drive, |l, smp| samples[l].push(*smp)).unwrap();
             }
-            let got: Vec<String> = sims.iter().zip(&samples).map(|(s, m)| record(s, m)).collect();
-            assert_eq!(got, want, "round {round}, {isa:?}");
+            sims.iter().zip(&samples).map(|(s, m)| record(s, m)).collect::<Vec<String>>()
+        };
+        for isa in [Isa::Scalar, Isa::Portable, Isa::Avx2] {
+            assert_eq!(run(isa), want, "round {round}, {isa:?}");
+            // Inside the vector environment's frame (the caller's loop compiled for AVX2).
+            assert_eq!(
+                rafsmc::batch::on_best_isa(|| run(isa)),
+                want,
+                "round {round}, {isa:?} in on_best_isa"
+            );
         }
     }
     assert!(moved > 1500, "{moved} scalar steps");

@@ -2,7 +2,8 @@
 //! `ArmEnv`, N lanes for `ArmVectorEnv`). Every lane is an independent closed-loop simulation. A
 //! batch steps over contiguous chunks of lanes, one per thread (persistent workers,
 //! `env_workers`), with the GIL released; inside a chunk the lanes advance 4 at a time on the
-//! lane-batched loop (`rafsmc::batch::step_group`, AVX2 where the CPU has it), which gives each
+//! lane-batched loop (`rafsmc::batch::step_group`; the whole chunk, observations and rows
+//! included, runs inside `rafsmc::batch::on_best_isa`, AVX2 where the CPU has it), which gives each
 //! lane the bits of the scalar `Simulation` call (`step_with_torque` / `step_with_residual`) that
 //! `ArmEnv` makes. Each step writes fresh numpy arrays. A lane's result depends on its own seed
 //! and actions only, so batches are bit-identical at any thread count and wherever a lane runs:
@@ -159,7 +160,7 @@ impl StepRows {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, f32_obs: bool, o: &StepOut, t: f64) {
         if f32_obs {
             // Converted whole, then appended: one vector conversion, no per-element push.
@@ -231,6 +232,7 @@ impl Config {
         Ok(sim)
     }
 
+    #[inline(always)]
     fn observe(&self, sim: &Simulation) -> [f64; OBS_DIM] {
         let x = sim.state();
         // Both computed once when the state was reached (the next control step reads them too).
@@ -267,6 +269,7 @@ impl Config {
         b
     }
 
+    #[inline(always)]
     fn out_of_bounds(&self, sim: &Simulation) -> bool {
         let x = sim.state();
         // Over the limit or NaN; all six tested, no branch per joint.
@@ -291,6 +294,7 @@ impl Config {
     }
 
     /// The action clipped to [-1, 1], and its torque `a ⊙ τ_max` `[N·m]`.
+    #[inline(always)]
     fn torque(&self, action: &[f64; 3]) -> ([f64; 3], Vector3<f64>) {
         let a: [f64; 3] = core::array::from_fn(|i| action[i].clamp(-1.0, 1.0));
         (a, Vector3::new(a[0] * self.tau_max[0], a[1] * self.tau_max[1], a[2] * self.tau_max[2]))
@@ -320,7 +324,7 @@ impl Config {
 
     /// A lane's observation, reward and flags after its step with the clipped action `a`
     /// (`terminated`: `out_of_bounds` of the lane's state, when the caller has it already).
-    #[inline]
+    #[inline(always)]
     fn finish(&self, lane: &mut Lane, a: &[f64; 3], terminated: Option<bool>) -> StepOut {
         let obs = self.observe(&lane.sim);
         let sq = |o: &[f64]| o.iter().map(|v| v * v).sum::<f64>();
@@ -339,6 +343,8 @@ impl Config {
 
     /// [`step`](Self::step) for the lanes of one group at once, on the lane-batched loop: the
     /// same bits lane by lane (`rafsmc::batch::step_group` is bit-identical to the scalar calls).
+    /// Inlined into the caller's [`rafsmc::batch::on_best_isa`] frame, and so is what it calls.
+    #[inline(always)]
     fn step_group(
         &self,
         group: &mut LaneGroup<GROUP>,
@@ -395,7 +401,7 @@ impl Config {
     }
 
     /// Into the observation space (a terminated lane's state may be huge or NaN; NaN becomes 0).
-    #[inline]
+    #[inline(always)]
     fn clip(&self, o: [f64; OBS_DIM]) -> [f64; OBS_DIM] {
         let mut out = [0.0; OBS_DIM];
         for i in 0..OBS_DIM {
@@ -730,12 +736,19 @@ impl PyEnvCore {
                     chunk.reload();
                 }
                 let LaneChunk { lanes, groups, .. } = chunk;
-                for ((group, quad), a) in
-                    groups.iter_mut().zip(lanes.chunks_mut(GROUP)).zip(acts.chunks(GROUP))
-                {
-                    step_cfg.step_group(group, quad, a, out)?;
-                }
-                Ok(())
+                // The lanes' bookkeeping (observations, clipping, rewards, rows) compiled for
+                // AVX2 too, where the CPU has it: the same bits, fewer instructions.
+                rafsmc::batch::on_best_isa(
+                    #[inline(always)]
+                    || {
+                        for ((group, quad), a) in
+                            groups.iter_mut().zip(lanes.chunks_mut(GROUP)).zip(acts.chunks(GROUP))
+                        {
+                            step_cfg.step_group(group, quad, a, out)?;
+                        }
+                        Ok(())
+                    },
+                )
             });
         let workers = Workers::new(k - 1, step).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
         let busy = vec![Duration::ZERO; chunks.len()];
