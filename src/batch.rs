@@ -178,12 +178,18 @@ pub fn step_group<const L: usize, S: BorrowMut<Simulation>>(
     drive: &[Drive; L],
     observe: impl FnMut(usize, &Sample),
 ) -> Result<(), Error> {
-    static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
-    step_group_on(*ISA.get_or_init(Isa::detect), group, sims, drive, observe)
+    step_group_on(detected(), group, sims, drive, observe)
 }
 
-/// Runs `f` inside a frame compiled for AVX2 when this CPU has it (detected once per process),
-/// plainly otherwise, and returns its result. Code that `f` inlines — a caller's own loop around
+/// [`Isa::detect`], once per process (it reads `RAFSMC_ISA`).
+fn detected() -> Isa {
+    static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+    *ISA.get_or_init(Isa::detect)
+}
+
+/// Runs `f` inside a frame compiled for AVX2 when [`step_group`] takes an AVX2 path here (the
+/// path [`Isa::detect`] picks, once per process: `RAFSMC_ISA=portable` turns both off), plainly
+/// otherwise, and returns its result. Code that `f` inlines — a caller's own loop around
 /// [`step_group`], with its per-lane bookkeeping — is then compiled for AVX2 too; `f` computes the
 /// same bits either way (Rust contracts no `a * b + c` into an FMA, and AVX2 has none). The vector
 /// environment wraps each chunk's step in it.
@@ -195,11 +201,8 @@ pub fn step_group<const L: usize, S: BorrowMut<Simulation>>(
 #[inline]
 pub fn on_best_isa<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
-    {
-        static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        if *AVX2.get_or_init(|| Isa::Avx2.available()) {
-            return x86::avx2_frame(f);
-        }
+    if matches!(detected(), Isa::Avx2 | Isa::Avx512) && Isa::Avx2.available() {
+        return x86::avx2_frame(f);
     }
     f()
 }
@@ -259,7 +262,7 @@ mod x86 {
     pub(super) fn avx2_frame<R>(f: impl FnOnce() -> R) -> R {
         debug_assert!(std::arch::is_x86_feature_detected!("avx2"));
         // SAFETY: the only caller, `on_best_isa`, takes this path only after
-        // `Isa::Avx2.available()` (`is_x86_feature_detected!("avx2")`) returned true.
+        // `Isa::Avx2.available()` returned true, as `step_group_on` does before `avx2_group`.
         unsafe { avx2_frame_body(f) }
     }
 

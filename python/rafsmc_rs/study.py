@@ -558,7 +558,8 @@ def tune(
     all. CMA-ES ranks a generation by the objective among feasible candidates, and puts every
     infeasible one after them, ordered by its violations, each counted in units of the median
     deviation of its constraint over the candidates so far (RMS torque moves by ~1e-4 of itself
-    where chattering moves by ~1e-2, so raw fractions would let one constraint hide the other). The best feasible candidate and the references are re-run on `validate` held-out plants
+    where chattering moves by ~1e-2, so raw fractions would let one constraint hide the other).
+    The best feasible candidate and the references are re-run on `validate` held-out plants
     (another stream of the same `seed`). A candidate the scenario rejects (e.g. a range with
     `hi <= lo`) or that diverges is infeasible. Deterministic for a seed, whatever the backend or
     threads."""
@@ -661,10 +662,9 @@ def tune(
     seen: list[list[float]] = []  # every finite candidate's deviations, for their scales
 
     def ranks(scored):
-        """What CMA-ES minimises for a generation: the objective for a feasible candidate; for an
-        infeasible one, more than any objective of the generation plus its violations, each in
-        units of the typical deviation of its constraint so far (RMS torque moves by 1e-4 where
-        chattering moves by 1e-2, so raw fractions would let one constraint hide the other)."""
+        """What CMA-ES minimises for a generation (the ranking of the docstring above): the
+        objective if feasible, else more than any objective of the generation plus the scaled
+        violations."""
         seen.extend(dev for _, _, _, dev in scored if dev is not None)
         scale = [max(float(np.median([abs(d[i]) for d in seen])), 1e-12) for i in range(len(seen[0]))] if seen else []
         top = max([o for o, _, _, dev in scored if dev is not None] or [0.0]) + 1.0

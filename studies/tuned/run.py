@@ -140,6 +140,7 @@ def main(argv=None):
         "RMS torque ref → tuned [N·m] | chattering ref → tuned | diverged | target |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
+    missed = False
     for exp in EXPERIMENTS:
         ref, s = paper[exp, refs[exp]], tuned[exp]
         fin = ~s.diverged
@@ -148,13 +149,14 @@ def main(argv=None):
         chat = float(s.metrics["chattering"][fin].sum(axis=1).mean())
         ratio = ref["iae"] / iae
         met = ratio >= 2 and rms <= ref["rms_u"] and chat <= ref["chattering"] and not s.diverged.any()
+        missed |= not met
         lines.append(
             f"| {exp} | {refs[exp]} | {ref['iae']:.4g} | {iae:.4g} | **{ratio:.2f}** | {ref['rms_u']:.6g} → {rms:.6g} | "
             f"{ref['chattering']:.5g} → {chat:.5g} | {int(s.diverged.sum())} | {'met' if met else 'not met'} |"
         )
-    lines += ["", f"Tuning history (evaluations, best training objective: sum over the experiments of IAE / reference IAE): "
+    lines += ["", "Tuning history (evaluations, best training objective: sum over the experiments of IAE / reference IAE): "
               + ", ".join(f"({e}, {o:.3f})" for e, o in r.history[:: max(1, len(r.history) // 12)] + [r.history[-1]]) + "."]
-    if any(ln.endswith("| not met |") for ln in lines):
+    if missed:
         lines += ["", NOTE]
     (HERE / "REPORT.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
