@@ -191,24 +191,31 @@ impl Evaluator {
     }
 }
 
-/// Rows per parallel task of [`evaluate_rows`]: below twice this a batch runs on the calling
-/// thread.
-const ROWS_PER_TASK: usize = 2048;
+/// Fewest rows per parallel task of [`evaluate_rows`] (tens of µs of work, against about a µs to
+/// hand out a task): a batch of fewer than twice this runs on the calling thread.
+const ROWS_PER_TASK: usize = 512;
+
+/// Tasks per thread: pieces smaller than a thread's share, so that a core that runs faster (on a
+/// shared machine one core is often slowed by a neighbour) takes more of them instead of waiting
+/// for the slower one at the end (measured: with two equal halves, 2 threads ran slower than 1
+/// while the second core was busy).
+const TASKS_PER_THREAD: usize = 8;
 
 /// Into how many parallel pieces [`evaluate_rows`] splits `rows` rows of `system` on `threads`
-/// threads: 1 (the calling thread) for a stateful system or fewer than 4096 rows.
+/// threads: 1 (the calling thread) for a stateful system, one thread, or fewer than 1024 rows;
+/// otherwise up to 8 per thread, of at least 512 rows each.
 pub fn pieces(system: &FuzzyEngine, rows: usize, threads: usize) -> usize {
-    if system.is_stateful() {
+    if system.is_stateful() || threads <= 1 {
         1
     } else {
-        threads.max(1).min(rows / ROWS_PER_TASK).max(1)
+        (threads * TASKS_PER_THREAD).min(rows / ROWS_PER_TASK).max(1)
     }
 }
 
 /// Evaluates rows of inputs (`x`: `n_inputs()` per row; `y`: `n_outputs()` per row) of a
 /// validated `system` with its `samples` ([`FuzzyEngine::fill_samples`]). For a system whose
-/// rows are independent ([`FuzzyEngine::is_stateful`] false) the rows go out in up to `threads`
-/// parallel pieces of at least 2048 rows on the current rayon pool (`None`: as many pieces as
+/// rows are independent ([`FuzzyEngine::is_stateful`] false) the rows go out in parallel pieces
+/// ([`pieces`]) on the current rayon pool (`None`: as many pieces as
 /// it has threads; the global pool, one thread per core, unless called inside
 /// `ThreadPool::install`). Every row gives the bits of [`FuzzyEngine::evaluate_with`] whatever
 /// the thread count or the batch. A stateful system (`lock-previous`) runs its rows in order
@@ -223,7 +230,13 @@ pub fn evaluate_rows(
 ) -> Result<(), Error> {
     let (ni, no) = (system.n_inputs(), system.n_outputs());
     let rows = system.rows(x.len(), y.len())?;
-    let run = |mem: &mut Memory, x: &[f64], y: &mut [f64]| system.evaluate_rows(mem, Some(samples), x, y);
+    // Each piece runs in an AVX2 frame where the CPU has one (the same bits: no FMA contraction).
+    let run = |mem: &mut Memory, x: &[f64], y: &mut [f64]| {
+        crate::batch::on_best_isa(
+            #[inline(always)]
+            || system.evaluate_rows(mem, Some(samples), x, y),
+        )
+    };
     let tasks = pieces(system, rows, threads.unwrap_or_else(rayon::current_num_threads));
     if tasks == 1 {
         return Ok(run(memory, x, y)?);

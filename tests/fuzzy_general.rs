@@ -905,9 +905,20 @@ fn the_cli_evaluates_and_converts() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Whether output `o` is a fuzzylite-profile `Centroid` (whose sampled form may add its samples
+/// from running sums, in another order than the on-the-spot form).
+fn summed_centroid(sys: &FuzzyEngine, o: usize) -> bool {
+    sys.profile() == Profile::Fuzzylite
+        && matches!(
+            sys.outputs()[o].defuzzifier,
+            Some(rafsmc::core::fuzzy::general::Defuzzifier::Centroid { .. })
+        )
+}
+
 /// The sampled output terms (`fill_samples`, used by `rafsmc::fuzzy_file::Evaluator` and the
 /// binding) give the bits of computing every membership on the spot, for every fixture and
-/// defuzzifier.
+/// defuzzifier, but a fuzzylite `Centroid`, which may come from running sums instead: within
+/// 1e-13 of its output range there.
 #[test]
 fn sampled_terms_give_the_same_bits() {
     let mut rng = SmallRng::seed_from_u64(21);
@@ -933,12 +944,135 @@ fn sampled_terms_give_the_same_bits() {
             let a = eval(sys, &x);
             let mut b = vec![0.0; sys.n_outputs()];
             sys.evaluate_with(&mut Memory::default(), Some(&table), &x, &mut b).unwrap();
-            assert_eq!(
-                a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                "{name} at {x:?}"
-            );
+            for (o, (&a, &b)) in a.iter().zip(&b).enumerate() {
+                let span = sys.outputs()[o].max - sys.outputs()[o].min;
+                if summed_centroid(sys, o) && !a.is_nan() {
+                    assert!((a - b).abs() <= 1e-13 * span.max(1.0), "{name} at {x:?}: {a} vs {b}");
+                } else {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{name} at {x:?}: {a} vs {b}");
+                }
+            }
         }
+    }
+}
+
+/// The centroid from running sums (sampled fuzzylite `Centroid`, `Maximum` aggregation, terms
+/// that rise to one peak and fall, activated terms that do not overlap) against numpy's pairwise
+/// sum of the samples written here, over resolutions, degrees down to 1e-12 (where a plain
+/// difference of running sums would lose digits), both implications and several terms at once;
+/// and against the pass over the samples where the terms overlap (no sums then).
+#[test]
+fn the_centroid_from_running_sums_matches_the_sum_of_samples() {
+    let mut rng = SmallRng::seed_from_u64(31);
+    for res in [7, 100, 200, 333, 1000, 4097] {
+        for imp in ["Minimum", "AlgebraicProduct"] {
+            // Three terms apart (or, `far` false, the third a Gaussian, nonzero everywhere: it
+            // overlaps the rest and the sums are not used), fired by three rules whose weights
+            // bring the degrees down to 1e-13 (a Ramp's own degree is 0 within fuzzylite's 1e-6).
+            for (far, w) in [
+                (true, [1.0, 1.0, 1.0]),
+                (true, [1e-9, 1.0, 1e-3]),
+                (true, [1.0, 1e-12, 1e-6]),
+                (false, [1.0, 1e-6, 1.0]),
+            ] {
+                let g = if far { "Triangle 7 8.5 10" } else { "Gaussian 8 0.7" };
+                let text = format!(
+                    "Engine: s\nInputVariable: a\n  range: 0 1\n  term: r Ramp 0 1\nInputVariable: b\n  range: 0 1\n  \
+                     term: r Ramp 0 1\nInputVariable: c\n  range: 0 1\n  term: r Ramp 0 1\nOutputVariable: y\n  range: -2 10\n  \
+                     aggregation: Maximum\n  defuzzifier: Centroid {res}\n  default: nan\n  term: lo Trapezoid -2 -1.5 0 1\n  \
+                     term: mid Triangle 1.5 3 6.5\n  term: hi {g}\nRuleBlock:\n  implication: {imp}\n  \
+                     rule: if a is r then y is lo with {}\n  rule: if b is r then y is mid with {}\n  \
+                     rule: if c is r then y is hi with {}\n",
+                    w[0], w[1], w[2]
+                );
+                let sys = fll::read(&text).unwrap();
+                let mut table = vec![0.0; sys.samples_len()];
+                sys.fill_samples(&mut table).unwrap();
+                for _ in 0..40 {
+                    let inputs: Vec<f64> = (0..3)
+                        .map(|_| if rng.random_bool(0.3) { 1.0 } else { rng.random_range(0.01..1.0) })
+                        .collect();
+                    let d: Vec<f64> = (0..3).map(|t| w[t] * inputs[t]).collect();
+                    let mut got = [0.0];
+                    sys.evaluate_with(&mut Memory::default(), Some(&table), &inputs, &mut got).unwrap();
+                    // The aggregate at each midpoint, and numpy's pairwise sums of it.
+                    let dx = 12.0 / res as f64;
+                    let (mut sy, mut sxy) = (Vec::new(), Vec::new());
+                    for k in 0..res {
+                        let x = -2.0 + (k as f64 + 0.5) * dx;
+                        let tri = |a: f64, b: f64, c: f64| {
+                            if x <= a || x >= c {
+                                0.0
+                            } else if x < b {
+                                (x - a) / (b - a)
+                            } else if x == b {
+                                1.0
+                            } else {
+                                (c - x) / (c - b)
+                            }
+                        };
+                        let lo = if !(-2.0..=1.0).contains(&x) {
+                            0.0
+                        } else if x < -1.5 {
+                            (x + 2.0) / 0.5
+                        } else if x <= 0.0 {
+                            1.0
+                        } else {
+                            1.0 - x
+                        };
+                        let hi = if far {
+                            tri(7.0, 8.5, 10.0)
+                        } else {
+                            (-(x - 8.0) * (x - 8.0) / (2.0 * 0.49)).exp()
+                        };
+                        let mu = [lo, tri(1.5, 3.0, 6.5), hi];
+                        let y = (0..3)
+                            .map(|t| if imp == "Minimum" { mu[t].min(d[t]) } else { mu[t] * d[t] })
+                            .fold(0.0f64, f64::max);
+                        sy.push(y);
+                        sxy.push(y * x);
+                    }
+                    let want = pairwise(&sxy) / pairwise(&sy);
+                    let tol = 1e-14;
+                    assert!(
+                        (got[0] - want).abs() <= tol * want.abs().max(1.0),
+                        "resolution {res}, {imp}, far {far}, degrees {d:?}: {} vs {want}",
+                        got[0]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// numpy's `pairwise_sum` (block 128, 8 running sums), written out.
+fn pairwise(a: &[f64]) -> f64 {
+    let n = a.len();
+    if n < 8 {
+        let mut s = 0.0;
+        for &v in a {
+            s += v;
+        }
+        s
+    } else if n <= 128 {
+        let mut r = [0.0; 8];
+        r.copy_from_slice(&a[..8]);
+        let mut i = 8;
+        while i < n - n % 8 {
+            for j in 0..8 {
+                r[j] += a[i + j];
+            }
+            i += 8;
+        }
+        let mut s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        while i < n {
+            s += a[i];
+            i += 1;
+        }
+        s
+    } else {
+        let n2 = n / 2 - (n / 2) % 8;
+        pairwise(&a[..n2]) + pairwise(&a[n2..])
     }
 }
 
@@ -1037,35 +1171,6 @@ fn skipping_rules_that_cannot_fire_changes_nothing() {
 /// at and past numpy's block of 128, and odd ones.
 #[test]
 fn the_centroid_adds_in_numpys_pairwise_order() {
-    fn pairwise(a: &[f64]) -> f64 {
-        let n = a.len();
-        if n < 8 {
-            let mut s = 0.0;
-            for &v in a {
-                s += v;
-            }
-            s
-        } else if n <= 128 {
-            let mut r = [0.0; 8];
-            r.copy_from_slice(&a[..8]);
-            let mut i = 8;
-            while i < n - n % 8 {
-                for j in 0..8 {
-                    r[j] += a[i + j];
-                }
-                i += 8;
-            }
-            let mut s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
-            while i < n {
-                s += a[i];
-                i += 1;
-            }
-            s
-        } else {
-            let n2 = n / 2 - (n / 2) % 8;
-            pairwise(&a[..n2]) + pairwise(&a[n2..])
-        }
-    }
     let mut rng = SmallRng::seed_from_u64(8);
     for res in [5, 100, 128, 200, 333, 1000, 4097] {
         let sys = mamdani("Triangle 0 2 10", &format!("Centroid {res}"), "Minimum", "Maximum");
@@ -1096,7 +1201,8 @@ fn the_centroid_adds_in_numpys_pairwise_order() {
             let mut sampled = [0.0];
             sys.evaluate_with(&mut Memory::default(), Some(&table), &[x], &mut sampled).unwrap();
             assert_eq!(got.to_bits(), want.to_bits(), "resolution {res}, x = {x}: {got} vs {want}");
-            assert_eq!(sampled[0].to_bits(), want.to_bits(), "sampled, resolution {res}, x = {x}");
+            // Sampled, the one clipped triangle comes from running sums ([`Sums`]): rounding apart.
+            assert!((sampled[0] - want).abs() <= 1e-13 * want.abs(), "sampled, resolution {res}, x = {x}");
         }
     }
 }
@@ -1137,7 +1243,9 @@ fn rows_give_the_same_bits_on_any_thread_count() {
             fuzzy_file::evaluate_rows(sys, &table, &mut Memory::default(), &x[1..], &mut [0.0; 9000], None);
         let err = err.expect_err("a ragged batch is refused").to_string();
         assert!(err.contains("fuzzy.rows"), "{}: {err}", sys.name);
-        assert_eq!(fuzzy_file::pieces(sys, 9000, 2), if sys.is_stateful() { 1 } else { 2 }, "{}", sys.name);
-        assert_eq!(fuzzy_file::pieces(sys, 4095, 2), 1, "{}: a small batch stays on one thread", sys.name);
+        assert_eq!(fuzzy_file::pieces(sys, 9000, 2), if sys.is_stateful() { 1 } else { 16 }, "{}", sys.name);
+        assert_eq!(fuzzy_file::pieces(sys, 3000, 2), if sys.is_stateful() { 1 } else { 5 }, "{}", sys.name);
+        assert_eq!(fuzzy_file::pieces(sys, 9000, 1), 1, "{}: one thread is the calling thread", sys.name);
+        assert_eq!(fuzzy_file::pieces(sys, 1023, 2), 1, "{}: a small batch stays on one thread", sys.name);
     }
 }

@@ -236,7 +236,7 @@ def bench_fuzzy(rows):
     rows.append(("7×7 inference: |rafsmc − fuzzylite|", f"{agree:.1e}", "", "same system, same answer"))
 
 
-def bench_fuzzy_files(rows):
+def bench_fuzzy_files(rows, pairs=9):
     """General engine (systems read from .fll) against pyfuzzylite's vectorised evaluation of the same
     files: fuzzylite's own `tipper` example (read from the installed package, Centroid at resolution
     200) and the Table-1 7×7 center-average system written by rafsmc."""
@@ -270,11 +270,23 @@ def bench_fuzzy_files(rows):
         want = ours.evaluate_many(x)[:, 0]
         agree = float(np.max(np.abs(y - want))) if y.shape == want.shape else float("nan")
         agree_or_fail("fuzzylite", agree, 1e-7 * max(1.0, float(np.max(np.abs(want)))), f"{name} at {n} points")
-        t_ours, _, _ = median_time(lambda: ours.evaluate_many(x))
-        t_fl, _, _ = median_time(run_fl, repeat=3)
-        rows.append((f"general engine, {name}: fuzzylite vectorised, per point", f"{t_fl / n * 1e9:.0f} ns", "", ""))
-        rows.append((f"general engine, {name}: rafsmc evaluate_many, per point", f"{t_ours / n * 1e9:.1f} ns", "",
-                     f"{t_fl / t_ours:.0f}× faster than fuzzylite (target ≥ 50×); |Δ| = {agree:.1e}"))
+        # Interleaved pairs (as for MuJoCo): per pair, pyfuzzylite once (tens of ms) and ours as the
+        # median of 3 calls (about a ms each); the ratio is the median over the pairs, so a slow
+        # spell of the shared machine hits both sides of a pair alike.
+        run_fl()
+        ours.evaluate_many(x)
+        t_ours, t_fl, ratios = [], [], []
+        for _ in range(pairs):
+            a, _, _ = median_time(lambda: ours.evaluate_many(x), repeat=3)
+            b, _, _ = median_time(run_fl, repeat=1)
+            t_ours.append(a)
+            t_fl.append(b)
+            ratios.append(b / a)
+        t_o, t_f, ratio = (statistics.median(v) for v in (t_ours, t_fl, ratios))
+        rows.append((f"general engine, {name}: fuzzylite vectorised, per point", f"{t_f / n * 1e9:.0f} ns", "", ""))
+        rows.append((f"general engine, {name}: rafsmc evaluate_many, per point", f"{t_o / n * 1e9:.1f} ns", "",
+                     f"{ratio:.0f}× faster than fuzzylite, median of {pairs} interleaved pairs "
+                     f"({min(ratios):.0f}–{max(ratios):.0f}×; target ≥ 50×); |Δ| = {agree:.1e}"))
 
 
 MJCF = """

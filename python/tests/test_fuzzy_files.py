@@ -199,14 +199,25 @@ RuleBlock:
 """
 
 
+# The same output terms, overlapping: no longer one clipped term at a time.
+OVERLAPPING = {"cheap Triangle 0 5 10": "cheap Triangle 0 5 13", "generous Triangle 20 25 30": "generous Triangle 17 25 30"}
+
+
 @pytest.mark.parametrize("res", [100, 200, 1000])
 @pytest.mark.parametrize("threads", [1, 2])
-def test_centroid_has_pyfuzzylites_bits_on_piecewise_linear_terms(res, threads):
-    """The centroid adds its samples in numpy's pairwise order, as pyfuzzylite does: with terms
-    whose memberships both compute alike (no `exp`), the two agree to the last bit, on one
-    thread or split over two."""
+@pytest.mark.parametrize("overlap", [True, False])
+def test_centroid_has_pyfuzzylites_bits_on_piecewise_linear_terms(res, threads, overlap):
+    """Where the activated output terms overlap, the centroid adds its samples in numpy's pairwise
+    order, as pyfuzzylite does: with memberships that compute alike (no `exp`) the two agree to
+    the last bit, on one thread or split over two. Where they do not overlap (the tipper's own
+    terms), it comes from running sums over each term's samples instead: rounding apart,
+    within 1e-13 of the output."""
     fl = pytest.importorskip("fuzzylite", reason="pyfuzzylite is not installed")
     text = PIECEWISE_LINEAR.format(res=res)
+    if overlap:
+        for a, b in OVERLAPPING.items():
+            assert a in text
+            text = text.replace(a, b)
     x = np.random.default_rng(res).uniform(0.0, 10.0, (6000, 2))
     eng = fl.FllImporter().from_string(text)
     eng.input_variables[0].value = x[:, 0]
@@ -216,4 +227,7 @@ def test_centroid_has_pyfuzzylites_bits_on_piecewise_linear_terms(res, threads):
     got = FuzzySystem.from_fll(text).evaluate_many(x, threads=threads)[:, 0]
     assert got.shape == want.shape == (6000,)
     assert not np.isnan(want).any()
-    assert np.array_equal(got.view(np.uint64), want.view(np.uint64)), float(np.max(np.abs(got - want)))
+    if overlap:
+        assert np.array_equal(got.view(np.uint64), want.view(np.uint64)), float(np.max(np.abs(got - want)))
+    else:
+        assert float(np.max(np.abs(got - want))) <= 1e-13 * 30.0

@@ -283,8 +283,9 @@ impl PyFuzzySystem {
     /// `(N, n_outputs)`, rows in order (so `lock-previous` sees the row before). The two-array form
     /// `evaluate_many(x1, x2)` (two-input, one-output systems) returns an array of their common shape.
     /// NaN inputs give the output's empty value (its default). A general system without
-    /// `lock-previous` splits the rows over `threads` threads (0: one per CPU) once there are a
-    /// few thousand; the results do not depend on `threads`.
+    /// `lock-previous` splits the rows over `threads` threads (0: one per CPU) once there are
+    /// 1024 or more, in pieces of at least 512 rows that the threads share out as they finish;
+    /// the results do not depend on `threads`.
     #[pyo3(signature = (x1, x2 = None, *, threads = 0))]
     fn evaluate_many<'py>(
         &self,

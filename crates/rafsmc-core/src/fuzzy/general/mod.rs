@@ -14,7 +14,7 @@
 //! | comparisons in terms, norms, hedges | tolerance `ε = 1e-6` (fuzzylite's `macheps`: `a ≈ b` when `|a − b| < ε`) | exact |
 //! | a rule fires when its degree is | `> 0` | `> 0` (a rule of degree 0 adds nothing in MATLAB either) |
 //! | integral defuzzifiers sample | `resolution` midpoints `min + (i + ½)·dx`, `dx = (max − min)/resolution` (default 1000) | `resolution` points `min + k·(max − min)/(n − 1)`, both ends included (default 101) |
-//! | centroid | `Σ μ x / Σ μ`, both sums in numpy's pairwise order (pyfuzzylite's; C++ fuzzylite adds left to right, which differs by rounding only) | the same on MATLAB's points, left to right |
+//! | centroid | `Σ μ x / Σ μ`, both sums in numpy's pairwise order (pyfuzzylite's; C++ fuzzylite adds left to right, which differs by rounding only); from running sums when sampled and one clipped term at a time (see below) | the same on MATLAB's points, left to right |
 //! | bisector | mean of the midpoints where the running area is closest to half the total | the first point where the running area reaches half |
 //! | mean / smallest / largest of maximum | over the midpoints of largest membership (> 0) | over the points of largest membership; smallest / largest **absolute value** (MATLAB's `defuzz`) |
 //! | nothing fired, or a NaN input | `default` (or the previous finite value with `lock-previous`); a zero area gives NaN | the middle of the output range |
@@ -31,9 +31,22 @@
 //! antecedent compiled when it has a common shape (`a`, `a and b`, `a or b`), and an index of the
 //! rules that cannot fire while a term has degree 0 (conjunctions of plain propositions, under
 //! every t-norm but `BoundedDifference`), so a grid of rules evaluates only the few whose terms
-//! hold the input. Output terms are sampled once ([`fill_samples`](FuzzyEngine::fill_samples)),
-//! and a `Maximum`-aggregated centroid folds each term only where it can be nonzero. None of this
-//! changes a bit of any output (`tests/fuzzy_general.rs` checks each against plain evaluation).
+//! hold the input; a rule with one plain conclusion, and the activations of weighted outputs,
+//! skip the activation list. Output terms are sampled once
+//! ([`fill_samples`](FuzzyEngine::fill_samples)), and a `Maximum`-aggregated centroid folds each
+//! term only where it can be nonzero, 8 samples at a time. None of this changes a bit of any
+//! output (`tests/fuzzy_general.rs` checks each against plain evaluation), with one exception:
+//!
+//! # Centroids from running sums (fuzzylite profile, sampled, resolution ≤ [`SUMS_RESOLUTION`])
+//! The sample table also keeps running sums of each output term's samples. When every activated
+//! term rises to one peak and falls (Triangle, Trapezoid, Gaussian, Bell, …), no two of them are
+//! nonzero at one sample, and the implication is `Minimum` or `AlgebraicProduct`, the clipped
+//! aggregate is a plateau at the degree between two runs of samples below it, one term at a
+//! time: the centroid is then a handful of sums found by binary search, `O(log resolution)` per
+//! term instead of `O(resolution)`. Its sums add in another order than numpy's, so it differs
+//! from pyfuzzylite (and from the pass over the samples) by rounding: a few 1e-15 of the result
+//! at 4097 samples (`tests/fuzzy_general.rs`). Otherwise the pass over the samples runs, with
+//! pyfuzzylite's bits.
 //!
 //! In both profiles `lock-range` clamps inputs and outputs to their ranges. Not supported (a
 //! clear error on reading): the terms `Arc`, `SemiEllipse`, `Function`, Tsukamoto
@@ -93,6 +106,10 @@ pub const MAX_RESOLUTION: u32 = 1_000_000;
 pub const FUZZYLITE_RESOLUTION: u32 = 1000;
 /// MATLAB's default number of output sample points.
 pub const MATLAB_RESOLUTION: u32 = 101;
+/// Largest `Centroid` resolution (fuzzylite profile) whose sample table also keeps running sums
+/// of every term's samples, so that a centroid costs `O(log resolution)` per activated term
+/// ([`fill_samples`](FuzzyEngine::fill_samples)); above it, `O(resolution)`.
+pub const SUMS_RESOLUTION: u32 = 1 << 16;
 
 /// A name (identifier), at most 32 bytes.
 pub type Ident = heapless::String<32>;
@@ -434,10 +451,61 @@ struct Prepared {
     /// Per rule: its antecedent, compiled where it has a common shape.
     fast: [Fast; MAX_RULES],
     /// Per input term: outside `[lo, hi]` its membership is `height · 0` ([`Shape::zero_outside`]).
-    support: [[(f64, f64); MAX_TERMS]; MAX_INPUTS],
+    lo: [[f64; MAX_TERMS]; MAX_INPUTS],
+    hi: [[f64; MAX_TERMS]; MAX_INPUTS],
+    /// Per input term: its membership where it is zero (`height · 0`, the sign of the zero
+    /// included).
+    zero: [[f64; MAX_TERMS]; MAX_INPUTS],
+
     /// Per output term: the samples `lo..hi` of an integral defuzzifier (fuzzylite's midpoints)
     /// where it can be nonzero.
     samples: [[(u32, u32); MAX_TERMS]; MAX_OUTPUTS],
+    /// Per output term of a summed `Centroid` ([`Sums`]): the shape of its samples.
+    shapes: [[Unimodal; MAX_TERMS]; MAX_OUTPUTS],
+    /// Per rule: its one conclusion `(output, term)` when it has one, of an enabled output,
+    /// without hedges (the activation is then the rule's degree).
+    single: [Option<(u8, u8)>; MAX_RULES],
+    /// Where each output's part of the sample table starts, and its end (`samples_len`).
+    offsets: [usize; MAX_OUTPUTS + 1],
+    /// Every output weighted (`WeightedAverage`, `WeightedSum`) and no rule reading an output's
+    /// activations: activations then go straight into each output's sums ([`Weighted`]), in rule
+    /// order as the list would give them, instead of into a list.
+    direct: bool,
+}
+
+/// Where an output term's samples `μ_k` are nonzero (`lo..hi`), their first largest (`peak`),
+/// and whether they are finite, ≥ 0, rising to the peak and falling after it (`ok`; `false` for
+/// a term whose samples are not summed).
+#[derive(Debug, Clone, Copy, Default)]
+struct Unimodal {
+    ok: bool,
+    peak: u32,
+    lo: u32,
+    hi: u32,
+}
+
+impl Unimodal {
+    /// The shape of `mu(0), …, mu(r − 1)`.
+    fn of(r: usize, mu: impl Fn(usize) -> f64) -> Unimodal {
+        let (mut lo, mut hi, mut peak, mut finite) = (r, 0, r, true);
+        for k in 0..r {
+            let v = mu(k);
+            finite &= v.is_finite() && v >= 0.0;
+            if v != 0.0 {
+                lo = lo.min(k);
+                hi = k + 1;
+                if peak == r || v > mu(peak) {
+                    peak = k;
+                }
+            }
+        }
+        if lo >= hi {
+            return Unimodal { ok: finite, peak: 0, lo: 0, hi: 0 };
+        }
+        let rising = (lo..peak).all(|k| mu(k) <= mu(k + 1));
+        let falling = (peak..hi - 1).all(|k| mu(k) >= mu(k + 1));
+        Unimodal { ok: finite && rising && falling, peak: peak as u32, lo: lo as u32, hi: hi as u32 }
+    }
 }
 
 /// A rule's antecedent in a common shape, over input terms `v·MAX_TERMS + t` of enabled inputs
@@ -466,8 +534,15 @@ impl Default for Prepared {
             fast: [Fast::General; MAX_RULES],
             kill: [0; MAX_INPUTS * MAX_TERMS],
             all: 0,
-            support: [[(f64::NEG_INFINITY, f64::INFINITY); MAX_TERMS]; MAX_INPUTS],
+            lo: [[f64::NEG_INFINITY; MAX_TERMS]; MAX_INPUTS],
+            hi: [[f64::INFINITY; MAX_TERMS]; MAX_INPUTS],
+            zero: [[0.0; MAX_TERMS]; MAX_INPUTS],
+
             samples: [[(0, 0); MAX_TERMS]; MAX_OUTPUTS],
+            shapes: [[Unimodal::default(); MAX_TERMS]; MAX_OUTPUTS],
+            single: [None; MAX_RULES],
+            offsets: [0; MAX_OUTPUTS + 1],
+            direct: false,
         }
     }
 }
@@ -514,6 +589,12 @@ impl Prepared {
                     },
                     _ => Fast::General,
                 };
+                ix.single[g] = match e.consequent(r) {
+                    [c] if c.hedges.is_empty() && e.outputs[c.output as usize].enabled => {
+                        Some((c.output, c.term))
+                    }
+                    _ => None,
+                };
                 if e.rules.len() <= 64 {
                     ix.all |= 1 << g;
                     if plain {
@@ -546,9 +627,18 @@ impl Prepared {
         }
         for (i, v) in e.inputs.iter().enumerate() {
             for (t, term) in v.terms.iter().enumerate() {
-                ix.support[i][t] = term.shape.zero_outside();
+                (ix.lo[i][t], ix.hi[i][t]) = term.shape.zero_outside();
+                ix.zero[i][t] = term.height * 0.0;
             }
         }
+        for (o, v) in e.outputs.iter().enumerate() {
+            ix.offsets[o + 1] = ix.offsets[o] + e.output_samples_len(v);
+        }
+        let reads_outputs = e.rules.iter().any(|r| {
+            e.antecedent(r).iter().any(|n| matches!(n, Node::Is { variable: Operand::Output(_), .. }))
+        });
+        ix.direct = !reads_outputs
+            && e.outputs.iter().all(|v| v.defuzzifier.is_some_and(|d| d.resolution().is_none()));
         for (o, v) in e.outputs.iter().enumerate() {
             let Some(r) = v.defuzzifier.and_then(|d| d.resolution()) else { continue };
             let dx = (v.max - v.min) / r as f64;
@@ -561,6 +651,11 @@ impl Prepared {
                 let a = if dx > 0.0 { (k(lo) as i64 - 3).max(0) as u32 } else { 0 };
                 let b = if dx > 0.0 { (k(hi) as i64 + 3).clamp(0, r as i64) as u32 } else { r };
                 ix.samples[o][t] = (a, b.max(a));
+                if e.sums_len(v) > 0 {
+                    let cmp = e.profile.cmp();
+                    let mu = |k: usize| term.membership(e.sample_x(v, r, k as u32), cmp, e.pool(), &[]);
+                    ix.shapes[o][t] = Unimodal::of(r as usize, mu);
+                }
             }
         }
         ix
@@ -599,6 +694,14 @@ impl Memory {
     pub fn reset(&mut self) {
         *self = Memory::default();
     }
+}
+
+/// A weighted defuzzifier's running sums: `Σ w·z`, `Σ w`, and how many activations.
+#[derive(Debug, Clone, Copy, Default)]
+struct Weighted {
+    sum: f64,
+    weights: f64,
+    count: u32,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -640,6 +743,10 @@ impl FuzzyEngine {
     /// Evaluate as another profile computes (the system is otherwise unchanged).
     pub fn set_profile(&mut self, p: Profile) {
         self.profile = p;
+        if self.valid {
+            // What validation derived depends on the profile (sampling, the sample table's layout).
+            self.index = Prepared::build(self);
+        }
     }
     /// The input variables.
     pub fn inputs(&self) -> &[InputVariable] {
@@ -1157,7 +1264,21 @@ impl FuzzyEngine {
     }
 
     fn output_samples_len(&self, o: &OutputVariable) -> usize {
-        o.defuzzifier.and_then(|d| d.resolution()).map_or(0, |r| r as usize * (o.terms.len() + 1))
+        let r = o.defuzzifier.and_then(|d| d.resolution()).map_or(0, |r| r as usize);
+        r * (o.terms.len() + 1) + self.sums_len(o)
+    }
+
+    /// Length of an output's running sums ([`Sums`]) in the sample table: 0 but for a `Centroid`
+    /// of the fuzzylite profile up to [`SUMS_RESOLUTION`].
+    fn sums_len(&self, o: &OutputVariable) -> usize {
+        match (self.profile, o.defuzzifier) {
+            (Profile::Fuzzylite, Some(Defuzzifier::Centroid { resolution }))
+                if resolution <= SUMS_RESOLUTION =>
+            {
+                Sums::len(resolution as usize, o.terms.len())
+            }
+            _ => 0,
+        }
     }
 
     /// Fills `table` (length [`samples_len`](Self::samples_len)) with, per output of an integral
@@ -1185,6 +1306,13 @@ impl FuzzyEngine {
                         table[at] = t.membership(self.sample_x(o, r, k), cmp, self.pool(), &[]);
                         at += 1;
                     }
+                }
+                let n = self.sums_len(o);
+                if n > 0 {
+                    let rows_len = r as usize * (o.terms.len() + 1);
+                    let (rows, sums) = table[at - rows_len..at + n].split_at_mut(rows_len);
+                    Sums::fill(rows, sums, r as usize, o.terms.len());
+                    at += n;
                 }
             }
         }
@@ -1233,7 +1361,9 @@ impl FuzzyEngine {
 
     /// [`evaluate_with`](Self::evaluate_with) over rows: `x` holds `n_inputs()` values per row,
     /// `y` receives `n_outputs()` per row (the rows of `x` and `y` must agree), one after another
-    /// with the one `memory`.
+    /// with the one `memory`. (Inlined into its callers, so that a caller compiled for a wider
+    /// vector unit, e.g. inside `rafsmc::batch::on_best_isa`, compiles it for that unit too.)
+    #[inline(always)]
     pub fn evaluate_rows(
         &self,
         memory: &mut Memory,
@@ -1275,12 +1405,10 @@ impl FuzzyEngine {
             });
         }
         if let Some(s) = samples {
-            if s.len() != self.samples_len() {
-                return Err(Error::SizeMismatch {
-                    field: "fuzzy.samples",
-                    expected: self.samples_len(),
-                    found: s.len(),
-                });
+            // (`samples_len()`, as of `validate()`.)
+            let expected = self.index.offsets[self.outputs.len()];
+            if s.len() != expected {
+                return Err(Error::SizeMismatch { field: "fuzzy.samples", expected, found: s.len() });
             }
         }
         let cmp = self.profile.cmp();
@@ -1294,6 +1422,7 @@ impl FuzzyEngine {
         }
         let x = &x[..n_in];
         let mut acts: heapless::Vec<Activation, MAX_CONSEQUENTS> = heapless::Vec::new();
+        let mut direct = [Weighted::default(); MAX_OUTPUTS];
         if !any_nan {
             let deg = &mut memory.degrees;
             let ix = &self.index;
@@ -1306,14 +1435,12 @@ impl FuzzyEngine {
                     killed |= ix.kill[row].iter().fold(0, |k, &m| k | m);
                     continue;
                 }
-                let support = &ix.support[i];
                 for (t, term) in v.terms.iter().enumerate() {
-                    let (lo, hi) = support[t];
-                    let d = if (x[i] >= lo) & (x[i] <= hi) {
+                    let d = if (x[i] >= ix.lo[i][t]) & (x[i] <= ix.hi[i][t]) {
                         term.membership(x[i], cmp, self.pool(), x)
                     } else {
                         // What `membership` gives there, sign of the zero included.
-                        term.height * 0.0
+                        ix.zero[i][t]
                     };
                     deg[i * MAX_TERMS + t] = d;
                     killed |= if d == 0.0 { ix.kill[i * MAX_TERMS + t] } else { 0 };
@@ -1367,12 +1494,26 @@ impl FuzzyEngine {
                         if d.is_nan() || d <= 0.0 {
                             continue;
                         }
+                        if let Some((output, term)) = ix.single[g] {
+                            if ix.direct {
+                                let o = output as usize;
+                                self.weigh(&mut direct[o], &self.outputs[o], term, d, cmp, x);
+                            } else {
+                                let _ = acts.push(Activation { output, term, block: bi as u8, degree: d });
+                            }
+                            continue;
+                        }
                         let mut degree = d;
                         for c in self.consequent(r) {
                             if !self.outputs[c.output as usize].enabled {
                                 continue;
                             }
                             degree = c.hedges.apply(degree, cmp);
+                            if ix.direct {
+                                let o = c.output as usize;
+                                self.weigh(&mut direct[o], &self.outputs[o], c.term, degree, cmp, x);
+                                continue;
+                            }
                             let _ = acts.push(Activation {
                                 output: c.output,
                                 term: c.term,
@@ -1384,11 +1525,8 @@ impl FuzzyEngine {
                 }
             }
         }
-        let mut offset = 0usize;
         for (oi, o) in self.outputs.iter().enumerate() {
-            let len = self.output_samples_len(o);
-            let table = samples.map(|s| &s[offset..offset + len]);
-            offset += len;
+            let table = samples.map(|s| &s[self.index.offsets[oi]..self.index.offsets[oi + 1]]);
             if !o.enabled {
                 outputs[oi] = memory.value[oi];
                 continue;
@@ -1396,18 +1534,43 @@ impl FuzzyEngine {
             if memory.value[oi].is_finite() {
                 memory.previous[oi] = memory.value[oi];
             }
-            let mine = acts.iter().filter(|a| a.output as usize == oi);
-            let empty = mine.clone().next().is_none();
-            let result = if empty {
-                self.empty_value(o, memory.previous[oi])
-            } else {
-                self.defuzzify(o, &acts, oi as u8, table, x, cmp)
+            let result = match (self.index.direct, o.defuzzifier) {
+                (true, Some(d)) if direct[oi].count > 0 => self.weighted(o, d, direct[oi]),
+                (true, _) => self.empty_value(o, memory.previous[oi]),
+                _ if !acts.iter().any(|a| a.output as usize == oi) => {
+                    self.empty_value(o, memory.previous[oi])
+                }
+                _ => self.defuzzify(o, &acts, oi as u8, table, x, cmp),
             };
             let v = if o.lock_range { bound(result, o.min, o.max) } else { result };
             memory.value[oi] = v;
             outputs[oi] = v;
         }
         Ok(())
+    }
+
+    /// Adds an activation of `term` at `degree` to a weighted defuzzifier's sums.
+    #[inline(always)]
+    fn weigh(&self, w: &mut Weighted, o: &OutputVariable, term: u8, degree: f64, cmp: Cmp, x: &[f64]) {
+        let t = &o.terms[term as usize];
+        let z = match t.shape {
+            Shape::Constant { value } => value,
+            _ => t.membership(degree, cmp, self.pool(), x),
+        };
+        w.sum += degree * z;
+        w.weights += degree;
+        w.count += 1;
+    }
+
+    /// A weighted defuzzifier's value from its sums.
+    #[inline(always)]
+    fn weighted(&self, o: &OutputVariable, d: Defuzzifier, w: Weighted) -> f64 {
+        let matlab_empty = self.profile == Profile::Matlab && w.weights == 0.0;
+        match d {
+            _ if matlab_empty => 0.5 * (o.min + o.max),
+            Defuzzifier::WeightedSum { .. } => w.sum,
+            _ => w.sum / w.weights,
+        }
     }
 
     fn empty_value(&self, o: &OutputVariable, previous: f64) -> f64 {
@@ -1498,23 +1661,11 @@ impl FuzzyEngine {
         let Some(d) = o.defuzzifier else { return f64::NAN };
         let mine = || acts.iter().filter(move |a| a.output == oi);
         if d.resolution().is_none() {
-            let (mut sum, mut weights) = (0.0, 0.0);
+            let mut w = Weighted::default();
             for a in mine() {
-                let w = a.degree;
-                let t = &o.terms[a.term as usize];
-                let z = match t.shape {
-                    Shape::Constant { value } => value,
-                    _ => t.membership(w, cmp, self.pool(), x),
-                };
-                sum += w * z;
-                weights += w;
+                self.weigh(&mut w, o, a.term, a.degree, cmp, x);
             }
-            let matlab_empty = self.profile == Profile::Matlab && weights == 0.0;
-            return match d {
-                _ if matlab_empty => 0.5 * (o.min + o.max),
-                Defuzzifier::WeightedSum { .. } => sum,
-                _ => sum / weights,
-            };
+            return self.weighted(o, d, w);
         }
         let r = d.resolution().unwrap_or(1);
         let agg = o.aggregation.unwrap_or(SNorm::Maximum);
@@ -1543,6 +1694,10 @@ impl FuzzyEngine {
         if let (true, Some(tab), Defuzzifier::Centroid { .. }, Profile::Fuzzylite) =
             (collapsible, table, d, self.profile)
         {
+            let shapes = &self.index.shapes[oi as usize];
+            if let Some(v) = centroid_by_sums(tab, r as usize, o.terms.len(), &collapsed, shapes) {
+                return v;
+            }
             return centroid_max_collapsed(tab, r as usize, &collapsed, &self.index.samples[oi as usize]);
         }
         let mu = |k: u32, xk: f64| -> f64 {
@@ -1702,12 +1857,213 @@ impl FuzzyEngine {
     }
 }
 
+/// Running sums over an output's samples, kept after its rows in the sample table (layout:
+/// `X`, then per term `P`, `PX`, `S`, `SX`, each of `r + 1` values): `X[i] = Σ_{k<i} x_k`; over
+/// the term's nonzero samples `lo..hi` ([`Unimodal`]), `P[i]` and `PX[i]` sum `μ_k` and
+/// `μ_k·x_k` from `lo` up to `i` (left to right), `S[i]` and `SX[i]` from `i` up to `hi` (right
+/// to left).
+///
+/// With them the centroid of terms clipped at degree `d` needs no pass over the samples: the
+/// samples below `d` on either side of the peak are one running sum each, the plateau at `d`
+/// between them is `d` times a sum of `x` ([`centroid_by_sums`]). The sums are added in another
+/// order than numpy's (so pyfuzzylite's result and this one differ by rounding: a few 1e-15 of
+/// the result at 4097 samples), and each side's running sum is over that side's samples only,
+/// so a small clip loses no accuracy to a large sum.
+struct Sums;
+
+impl Sums {
+    fn len(r: usize, terms: usize) -> usize {
+        (r + 1) * (1 + 4 * terms)
+    }
+
+    /// Fills `sums` from `rows` (the output's `x` row then one row per term, `r` samples each).
+    fn fill(rows: &[f64], sums: &mut [f64], r: usize, terms: usize) {
+        let n = r + 1;
+        let xs = &rows[..r];
+        let mut acc = 0.0;
+        sums[0] = 0.0;
+        for k in 0..r {
+            acc += xs[k];
+            sums[k + 1] = acc;
+        }
+        for t in 0..terms {
+            let mu = &rows[(t + 1) * r..(t + 2) * r];
+            let u = Unimodal::of(r, |k| mu[k]);
+            let on = u.lo as usize..u.hi as usize;
+            let base = n * (1 + 4 * t);
+            let (p, rest) = sums[base..base + 4 * n].split_at_mut(n);
+            let (px, rest) = rest.split_at_mut(n);
+            let (sm, sx) = rest.split_at_mut(n);
+            let (mut a, mut ax) = (0.0, 0.0);
+            for k in 0..n {
+                p[k] = a;
+                px[k] = ax;
+                if on.contains(&k) {
+                    a += mu[k];
+                    ax += mu[k] * xs[k];
+                }
+            }
+            let (mut b, mut bx) = (0.0, 0.0);
+            for k in (0..n).rev() {
+                if on.contains(&k) {
+                    b += mu[k];
+                    bx += mu[k] * xs[k];
+                }
+                sm[k] = b;
+                sx[k] = bx;
+            }
+        }
+    }
+}
+
+/// The fuzzylite `Centroid` of `Maximum`-aggregated, collapsed activations from the running sums
+/// ([`Sums`]), when it can be had from them: every activated term `ok` ([`Unimodal`]), degrees
+/// finite and > 0, and no two terms nonzero at one sample (so that the aggregate is one clipped
+/// term at a time). `None` otherwise, for [`centroid_max_collapsed`].
+#[inline(always)]
+fn centroid_by_sums(
+    tab: &[f64],
+    r: usize,
+    terms: usize,
+    collapsed: &[(u8, TNorm, f64)],
+    shapes: &[Unimodal; MAX_TERMS],
+) -> Option<f64> {
+    let n = r + 1;
+    let sums = tab.get(r * (terms + 1)..)?;
+    if sums.len() != Sums::len(r, terms) {
+        return None;
+    }
+    let x = &sums[..n];
+    let (mut area, mut xc) = (0.0, 0.0);
+    for (i, &(t, imp, d)) in collapsed.iter().enumerate() {
+        let (t, u) = (t as usize, shapes[t as usize]);
+        if !(u.ok && d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        if collapsed[..i].iter().any(|&(v, _, _)| {
+            let w = shapes[v as usize];
+            w.lo < u.hi && u.lo < w.hi
+        }) {
+            return None;
+        }
+        let (peak, lo, hi) = (u.peak as usize, u.lo as usize, u.hi as usize);
+        if lo >= hi {
+            continue;
+        }
+        let base = n * (1 + 4 * t);
+        let (p, px) = (&sums[base..base + n], &sums[base + n..base + 2 * n]);
+        let (sm, sx) = (&sums[base + 2 * n..base + 3 * n], &sums[base + 3 * n..base + 4 * n]);
+        let mu = &tab[(t + 1) * r..(t + 2) * r];
+        if imp != TNorm::Minimum {
+            // `μ·d` at every sample.
+            area += d * p[hi];
+            xc += d * px[hi];
+        } else if mu[peak] < d {
+            // Nowhere clipped.
+            area += p[hi];
+            xc += px[hi];
+        } else {
+            // Clipped on `a..b`: the first sample at or above `d` before the peak, the first
+            // below it after.
+            let a = lo + mu[lo..=peak].partition_point(|&v| v < d);
+            let b = peak + mu[peak..hi].partition_point(|&v| v >= d);
+            area += p[a] + d * (b - a) as f64 + sm[b];
+            xc += px[a] + d * (x[b] - x[a]) + sx[b];
+        }
+    }
+    Some(xc / area)
+}
+
+/// One collapsed activation of [`centroid_max_collapsed`]: its term's row in the sample table,
+/// the samples `lo..hi` where the term can be nonzero, its implication (`Minimum` or
+/// `AlgebraicProduct`) and its degree (never NaN).
+#[derive(Clone, Copy)]
+struct Clip {
+    row: usize,
+    lo: usize,
+    hi: usize,
+    product: bool,
+    degree: f64,
+}
+
+impl Clip {
+    /// `m ← max(m, I(μ, d))` at one sample, `fmin`/`fmax` spelled out with fuzzylite's NaN rule:
+    /// `fmin(μ, d)` is `μ < d ? μ : d` (a NaN μ gives d), and the running max is never NaN.
+    #[inline(always)]
+    fn fold(&self, m: f64, mu: f64) -> f64 {
+        let d = self.degree;
+        if self.product {
+            let i = mu * d;
+            if (m > i) | i.is_nan() {
+                m
+            } else {
+                i
+            }
+        } else {
+            let i = if mu < d { mu } else { d };
+            if m > i {
+                m
+            } else {
+                i
+            }
+        }
+    }
+}
+
+/// `m ← fold(m, μ)` ([`Clip::fold`]) lane by lane over 8 samples, the implication chosen once.
+#[inline(always)]
+fn fold8(c: &Clip, m: &mut [f64; 8], mu: &[f64; 8]) {
+    let d = c.degree;
+    if c.product {
+        for j in 0..8 {
+            let i = mu[j] * d;
+            m[j] = if (m[j] > i) | i.is_nan() { m[j] } else { i };
+        }
+    } else {
+        for j in 0..8 {
+            let i = if mu[j] < d { mu[j] } else { d };
+            m[j] = if m[j] > i { m[j] } else { i };
+        }
+    }
+}
+
+/// `s[at..at + 8]` (zeros where it would run past the end, which the callers never reach).
+#[inline(always)]
+fn eight(s: &[f64], at: usize) -> [f64; 8] {
+    s.get(at..at + 8).and_then(|v| <[f64; 8]>::try_from(v).ok()).unwrap_or([0.0; 8])
+}
+
+/// The aggregate of `clips` at samples `k..k + 8`, each clip that meets them folded in.
+#[inline(always)]
+fn aggregate8(tab: &[f64], clips: &[Clip], k: usize) -> [f64; 8] {
+    let mut m = [0.0f64; 8];
+    for c in clips {
+        if k + 8 > c.lo && k < c.hi {
+            fold8(c, &mut m, &eight(tab, c.row + k));
+        }
+    }
+    m
+}
+
+/// The aggregate of `clips` at sample `k`.
+#[inline(always)]
+fn aggregate1(tab: &[f64], clips: &[Clip], k: usize) -> f64 {
+    let mut m = 0.0f64;
+    for c in clips {
+        if (c.lo..c.hi).contains(&k) {
+            m = c.fold(m, tab[c.row + k]);
+        }
+    }
+    m
+}
+
 /// The fuzzylite `Centroid` of `Maximum`-aggregated, collapsed activations over sampled terms,
-/// in numpy's pairwise order ([`centroid_pairwise`]): each block's memberships fold across the
-/// activations (loops the compiler vectorises), each only where its term can be nonzero (its
-/// samples elsewhere are `±0`, and `max(0, I(±0, dg))` is `+0` or `−0`, which add the same to
-/// the sums). The fold has the bits of the one-sample-at-a-time fold (`fmin`/`fmax` spelled out
-/// with fuzzylite's NaN rule; the degrees are never NaN).
+/// in numpy's pairwise order ([`pairwise_walk`], [`block_sums`]). The aggregate is folded and
+/// summed 8 samples at a time in registers, each activation over the runs of 8 samples that
+/// meet its term's nonzero samples: elsewhere in such a run its samples are `±0`, and
+/// `max(m, I(±0, d))` changes at most the sign of a zero `m`, which adds the same to the sums
+/// (pyfuzzylite, too, folds every activation over every sample). The fold has the bits of the
+/// one-sample-at-a-time fold.
 #[inline(always)]
 fn centroid_max_collapsed(
     tab: &[f64],
@@ -1716,38 +2072,60 @@ fn centroid_max_collapsed(
     nonzero: &[(u32, u32)],
 ) -> f64 {
     let xs = &tab[..r];
-    let mut y = [0.0f64; PAIRWISE_BLOCK];
-    let (xc, area) = pairwise_walk(r, &mut |k0, n| {
-        let buf = &mut y[..n];
-        buf.fill(0.0);
-        for &(t, imp, dg) in collapsed {
-            let (lo, hi) = nonzero[t as usize];
-            let (a, b) = ((lo as usize).max(k0), (hi as usize).min(k0 + n));
-            if a >= b {
-                continue;
-            }
-            let buf = &mut buf[a - k0..b - k0];
-            let row = &tab[(t as usize + 1) * r + a..(t as usize + 1) * r + b];
-            match imp {
-                // fmin(v, dg) with dg never NaN is `v < dg ? v : dg` (a NaN v gives dg), and the
-                // running max is never NaN.
-                TNorm::Minimum => {
-                    for (m, &v) in buf.iter_mut().zip(row) {
-                        let i = if v < dg { v } else { dg };
-                        *m = if *m > i { *m } else { i };
-                    }
-                }
-                _ => {
-                    for (m, &v) in buf.iter_mut().zip(row) {
-                        let i = v * dg;
-                        *m = if (*m > i) | i.is_nan() { *m } else { i };
-                    }
-                }
-            }
+    let mut clips: heapless::Vec<Clip, { MAX_TERMS * MAX_BLOCKS }> = heapless::Vec::new();
+    for &(t, imp, degree) in collapsed {
+        let (lo, hi) = nonzero[t as usize];
+        if lo < hi {
+            let (row, product) = ((t as usize + 1) * r, imp != TNorm::Minimum);
+            let _ = clips.push(Clip { row, lo: lo as usize, hi: hi as usize, product, degree });
         }
-        block_sums(&xs[k0..k0 + n], buf)
-    });
+    }
+    let clips = &clips[..];
+    let (xc, area) = pairwise_walk(
+        r,
+        #[inline(always)]
+        |k0, n| {
+            let x = &xs[k0..k0 + n];
+            let (mut sxy, mut sy, mut rest) = (0.0, 0.0, 0);
+            if n >= 8 {
+                // numpy's 8 running sums, started by the first 8 samples (k0 is a multiple of 8).
+                let whole = n - n % 8;
+                let y = aggregate8(tab, clips, k0);
+                let x8 = eight(x, 0);
+                let (mut rxy, mut ry) = ([0.0f64; 8], y);
+                for j in 0..8 {
+                    rxy[j] = y[j] * x8[j];
+                }
+                for c in (8..whole).step_by(8) {
+                    let y = aggregate8(tab, clips, k0 + c);
+                    let x8 = eight(x, c);
+                    for j in 0..8 {
+                        rxy[j] += y[j] * x8[j];
+                        ry[j] += y[j];
+                    }
+                }
+                ((sxy, sy), rest) = (joined(rxy, ry), whole);
+            }
+            for (j, &xk) in x.iter().enumerate().skip(rest) {
+                let v = aggregate1(tab, clips, k0 + j);
+                sxy += v * xk;
+                sy += v;
+            }
+            (sxy, sy)
+        },
+    );
     xc / area
+}
+
+/// numpy's joins of the running sums of `y·x` and `y`.
+/// The sums pass through [`black_box`](core::hint::black_box) first: without it the compiler
+/// lays the 8 lanes out for the join's tree and shuffles them through every step of the loop
+/// (measured: twice the instructions), instead of keeping them in two (AVX2) or four (SSE2)
+/// vector registers.
+#[inline(always)]
+fn joined(rxy: [f64; 8], ry: [f64; 8]) -> (f64, f64) {
+    let (rxy, ry) = core::hint::black_box((rxy, ry));
+    (join8(rxy), join8(ry))
 }
 
 /// numpy's join of its 8 running sums.
@@ -1769,14 +2147,18 @@ fn centroid_pairwise(r: usize, min: f64, max: f64, fill: &mut impl FnMut(usize, 
     let dx = (max - min) / r as f64;
     let mut y = [0.0f64; PAIRWISE_BLOCK];
     let mut x = [0.0f64; PAIRWISE_BLOCK];
-    let (xc, area) = pairwise_walk(r, &mut |k0, n| {
-        let (y, x) = (&mut y[..n], &mut x[..n]);
-        fill(k0, y);
-        for (j, v) in x.iter_mut().enumerate() {
-            *v = min + ((k0 + j) as f64 + 0.5) * dx;
-        }
-        block_sums(x, y)
-    });
+    let (xc, area) = pairwise_walk(
+        r,
+        #[inline(always)]
+        |k0, n| {
+            let (y, x) = (&mut y[..n], &mut x[..n]);
+            fill(k0, y);
+            for (j, v) in x.iter_mut().enumerate() {
+                *v = min + ((k0 + j) as f64 + 0.5) * dx;
+            }
+            block_sums(x, y)
+        },
+    );
     xc / area
 }
 
@@ -1785,7 +2167,7 @@ fn centroid_pairwise(r: usize, min: f64, max: f64, fill: &mut impl FnMut(usize, 
 /// length rounded down to a multiple of 8, and the halves add. numpy's recursion is walked with
 /// explicit stacks, so the whole sum inlines into its caller.
 #[inline(always)]
-fn pairwise_walk(r: usize, leaf: &mut impl FnMut(usize, usize) -> (f64, f64)) -> (f64, f64) {
+fn pairwise_walk(r: usize, mut leaf: impl FnMut(usize, usize) -> (f64, f64)) -> (f64, f64) {
     // At most 2 pending ranges and one result per level: 13 levels for r = 10⁶.
     const DEPTH: usize = 32;
     const JOIN: u32 = u32::MAX;
@@ -1841,7 +2223,7 @@ fn block_sums(x: &[f64], y: &[f64]) -> (f64, f64) {
             ry[j] += yc[j];
         }
     }
-    let (mut sxy, mut sy) = (join8(rxy), join8(ry));
+    let (mut sxy, mut sy) = joined(rxy, ry);
     for (&v, &xk) in y[whole..n].iter().zip(&x[whole..n]) {
         sxy += v * xk;
         sy += v;

@@ -350,7 +350,8 @@ impl Shape {
     /// coefficients, `inputs` the input values (for `Linear`).
     #[inline(always)]
     pub fn membership(&self, x: f64, cmp: Cmp, pool: Pool<'_>, inputs: &[f64]) -> f64 {
-        // The piecewise-linear shapes inline where they are evaluated; the rest are a call.
+        // The piecewise-linear shapes and the Gaussian inline where they are evaluated; the rest
+        // are a call.
         match *self {
             Shape::Triangle { .. }
             | Shape::Trapezoid { .. }
@@ -360,6 +361,8 @@ impl Shape {
             {
                 self.piecewise_linear(x, cmp)
             }
+            // The commonest smooth shape, inline too (its `exp` is a call either way).
+            Shape::Gaussian { mean, sd } if !x.is_nan() => gaussian(x, mean, sd),
             _ => self.membership_other(x, cmp, pool, inputs),
         }
     }
