@@ -1045,6 +1045,24 @@ fn the_centroid_from_running_sums_matches_the_sum_of_samples() {
     }
 }
 
+/// The running sums are kept while they fit in `SUMS_MAX_VALUES` (a table of `r·(T + 1)` samples
+/// plus `(r + 1)·(1 + 4T)` sums); past that the centroid is the pass over the samples, with numpy's
+/// bits.
+#[test]
+fn running_sums_are_kept_up_to_their_cap() {
+    use rafsmc::core::fuzzy::general::SUMS_MAX_VALUES;
+    let sys = |res: usize| mamdani("Triangle 0 2 10", &format!("Centroid {res}"), "Minimum", "Maximum");
+    assert_eq!(sys(1000).samples_len(), 1000 * 2 + 1001 * 5);
+    let big = SUMS_MAX_VALUES / 5; // (r + 1)·5 > SUMS_MAX_VALUES
+    assert_eq!(sys(big).samples_len(), big * 2);
+    let s = sys(big);
+    let mut table = vec![0.0; s.samples_len()];
+    s.fill_samples(&mut table).unwrap();
+    let mut sampled = [0.0];
+    s.evaluate_with(&mut Memory::default(), Some(&table), &[0.4], &mut sampled).unwrap();
+    assert_eq!(sampled[0].to_bits(), eval(&s, &[0.4])[0].to_bits());
+}
+
 /// numpy's `pairwise_sum` (block 128, 8 running sums), written out.
 fn pairwise(a: &[f64]) -> f64 {
     let n = a.len();

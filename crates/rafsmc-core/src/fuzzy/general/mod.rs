@@ -37,7 +37,7 @@
 //! term only where it can be nonzero, 8 samples at a time. None of this changes a bit of any
 //! output (`tests/fuzzy_general.rs` checks each against plain evaluation), with one exception:
 //!
-//! # Centroids from running sums (fuzzylite profile, sampled, resolution ≤ [`SUMS_RESOLUTION`])
+//! # Centroids from running sums (fuzzylite profile, sampled, up to [`SUMS_MAX_VALUES`])
 //! The sample table also keeps running sums of each output term's samples. When every activated
 //! term rises to one peak and falls (Triangle, Trapezoid, Gaussian, Bell, …), no two of them are
 //! nonzero at one sample, and the implication is `Minimum` or `AlgebraicProduct`, the clipped
@@ -106,10 +106,12 @@ pub const MAX_RESOLUTION: u32 = 1_000_000;
 pub const FUZZYLITE_RESOLUTION: u32 = 1000;
 /// MATLAB's default number of output sample points.
 pub const MATLAB_RESOLUTION: u32 = 101;
-/// Largest `Centroid` resolution (fuzzylite profile) whose sample table also keeps running sums
-/// of every term's samples, so that a centroid costs `O(log resolution)` per activated term
-/// ([`fill_samples`](FuzzyEngine::fill_samples)); above it, `O(resolution)`.
-pub const SUMS_RESOLUTION: u32 = 1 << 16;
+/// Most values an output's running sums may take in the sample table (8 MiB of `f64`): a
+/// fuzzylite-profile `Centroid` of `r` samples and `T` terms keeps them when `(r + 1)·(1 + 4T)`
+/// is no more, so that its centroid costs `O(log r)` per activated term
+/// ([`fill_samples`](FuzzyEngine::fill_samples)); otherwise `O(r)`. (`r = 1000`, fuzzylite's
+/// default, keeps them up to 32 terms.)
+pub const SUMS_MAX_VALUES: usize = 1 << 20;
 
 /// A name (identifier), at most 32 bytes.
 pub type Ident = heapless::String<32>;
@@ -1269,13 +1271,16 @@ impl FuzzyEngine {
     }
 
     /// Length of an output's running sums ([`Sums`]) in the sample table: 0 but for a `Centroid`
-    /// of the fuzzylite profile up to [`SUMS_RESOLUTION`].
+    /// of the fuzzylite profile within [`SUMS_MAX_VALUES`].
     fn sums_len(&self, o: &OutputVariable) -> usize {
         match (self.profile, o.defuzzifier) {
-            (Profile::Fuzzylite, Some(Defuzzifier::Centroid { resolution }))
-                if resolution <= SUMS_RESOLUTION =>
-            {
-                Sums::len(resolution as usize, o.terms.len())
+            (Profile::Fuzzylite, Some(Defuzzifier::Centroid { resolution })) => {
+                let n = Sums::len(resolution as usize, o.terms.len());
+                if n <= SUMS_MAX_VALUES {
+                    n
+                } else {
+                    0
+                }
             }
             _ => 0,
         }
