@@ -214,11 +214,11 @@ pub fn pieces(system: &FuzzyEngine, rows: usize, threads: usize) -> usize {
 
 /// Evaluates rows of inputs (`x`: `n_inputs()` per row; `y`: `n_outputs()` per row) of a
 /// validated `system` with its `samples` ([`FuzzyEngine::fill_samples`]). For a system whose
-/// rows are independent ([`FuzzyEngine::is_stateful`] false) the rows go out in parallel pieces
-/// ([`pieces`]) on the current rayon pool (`None`: as many pieces as
-/// it has threads; the global pool, one thread per core, unless called inside
-/// `ThreadPool::install`). Every row gives the bits of [`FuzzyEngine::evaluate_with`] whatever
-/// the thread count or the batch. A stateful system (`lock-previous`) runs its rows in order
+/// rows are independent ([`FuzzyEngine::is_stateful`] false) the rows go out in pieces
+/// ([`pieces`] for `threads`; `None`: the current rayon pool's thread count) that the calling
+/// thread and the current pool's threads (the global pool, one thread per core, unless called
+/// inside `ThreadPool::install`; [`evaluate_rows_in`] names the pool) take in turn. Every row
+/// gives the bits of [`FuzzyEngine::evaluate_with`] whatever the thread count or the batch. A stateful system (`lock-previous`) runs its rows in order
 /// with `memory`; otherwise `memory` is not used.
 pub fn evaluate_rows(
     system: &FuzzyEngine,
@@ -228,6 +228,56 @@ pub fn evaluate_rows(
     y: &mut [f64],
     threads: Option<usize>,
 ) -> Result<(), Error> {
+    let tasks =
+        pieces(system, system.rows(x.len(), y.len())?, threads.unwrap_or_else(rayon::current_num_threads));
+    share(system, samples, memory, x, y, tasks, |work| {
+        rayon::in_place_scope(|s| {
+            for _ in 1..rayon::current_num_threads().min(tasks) {
+                s.spawn(|_| work());
+            }
+            work();
+        })
+    })
+}
+
+/// [`evaluate_rows`] on `pool` (its threads, as many pieces as [`pieces`] gives for them), the
+/// calling thread working with them.
+pub fn evaluate_rows_in(
+    pool: &rayon::ThreadPool,
+    system: &FuzzyEngine,
+    samples: &[f64],
+    memory: &mut Memory,
+    x: &[f64],
+    y: &mut [f64],
+) -> Result<(), Error> {
+    let tasks = pieces(system, system.rows(x.len(), y.len())?, pool.current_num_threads());
+    share(system, samples, memory, x, y, tasks, |work| {
+        pool.in_place_scope(|s| {
+            for _ in 1..pool.current_num_threads().min(tasks) {
+                s.spawn(|_| work());
+            }
+            work();
+        })
+    })
+}
+
+/// The rows in `tasks` pieces, taken in turn by whoever is free: the calling thread and the
+/// helpers that `scope` starts on a pool, each running `work` until no piece is left. The
+/// calling thread starts at once (it is awake; a pool thread may first have to wake, which on a
+/// shared machine was seen to cost a millisecond), so the split never runs slower than the
+/// calling thread alone would. Every row has the bits of [`FuzzyEngine::evaluate_with`],
+/// whoever evaluates it.
+fn share(
+    system: &FuzzyEngine,
+    samples: &[f64],
+    memory: &mut Memory,
+    x: &[f64],
+    y: &mut [f64],
+    tasks: usize,
+    scope: impl FnOnce(&(dyn Fn() + Sync)),
+) -> Result<(), Error> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
     let (ni, no) = (system.n_inputs(), system.n_outputs());
     let rows = system.rows(x.len(), y.len())?;
     // Each piece runs in an AVX2 frame where the CPU has one (the same bits: no FMA contraction).
@@ -237,14 +287,24 @@ pub fn evaluate_rows(
             || system.evaluate_rows(mem, Some(samples), x, y),
         )
     };
-    let tasks = pieces(system, rows, threads.unwrap_or_else(rayon::current_num_threads));
-    if tasks == 1 {
+    if tasks <= 1 {
         return Ok(run(memory, x, y)?);
     }
-    use rayon::prelude::*;
     let per = rows.div_ceil(tasks);
-    x.par_chunks(per * ni)
-        .zip(y.par_chunks_mut(per * no))
-        .try_for_each(|(x, y)| run(&mut Memory::default(), x, y))?;
-    Ok(())
+    let inputs: Vec<&[f64]> = x.chunks(per * ni).collect();
+    let outputs: Vec<Mutex<&mut [f64]>> = y.chunks_mut(per * no).map(Mutex::new).collect();
+    let (next, failed) = (AtomicUsize::new(0), Mutex::new(None));
+    let work = || loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        let (Some(x), Some(y)) = (inputs.get(i), outputs.get(i)) else { break };
+        let mut y = y.lock().unwrap_or_else(|e| e.into_inner());
+        if let Err(e) = run(&mut Memory::default(), x, &mut y) {
+            *failed.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+        }
+    };
+    scope(&work);
+    match failed.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
 }

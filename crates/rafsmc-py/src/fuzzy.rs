@@ -84,12 +84,11 @@ impl PyFuzzySystem {
                 let no = system.n_outputs();
                 let mut y = vec![0.0; x.len() / ni.max(1) * no];
                 let mut mem = Memory::default();
-                // Hand the rows to the pool only when they will be split: the hop to a pool
-                // thread costs tens of µs, more than a small batch takes.
+                // Use the pool only when the rows will be split (the calling thread works too).
                 let rows = x.len() / ni.max(1);
                 match pool {
                     Some(p) if fuzzy_file::pieces(system, rows, p.current_num_threads()) > 1 => {
-                        p.install(|| fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, None))?
+                        fuzzy_file::evaluate_rows_in(p, system, samples, &mut mem, x, &mut y)?
                     }
                     _ => fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, Some(1))?,
                 }

@@ -473,6 +473,22 @@ struct Prepared {
     /// activations: activations then go straight into each output's sums ([`Weighted`]), in rule
     /// order as the list would give them, instead of into a list.
     direct: bool,
+    /// Per rule, with `direct`: a rule `a` or `a and b` ([`Fast`]) with one plain conclusion to a
+    /// `Constant` term, in one record (the same operations as the general path, fewer lookups).
+    compact: [Option<Compact>; MAX_RULES],
+}
+
+/// A rule of [`Prepared::compact`]: its term degrees `a` (and `c` when `and`; `gate`: not fired
+/// when `c` is 0, as [`Fast::AndZero`]), its weight, and the output and value it concludes.
+#[derive(Debug, Clone, Copy)]
+struct Compact {
+    a: u16,
+    c: u16,
+    and: bool,
+    gate: bool,
+    output: u8,
+    weight: f64,
+    z: f64,
 }
 
 /// Where an output term's samples `μ_k` are nonzero (`lo..hi`), their first largest (`peak`),
@@ -545,6 +561,7 @@ impl Default for Prepared {
             single: [None; MAX_RULES],
             offsets: [0; MAX_OUTPUTS + 1],
             direct: false,
+            compact: [None; MAX_RULES],
         }
     }
 }
@@ -641,6 +658,19 @@ impl Prepared {
         });
         ix.direct = !reads_outputs
             && e.outputs.iter().all(|v| v.defuzzifier.is_some_and(|d| d.resolution().is_none()));
+        for (g, r) in e.rules.iter().enumerate().filter(|_| ix.direct) {
+            let Some((output, term)) = ix.single[g] else { continue };
+            let Shape::Constant { value: z } = e.outputs[output as usize].terms[term as usize].shape else {
+                continue;
+            };
+            let (a, c, and, gate) = match ix.fast[g] {
+                Fast::One(a) => (a, a, false, false),
+                Fast::And(a, c) => (a, c, true, false),
+                Fast::AndZero(a, c) => (a, c, true, true),
+                _ => continue,
+            };
+            ix.compact[g] = Some(Compact { a, c, and, gate, output, weight: r.weight, z });
+        }
         for (o, v) in e.outputs.iter().enumerate() {
             let Some(r) = v.defuzzifier.and_then(|d| d.resolution()) else { continue };
             let dx = (v.max - v.min) / r as f64;
@@ -1440,15 +1470,20 @@ impl FuzzyEngine {
                     killed |= ix.kill[row].iter().fold(0, |k, &m| k | m);
                     continue;
                 }
-                for (t, term) in v.terms.iter().enumerate() {
-                    let d = if (x[i] >= ix.lo[i][t]) & (x[i] <= ix.hi[i][t]) {
-                        term.membership(x[i], cmp, self.pool(), x)
+                // (The input's rows cut once, so that the loop runs without bounds checks.)
+                let nt = v.terms.len();
+                let (row, kill) = (&mut deg[i * MAX_TERMS..][..nt], &ix.kill[i * MAX_TERMS..][..nt]);
+                let (lo, hi, zero) = (&ix.lo[i][..nt], &ix.hi[i][..nt], &ix.zero[i][..nt]);
+                let xi = x[i];
+                for (t, term) in v.terms.iter().enumerate().take(nt) {
+                    let d = if (xi >= lo[t]) & (xi <= hi[t]) {
+                        term.membership(xi, cmp, self.pool(), x)
                     } else {
                         // What `membership` gives there, sign of the zero included.
-                        ix.zero[i][t]
+                        zero[t]
                     };
-                    deg[i * MAX_TERMS + t] = d;
-                    killed |= if d == 0.0 { ix.kill[i * MAX_TERMS + t] } else { 0 };
+                    row[t] = d;
+                    killed |= if d == 0.0 { kill[t] } else { 0 };
                 }
             }
             // The rules that can fire.
@@ -1483,6 +1518,31 @@ impl FuzzyEngine {
                     while bits != 0 {
                         let g = w * 64 + bits.trailing_zeros() as usize;
                         bits &= bits - 1;
+                        if let Some(k) = ix.compact[g] {
+                            let x0 = deg[k.a as usize];
+                            let v = if k.and {
+                                let x1 = deg[k.c as usize];
+                                if k.gate && x1 == 0.0 {
+                                    continue;
+                                }
+                                match b.conjunction {
+                                    Some(TNorm::Minimum) => norm::fmin(x0, x1),
+                                    Some(t) => t.compute(x0, x1, cmp),
+                                    None => f64::NAN,
+                                }
+                            } else {
+                                x0
+                            };
+                            let d = k.weight * v;
+                            if d.is_nan() || d <= 0.0 {
+                                continue;
+                            }
+                            let w = &mut direct[k.output as usize];
+                            w.sum += d * k.z;
+                            w.weights += d;
+                            w.count += 1;
+                            continue;
+                        }
                         let r = &self.rules[g];
                         let a = match ix.fast[g] {
                             Fast::One(a) => deg[a as usize],
