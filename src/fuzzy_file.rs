@@ -228,8 +228,8 @@ pub fn evaluate_rows(
     y: &mut [f64],
     threads: Option<usize>,
 ) -> Result<(), Error> {
-    let tasks =
-        pieces(system, system.rows(x.len(), y.len())?, threads.unwrap_or_else(rayon::current_num_threads));
+    let rows = system.rows(x.len(), y.len())?;
+    let tasks = pieces(system, rows, threads.unwrap_or_else(rayon::current_num_threads));
     share(system, samples, memory, x, y, tasks, |work| {
         rayon::in_place_scope(|s| {
             for _ in 1..rayon::current_num_threads().min(tasks) {
@@ -250,7 +250,8 @@ pub fn evaluate_rows_in(
     x: &[f64],
     y: &mut [f64],
 ) -> Result<(), Error> {
-    let tasks = pieces(system, system.rows(x.len(), y.len())?, pool.current_num_threads());
+    let rows = system.rows(x.len(), y.len())?;
+    let tasks = pieces(system, rows, pool.current_num_threads());
     share(system, samples, memory, x, y, tasks, |work| {
         pool.in_place_scope(|s| {
             for _ in 1..pool.current_num_threads().min(tasks) {
@@ -261,8 +262,9 @@ pub fn evaluate_rows_in(
     })
 }
 
-/// The rows in `tasks` pieces, taken in turn by whoever is free: the calling thread and the
-/// helpers that `scope` starts on a pool, each running `work` until no piece is left. The
+/// The rows of `x` and `y` (checked against each other by the caller) in `tasks` pieces, taken
+/// in turn by whoever is free: the calling thread and the helpers that `scope` starts on a
+/// pool, each running `work` until no piece is left. The
 /// calling thread starts at once (it is awake; a pool thread may first have to wake, which on a
 /// shared machine was seen to cost a millisecond), so the split never runs slower than the
 /// calling thread alone would. Every row has the bits of [`FuzzyEngine::evaluate_with`],
@@ -279,7 +281,7 @@ fn share(
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
     let (ni, no) = (system.n_inputs(), system.n_outputs());
-    let rows = system.rows(x.len(), y.len())?;
+    let rows = x.len() / ni.max(1);
     // Each piece runs in an AVX2 frame where the CPU has one (the same bits: no FMA contraction).
     let run = |mem: &mut Memory, x: &[f64], y: &mut [f64]| {
         crate::batch::on_best_isa(

@@ -458,7 +458,6 @@ struct Prepared {
     /// Per input term: its membership where it is zero (`height · 0`, the sign of the zero
     /// included).
     zero: [[f64; MAX_TERMS]; MAX_INPUTS],
-
     /// Per output term: the samples `lo..hi` of an integral defuzzifier (fuzzylite's midpoints)
     /// where it can be nonzero.
     samples: [[(u32, u32); MAX_TERMS]; MAX_OUTPUTS],
@@ -555,7 +554,6 @@ impl Default for Prepared {
             lo: [[f64::NEG_INFINITY; MAX_TERMS]; MAX_INPUTS],
             hi: [[f64::INFINITY; MAX_TERMS]; MAX_INPUTS],
             zero: [[0.0; MAX_TERMS]; MAX_INPUTS],
-
             samples: [[(0, 0); MAX_TERMS]; MAX_OUTPUTS],
             shapes: [[Unimodal::default(); MAX_TERMS]; MAX_OUTPUTS],
             single: [None; MAX_RULES],
@@ -734,6 +732,16 @@ struct Weighted {
     sum: f64,
     weights: f64,
     count: u32,
+}
+
+impl Weighted {
+    /// One activation of degree `w` of a term of value `z`.
+    #[inline(always)]
+    fn add(&mut self, w: f64, z: f64) {
+        self.sum += w * z;
+        self.weights += w;
+        self.count += 1;
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -1330,7 +1338,7 @@ impl FuzzyEngine {
         }
         let cmp = self.profile.cmp();
         let mut at = 0;
-        for o in &self.outputs {
+        for (oi, o) in self.outputs.iter().enumerate() {
             if let Some(r) = o.defuzzifier.and_then(|d| d.resolution()) {
                 for k in 0..r {
                     table[at] = self.sample_x(o, r, k);
@@ -1346,7 +1354,7 @@ impl FuzzyEngine {
                 if n > 0 {
                     let rows_len = r as usize * (o.terms.len() + 1);
                     let (rows, sums) = table[at - rows_len..at + n].split_at_mut(rows_len);
-                    Sums::fill(rows, sums, r as usize, o.terms.len());
+                    Sums::fill(rows, sums, r as usize, &self.index.shapes[oi][..o.terms.len()]);
                     at += n;
                 }
             }
@@ -1525,11 +1533,7 @@ impl FuzzyEngine {
                                 if k.gate && x1 == 0.0 {
                                     continue;
                                 }
-                                match b.conjunction {
-                                    Some(TNorm::Minimum) => norm::fmin(x0, x1),
-                                    Some(t) => t.compute(x0, x1, cmp),
-                                    None => f64::NAN,
-                                }
+                                b.conjunction.map_or(f64::NAN, |t| t.compute(x0, x1, cmp))
                             } else {
                                 x0
                             };
@@ -1537,10 +1541,7 @@ impl FuzzyEngine {
                             if d.is_nan() || d <= 0.0 {
                                 continue;
                             }
-                            let w = &mut direct[k.output as usize];
-                            w.sum += d * k.z;
-                            w.weights += d;
-                            w.count += 1;
+                            direct[k.output as usize].add(d, k.z);
                             continue;
                         }
                         let r = &self.rules[g];
@@ -1622,9 +1623,7 @@ impl FuzzyEngine {
             Shape::Constant { value } => value,
             _ => t.membership(degree, cmp, self.pool(), x),
         };
-        w.sum += degree * z;
-        w.weights += degree;
-        w.count += 1;
+        w.add(degree, z);
     }
 
     /// A weighted defuzzifier's value from its sums.
@@ -1941,8 +1940,9 @@ impl Sums {
         (r + 1) * (1 + 4 * terms)
     }
 
-    /// Fills `sums` from `rows` (the output's `x` row then one row per term, `r` samples each).
-    fn fill(rows: &[f64], sums: &mut [f64], r: usize, terms: usize) {
+    /// Fills `sums` from `rows` (the output's `x` row then one row per term, `r` samples each),
+    /// over each term's nonzero samples as validation recorded them in `shapes`.
+    fn fill(rows: &[f64], sums: &mut [f64], r: usize, shapes: &[Unimodal]) {
         let n = r + 1;
         let xs = &rows[..r];
         let mut acc = 0.0;
@@ -1951,9 +1951,8 @@ impl Sums {
             acc += xs[k];
             sums[k + 1] = acc;
         }
-        for t in 0..terms {
+        for (t, u) in shapes.iter().enumerate() {
             let mu = &rows[(t + 1) * r..(t + 2) * r];
-            let u = Unimodal::of(r, |k| mu[k]);
             let on = u.lo as usize..u.hi as usize;
             let base = n * (1 + 4 * t);
             let (p, rest) = sums[base..base + 4 * n].split_at_mut(n);
@@ -2078,17 +2077,8 @@ impl Clip {
 /// `m ← fold(m, μ)` ([`Clip::fold`]) lane by lane over 8 samples, the implication chosen once.
 #[inline(always)]
 fn fold8(c: &Clip, m: &mut [f64; 8], mu: &[f64; 8]) {
-    let d = c.degree;
-    if c.product {
-        for j in 0..8 {
-            let i = mu[j] * d;
-            m[j] = if (m[j] > i) | i.is_nan() { m[j] } else { i };
-        }
-    } else {
-        for j in 0..8 {
-            let i = if mu[j] < d { mu[j] } else { d };
-            m[j] = if m[j] > i { m[j] } else { i };
-        }
+    for j in 0..8 {
+        m[j] = c.fold(m[j], mu[j]);
     }
 }
 
