@@ -12,7 +12,8 @@ Every figure is a median of repeated timings; ratios are taken between numbers o
 A peer is timed only after it has given our answer on the same input (see PEERS): a peer that is
 missing, older than the version this script was written against, or that computes something else
 stops the run with a message naming it (exit status 2) instead of printing a number. Options:
-`--only SECTION` (repeatable: memory, dynamics, fuzzy, mujoco, python, reproduce), `--skip-missing`
+`--only SECTION` (repeatable: memory, dynamics, fuzzy, fuzzy_files, lanes, mujoco, python, reproduce;
+a partial run rewrites its own rows of benches/RESULTS.md and keeps the others), `--skip-missing`
 (leave out peers that are not installed, with a row saying so), `--no-write` (print, do not rewrite
 benches/RESULTS.md).
 
@@ -577,6 +578,33 @@ SECTIONS = {
 }
 
 
+def table_lines(text: str, header: str) -> list[str]:
+    """The rows of the markdown table under `header` in `text` (none if it is absent)."""
+    lines = text.splitlines()
+    if header not in lines:
+        return []
+    out = []
+    for line in lines[lines.index(header) + 2 :]:
+        if not line.startswith("|"):
+            break
+        out.append(line)
+    return out
+
+
+def merge_rows(old: list[str], new: list[str], keys: list[str]) -> list[str]:
+    """`old` with each row that starts with `keys[i]` replaced by `new[i]`, in place; new rows
+    without an old one are appended."""
+    out, used = [], set()
+    for line in old:
+        hit = next((i for i, k in enumerate(keys) if line.startswith(k) and i not in used), None)
+        if hit is None:
+            out.append(line)
+        else:
+            out.append(new[hit])
+            used.add(hit)
+    return out + [row for i, row in enumerate(new) if i not in used]
+
+
 def main(argv=None):
     global SKIP_MISSING
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -593,12 +621,20 @@ def main(argv=None):
     except PeerError as e:
         print(f"compare_peers: ERROR: {e}", file=sys.stderr)
         return 2
+    vers = versions()
+    results = ROOT / "benches" / "RESULTS.md"
+    old = results.read_text() if results.exists() else ""
+    if args.only:
+        # The rows kept from an earlier run were measured with the peers recorded then.
+        prev = next((line for line in old.splitlines() if line.startswith("Machine:") and "Versions: " in line), "")
+        recorded = dict(item.split(" ", 1) for item in prev.split("Versions: ", 1)[-1].rstrip(".").split(", ") if " " in item)
+        vers = {k: recorded.get(k, v) if v == "not installed" else v for k, v in vers.items()}
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
     lines = [
         "# Benchmarks against peers",
         "",
         f"Machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}. Versions: "
-        + ", ".join(f"{k} {v}" for k, v in versions().items()) + ".",
+        + ", ".join(f"{k} {v}" for k, v in vers.items()) + ".",
         "",
         "Command: `python python/benchmarks/compare_peers.py` (after `cargo bench --bench rafsmc` for the native "
         "figures). Medians of repeated timings in one process on a shared, noisy machine: read the ratios. "
@@ -608,16 +644,21 @@ def main(argv=None):
         "| what | measured | target | note |",
         "|---|---|---|---|",
     ]
-    lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    table = [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     crit = criterion_table()
+    if args.only:
+        # A partial run updates its own rows and keeps the others (a row is named by its first
+        # cell; the criterion rows by their bench).
+        table = merge_rows(table_lines(old, "| what | measured | target | note |"), table, [f"| {r[0]} |" for r in rows])
+        crit = merge_rows(table_lines(old, "| bench | median | 95 % interval |"), crit,
+                          [line.split(" | ")[0] + " |" for line in crit])
+    lines += table
     if crit:
         lines += ["", "## Rust (criterion medians, `cargo bench --bench rafsmc`)", "",
                   "| bench | median | 95 % interval |", "|---|---|---|"] + crit
     text = "\n".join(lines) + "\n"
     # Sections measured by other commands (e.g. the logging overhead from `cargo bench -- log`) are
     # kept as they are: everything from the first heading listed in KEPT_SECTIONS on.
-    results = ROOT / "benches" / "RESULTS.md"
-    old = results.read_text() if results.exists() else ""
     starts = [old.index(h) for h in KEPT_SECTIONS if h in old]
     if starts:
         text += "\n" + old[min(starts):]

@@ -527,9 +527,40 @@ def _set(s: dict[str, Any], values: Mapping[str, float]) -> dict[str, Any]:
     return s
 
 
+def _space_entry(path: str, entry: Any) -> tuple[float, float, bool]:
+    """A tuned field's `(lo, hi)` (searched on a linear scale) or `(lo, hi, "log")` (on a log
+    scale, for a rate that spans decades; needs `0 < lo`)."""
+    try:
+        parts = list(entry)
+        log = len(parts) == 3 and parts[2] == "log"
+        if len(parts) != 2 and not log:
+            raise ValueError
+        lo, hi = float(parts[0]), float(parts[1])
+    except (TypeError, ValueError):
+        raise ValueError(f"{path!r}: expected (lo, hi) or (lo, hi, 'log'), got {entry!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"{path!r}: bounds ({lo}, {hi}) must be finite with lo < hi")
+    if log and not lo > 0.0:
+        raise ValueError(f"{path!r}: a log-scale range needs lo > 0, got lo = {lo}")
+    return lo, hi, log
+
+
+def _from_unit(x: float, lo: float, hi: float, log: bool) -> float:
+    """CMA-ES's coordinate in [0, 1] (clipped) → the field's value (on a log scale, 1 maps to
+    `hi` exactly)."""
+    x = float(np.clip(x, 0.0, 1.0))
+    if not log:
+        return lo + x * (hi - lo)
+    return hi if x == 1.0 else lo * math.exp(x * math.log(hi / lo))
+
+
+def _to_unit(v: float, lo: float, hi: float, log: bool) -> float:
+    return math.log(v / lo) / math.log(hi / lo) if log else (v - lo) / (hi - lo)
+
+
 def tune(
     base: Mapping[str, Any] | Sequence[Mapping[str, Any]],
-    space: Mapping[str, tuple[float, float]],
+    space: Mapping[str, tuple[float, float] | tuple[float, float, str]],
     *,
     reference: Sequence[Mapping[str, Any]] | None = None,
     objective: str = "iae",
@@ -546,7 +577,8 @@ def tune(
     margin: float | Mapping[str, float] = 0.0,
 ) -> TuneResult:
     """CMA-ES (the `cma` package) over `space` (field path → `(lo, hi)`, e.g. gains and ranges of
-    `controller`) applied to every scenario of `base` (one, or several, e.g. both experiments).
+    `controller`, or `(lo, hi, "log")` to search a field that spans decades — an estimator rate —
+    on a log scale) applied to every scenario of `base` (one, or several, e.g. both experiments).
 
     Each base has a reference law (`reference[i]`, default the base itself). A candidate is scored
     on `train` plants drawn from `uncertainty` (default `paper_uncertainty()`): its objective is
@@ -589,29 +621,25 @@ def tune(
     ref_templates = [_prepare(r, list(unc)) for r in refs]
     for t in templates + ref_templates:
         _check_space(t, unc)
-    bounds = []
+    bounds, logs = [], []
     for p in paths:
         if p in unc:
             raise ValueError(f"{p!r}: is both tuned and drawn from the uncertainty")
-        try:
-            lo, hi = (float(x) for x in space[p])
-        except (TypeError, ValueError):
-            raise ValueError(f"{p!r}: expected (lo, hi), got {space[p]!r}") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f"{p!r}: bounds ({lo}, {hi}) must be finite with lo < hi")
+        lo, hi, log = _space_entry(p, space[p])
         for t in templates:
             node, k = _locate(t, p)
             if isinstance(node[k], bool) or not isinstance(node[k], (int, float)):
                 raise ValueError(f"field path {p!r}: is {node[k]!r}, not a number")
-            _check_space(t, {p: Uniform(lo, hi)})
+            _check_space(t, {p: LogUniform(lo, hi) if log else Uniform(lo, hi)})
         bounds.append((lo, hi))
+        logs.append(log)
     train_sets = [_draw(t, unc, train, [seed, 1])[1] for t in templates]
     ref_train = [_draw(t, unc, train, [seed, 1])[1] for t in ref_templates]
     valid_sets = [_draw(t, unc, validate, [seed, 2])[1] for t in templates]
     ref_valid = [_draw(t, unc, validate, [seed, 2])[1] for t in ref_templates]
 
     def values(x):
-        return {p: lo + float(np.clip(xi, 0.0, 1.0)) * (hi - lo) for p, xi, (lo, hi) in zip(paths, x, bounds)}
+        return {p: _from_unit(float(xi), lo, hi, log) for p, xi, (lo, hi), log in zip(paths, x, bounds, logs)}
 
     def totals(runs_per_item):
         """Mean totals (objective, rms_u, chattering) per item of runs, all runs in one batch;
@@ -682,7 +710,7 @@ def tune(
         seen.append(dev0)
     best, best_obj, best_per, feasible = dict(start), (obj0 if feas0 else math.inf), per0, feas0
     evals, history = 1, [(1, best_obj)]
-    x0 = [(start[p] - lo) / (hi - lo) for p, (lo, hi) in zip(paths, bounds)]
+    x0 = [_to_unit(start[p], lo, hi, log) for p, (lo, hi), log in zip(paths, bounds, logs)]
     if len(x0) == 1:
         x0.append(0.5)  # CMA-ES needs two dimensions; the second one is ignored
     opts = {"bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9, "maxfevals": budget - 1}

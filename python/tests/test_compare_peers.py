@@ -90,3 +90,30 @@ def test_version_parsing(text, want):
     finally:
         sys.path.pop(0)
     assert compare_peers.version_tuple(text) == want
+
+
+def test_a_partial_run_keeps_the_rows_it_did_not_measure():
+    """`--only` rewrites its own rows of RESULTS.md (named by their first cell, which may itself
+    hold a `|`) in place and keeps every other row: a run of one section once wiped the rest."""
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        import compare_peers
+    finally:
+        sys.path.pop(0)
+    old_text = "\n".join([
+        "intro", "", "| what | measured | target | note |", "|---|---|---|---|",
+        "| forward_dynamics: |rafsmc − Pinocchio| | 1.9e-14 |  |  |",
+        "| 7×7 inference: rafsmc | 19.3 ns |  | old |",
+        "| lanes | 1.6× | ≥ 2.5× |  |",
+        "", "## Rust", "", "| bench | median | 95 % interval |", "|---|---|---|",
+        "| fuzzy/a | 1 ns | 1 – 1 |", "| lanes/b | 2 ms | 2 – 2 |", "",
+    ])
+    old = compare_peers.table_lines(old_text, "| what | measured | target | note |")
+    assert len(old) == 3 and old[0].startswith("| forward_dynamics")
+    merged = compare_peers.merge_rows(old, ["| 7×7 inference: rafsmc | 18.0 ns |  | new |", "| brand new | 1 |  |  |"],
+                                      ["| 7×7 inference: rafsmc |", "| brand new |"])
+    assert merged == [old[0], "| 7×7 inference: rafsmc | 18.0 ns |  | new |", old[2], "| brand new | 1 |  |  |"]
+    crit = compare_peers.table_lines(old_text, "| bench | median | 95 % interval |")
+    assert compare_peers.merge_rows(crit, ["| lanes/b | 3 ms | 3 – 3 |"], ["| lanes/b |"]) == [
+        "| fuzzy/a | 1 ns | 1 – 1 |", "| lanes/b | 3 ms | 3 – 3 |"]
+    assert compare_peers.table_lines("no table", "| bench | median | 95 % interval |") == []

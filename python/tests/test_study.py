@@ -151,6 +151,27 @@ def test_tune_is_deterministic_never_worse_than_the_base_and_keeps_the_constrain
     assert v.scenarios[2]["controller"]["gain"][0] == r.best["controller.gain[0]"]
 
 
+def test_tune_searches_a_log_scale_field_in_decades():
+    """`(lo, hi, "log")`: CMA-ES's coordinate x maps to lo·(hi/lo)^x, so a generation spreads over
+    decades of an estimator rate; every candidate stays in [lo, hi] and the start is the base's."""
+    pytest.importorskip("cma")
+    base = short(law="rasmc", duration=0.1)
+    base["controller"]["estimator_rate"] = "g"
+    base["controller"]["g"] = [1e-3, 1e-3, 1e-3]
+    space = {"controller.g[2]": (1e-4, 1e8, "log")}
+    r = study.tune(base, space, train=2, validate=2, budget=13, popsize=6, seed=5,
+                   uncertainty={"plant.link_mass[0]": study.Scale(study.Uniform(0.9, 1.1))})
+    g = r.best["controller.g[2]"]
+    assert 1e-4 <= g <= 1e8 and r.scenarios[0]["controller"]["g"][2] == g
+    # The mapping itself: ends exact, the middle the geometric mean.
+    assert study._from_unit(0.0, 1e-4, 1e8, True) == 1e-4 and study._from_unit(1.0, 1e-4, 1e8, True) == 1e8
+    assert study._from_unit(0.5, 1e-4, 1e8, True) == pytest.approx(1e2, rel=1e-12)
+    assert study._to_unit(1e2, 1e-4, 1e8, True) == pytest.approx(0.5, rel=1e-12)
+    assert study._from_unit(0.25, 2.0, 6.0, False) == 3.0
+    # The start is the first candidate and the result is never worse on the training plants.
+    assert r.history[0][0] == 1 and r.train[0]["best"]["objective"] <= r.train[0]["reference"]["objective"]
+
+
 def test_tune_over_two_experiments_against_other_reference_laws():
     pytest.importorskip("cma")
     bases = [short("tracking", "rafsmc-k-lambda", 0.1), short("pick-and-place", "rafsmc-k-lambda", 0.1)]
@@ -216,6 +237,10 @@ def test_tune_rejects_bad_spaces():
         study.tune(base, {"plant.link_mass[0]": (5.0, 15.0)}, uncertainty=unc)
     with pytest.raises(ValueError, match="space is empty"):
         study.tune(base, {}, uncertainty=unc)
+    with pytest.raises(ValueError, match=r"log-scale range needs lo > 0, got lo = 0.0"):
+        study.tune(base, {"controller.gain[0]": (0.0, 2.0, "log")}, uncertainty=unc)
+    with pytest.raises(ValueError, match=r"expected \(lo, hi\) or \(lo, hi, 'log'\)"):
+        study.tune(base, {"controller.gain[0]": (1.0, 2.0, "linear")}, uncertainty=unc)
     with pytest.raises(ValueError, match="budget"):
         study.tune(base, {"controller.gain[0]": (1.0, 2.0)}, budget=1, uncertainty=unc)
 

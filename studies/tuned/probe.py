@@ -56,6 +56,14 @@ CANDIDATES = {
     "Λ growing with the error: grow, [7.5, 15]": law(slope_rule="grow", slope_range=[7.5, 15.0]),
     "Λ table: 11.3 at zero error, 14.4 and 17.5 one and two terms out": tables(
         np.linspace(24400.0, 79576.0, 7), np.linspace(30.0, 11.3, 7)),
+    # The estimator's rate as a number per joint (estimator_rate "g": Ḋest,i = g[i] si): the
+    # paper's Γ = 1/G = 4e-5 against an integral fast enough to take up the payload.
+    "Γ = 2.5e5 on every joint": law(estimator_rate="g", g=[2.5e5] * 3),
+    "Γ = 2.5e8 on every joint": law(estimator_rate="g", g=[2.5e8] * 3),
+    "Γ1 = 2.5e8 (joints 2, 3: 1/G)": law(estimator_rate="g", g=[2.5e8, 4e-5, 4e-5]),
+    "Γ2 = 2.5e8 (joints 1, 3: 1/G)": law(estimator_rate="g", g=[4e-5, 2.5e8, 4e-5]),
+    "Γ3 = 2.5e8 (joints 1, 2: 1/G)": law(estimator_rate="g", g=[4e-5, 4e-5, 2.5e8]),
+    "Γ3 = 1e8, K: [25000, 55000]": law(estimator_rate="g", g=[4e-5, 4e-5, 1e8], gain_range=[25000.0, 55000.0]),
 }
 
 
@@ -65,6 +73,8 @@ SEGMENT_CANDIDATES = [
     "Λ: slope_range [2.5, 15]",
     "Γ = G, G = 25000",
     "K and Λ: [40000, 95000], [4, 10]",
+    "Γ = 2.5e8 on every joint",
+    "Γ3 = 2.5e8 (joints 1, 2: 1/G)",
 ]
 
 
@@ -114,7 +124,9 @@ def main(argv=None):
     ap.add_argument("--write", action="store_true")
     a = ap.parse_args(argv)
     ref = study.monte_carlo(rafsmc_rs.paper_scenario(EXPERIMENT, "rafsmc-k-lambda"), a.plants, seed=a.seed)
-    lines = [f"{EXPERIMENT}, {a.plants} plants of U (seed {a.seed}), against the paper's rafsmc-k-lambda"]
+    shares = 100.0 * ref.metrics["iae"].mean(axis=0) / ref.total().mean()
+    lines = [f"{EXPERIMENT}, {a.plants} plants of U (seed {a.seed}), against the paper's rafsmc-k-lambda "
+             f"(its IAE by joint: {row(shares, 1)} %)"]
     print(lines[0], flush=True)
     for name, controller in CANDIDATES.items():
         base = rafsmc_rs.paper_scenario(EXPERIMENT, "rafsmc-k-lambda")
@@ -127,6 +139,11 @@ def main(argv=None):
             cols.append(f"{key} {d.mean():+.4f} % ± {d.std(ddof=1) / np.sqrt(a.plants):.4f}")
         ratio = ref.total().mean() / s.total().mean()
         lines.append(f"{name:66s} IAE ×{ratio:.2f}  {cols[0]}  {cols[1]}  diverged {int(s.diverged.sum())}")
+        # Per joint: IAE against the reference's, and the RMS torque's change in % of the
+        # reference's total (the constraint sums the joints).
+        iae_j = s.metrics["iae"].mean(axis=0) / ref.metrics["iae"].mean(axis=0)
+        rms_j = 100.0 * (s.metrics["rms_u"].mean(axis=0) - ref.metrics["rms_u"].mean(axis=0)) / ref.metrics["rms_u"].sum(axis=1).mean()
+        lines.append(f"{'':66s}   per joint: IAE / reference [{row(iae_j, 3)}]  rms_u [{row(rms_j, 4)}] %")
         print(lines[-1], flush=True)
     lines += ["", *segments(ref.scenarios[: a.segment_plants])]
     if a.write:

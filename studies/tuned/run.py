@@ -5,7 +5,8 @@ tuned.toml (its `controller` section is the tuned law), REPORT.md and runs.csv b
     ./scripts/python-env && .venv/bin/python studies/tuned/run.py [--budget 120] [--train 8] [--seed 7]
         [--margin-rms 0] [--margin-chattering 0]
 
-CMA-ES (`rafsmc_rs.study.tune`) over the supervisors' ranges `gain_range` and `slope_range` of a
+CMA-ES (`rafsmc_rs.study.tune`) over the supervisors' ranges `gain_range` and `slope_range` and
+joint 3's estimator rate `g[2]` (estimator_rate "g": Γ = g, on a log scale) of a
 `rafsmc-k-lambda` law shared by both experiments, on `--train` training plants drawn from U (seed
 `--seed`), at the paper's h = 2·10⁻⁵ s; each experiment's reference is the best of the paper's six
 laws on the held-out plants of studies/robustness (rafsmc-k for tracking, rafsmc-k-lambda for
@@ -29,11 +30,18 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROBUST = HERE.parent / "robustness" / "runs.csv"
 EXPERIMENTS = ["tracking", "pick-and-place"]
 HELD_OUT_SEED, HELD_OUT_N = 2011, 500
+SIGMA = 0.15  # CMA-ES's initial step in the unit box: a search around the start, not across it
 SPACE = {
     "controller.gain_range[0]": (5000.0, 45000.0),
     "controller.gain_range[1]": (20000.0, 60000.0),
     "controller.slope_range[0]": (0.5, 15.0),
     "controller.slope_range[1]": (5.0, 40.0),
+    # Joint 3's estimator rate (Ḋest,3 = Γ3 s3, estimator_rate "g": Γ = g), searched in decades
+    # from below the paper's Γ = 1/G = 4e-5 up to 2e8, short of the sampled loop's stability edge
+    # (h²Γ < K·h: ~1e9 at K = 25000, h = 2e-5 s; probes saw single plants blow up from ~6e8).
+    # Joints 1 and 2 keep the paper's rate: an integral there raises the pick-and-place RMS torque
+    # (PROBE.md).
+    "controller.g[2]": (1e-5, 2e8, "log"),
 }
 
 
@@ -50,21 +58,21 @@ def held_out_paper_results():
 
 
 NOTE = (
-    "Notes: why pick-and-place stays short of 2× (measured by `probe.py`, in PROBE.md). Its reference is "
-    "this very law at the paper's ranges, and three figures pull against each other there. About 73 % of "
-    "the reference's IAE builds up while the arm holds still after the onset. There the joint velocities "
-    "cross zero hundreds of times a second, each crossing flips the Coulomb friction, and the law answers "
-    "each flip with a torque step of about K·h·ΔF: that is the chattering beyond the torque's smooth "
-    "variation. Holding still before the onset carries ~30 % of the reference's chattering and almost none "
-    "of its IAE. A higher K cuts the IAE and the RMS torque but raises the chattering while holding. A "
-    "higher Λ (or the estimator run at Γ = G) cuts the IAE and the chattering before the onset, but raises "
-    "the RMS torque: holding closer to the reference after the onset costs squared torque that better "
-    "tracking in motion only partly saves. The RMS torque moves by ~1e-4 of itself, the chattering by "
-    "~1e-2, and one plant differs from the next by ~7 % in chattering, so a choice made on a few training "
-    "plants keeps the constraints on others only with margins (`--margin-*`), which cost part of the gain. "
-    "Neither this run nor the probes (K, Λ, their ranges and tables, Γ = G, per-joint G) found a law that "
-    "kept both constraints at 2× lower IAE: [32000, 85000] × [4, 12] reached 2.02× on 40 training plants "
-    "with RMS torque +0.0013 % ± 0.0023 and chattering +0.03 % ± 1.2, on the boundary."
+    "Notes: how the tuned law gets there (measured by `probe.py` on its own seed-7 plants, in PROBE.md; "
+    "never on the held-out plants). About 73 % of the pick-and-place reference's IAE builds up while the "
+    "arm holds still after the onset, and 61 % of it is joint 3's: with the paper's estimator rate "
+    "Γ = 1/G = 4e-5 the estimate never takes up the payload, and each joint sags by what the surface "
+    "gains leave over. An integral on joint 3 (Γ3 ~ 1e8, still overdamped for K ≥ 25000 since K²/4 > Γ3, "
+    "and well inside the sampled loop's edge h²Γ < K·h) removes joint 3's sag and lowers the RMS torque "
+    "(−0.022 % ± 0.007 of the reference's total at Γ3 = 2.5e8: joint 2 then carries less). The same "
+    "integral on every joint removes all the sag (IAE ×2700) but lands on the RMS constraint's edge "
+    "(−0.0001 % ± 0.008): holding joints 1 and 2 at the reference costs torque, because the sagged pose "
+    "needs less gravity torque (+0.010 % and +0.016 % for each alone). Rates between ~1e3 and ~1e7 are "
+    "worse than either end (Γ = 2.5e5 on every joint: +0.15 %; the estimate winds up across the moves). Plants "
+    "differ: the paired differences to the reference spread by ~0.05 % (RMS torque) and ~15 % "
+    "(chattering) from plant to plant, so the tuning ran on 96 plants with margins, and started from the "
+    "probes' design (see run.py): started from the paper's rate, or from Γ = 100 on every joint, CMA-ES "
+    "found no feasible candidate in 100–200 evaluations."
 )
 
 
@@ -92,12 +100,20 @@ def main(argv=None):
     paper = held_out_paper_results()
     refs = {exp: min(rafsmc_rs.CONTROLLERS, key=lambda law: paper[exp, law]["iae"]) for exp in EXPERIMENTS}
     start = dict(rafsmc_rs.paper_scenario("pick-and-place", "rafsmc-k-lambda")["controller"])
+    # The start: the paper's law with its rate written as Γ itself (Γ = 1/G = 1/25000) on joints
+    # 1 and 2, and the design that probe.py found on its own (seed-7) plants for joint 3: an
+    # integral Γ3 = 1e8 with K in [25000, 55000] ("Γ3 = 1e8, K: [25000, 55000]" in PROBE.md).
+    # Started from the paper's Γ3 = 4e-5, CMA-ES found no feasible candidate in 100–200
+    # evaluations: rates between ~1e3 and ~1e7 raise the RMS torque more than the paper's or a
+    # fast integral do (the estimator winds up across the moves), so the ranking of infeasible
+    # candidates pushed the search back to the paper's rate.
+    start.update(estimator_rate="g", g=[1.0 / start["g"][0], 1.0 / start["g"][1], 1e8], gain_range=[25000.0, 55000.0])
     t0 = time.perf_counter()
     r = study.tune(
         [with_controller(exp, start) for exp in EXPERIMENTS],
         SPACE,
         reference=[rafsmc_rs.paper_scenario(exp, refs[exp]) for exp in EXPERIMENTS],
-        train=a.train, validate=4, budget=a.budget, seed=a.seed,
+        train=a.train, validate=4, budget=a.budget, seed=a.seed, sigma=SIGMA,
         margin={"rms_u": a.margin_rms, "chattering": a.margin_chattering},
     )
     t_tune = time.perf_counter() - t0
@@ -125,8 +141,8 @@ def main(argv=None):
         f"{t_tune / 60:.1f} min on this 2-core machine (target ≤ 15 min); scoring on the held-out plants "
         f"{t_score / 60:.1f} min.",
         "",
-        "Tuned: the supervisors' ranges of one `rafsmc-k-lambda` law for both experiments (`tuned.toml`), "
-        + ", ".join(f"`{p}` ∈ [{lo:g}, {hi:g}]" for p, (lo, hi) in SPACE.items())
+        "Tuned: the supervisors' ranges and joint 3's estimator rate (`estimator_rate = \"g\"`: Ḋest,i = Γi si with Γi = g[i]; joints 1 and 2 keep the paper's Γ = 1/G) of one `rafsmc-k-lambda` law for both experiments (`tuned.toml`), "
+        + ", ".join(f"`{p}` ∈ [{b[0]:g}, {b[1]:g}]" + (" (log scale)" if len(b) == 3 else "") for p, b in SPACE.items())
         + ". Training plants: U with seed "
         f"{a.seed} (stream [{a.seed}, 1, i]); held out: the {HELD_OUT_N} plants of `studies/robustness` (seed "
         f"{HELD_OUT_SEED}), never seen by the tuning. Each experiment's reference is the best of the paper's six "
@@ -134,13 +150,13 @@ def main(argv=None):
         "chattering on the training plants"
         + (f" (times 1 − {a.margin_rms:g} and 1 − {a.margin_chattering:g})." if a.margin_rms or a.margin_chattering else "."),
         "",
-        "Result: " + ", ".join(f"`{k}` = {controller[k]}" for k in ("gain_range", "slope_range")) + ".",
+        "Result: " + ", ".join(f"`{k}` = {controller[k]}" for k in ("gain_range", "slope_range", "estimator_rate", "g")) + ".",
         "",
         "| experiment | reference law | its mean total IAE | tuned mean total IAE | IAE ratio (target ≥ 2) | "
         "RMS torque ref → tuned [N·m] | chattering ref → tuned | diverged | target |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    missed = False
+    missed = []
     for exp in EXPERIMENTS:
         ref, s = paper[exp, refs[exp]], tuned[exp]
         fin = ~s.diverged
@@ -149,15 +165,18 @@ def main(argv=None):
         chat = float(s.metrics["chattering"][fin].sum(axis=1).mean())
         ratio = ref["iae"] / iae
         met = ratio >= 2 and rms <= ref["rms_u"] and chat <= ref["chattering"] and not s.diverged.any()
-        missed |= not met
+        if not met:
+            missed.append(exp)
         lines.append(
             f"| {exp} | {refs[exp]} | {ref['iae']:.4g} | {iae:.4g} | **{ratio:.2f}** | {ref['rms_u']:.6g} → {rms:.6g} | "
             f"{ref['chattering']:.5g} → {chat:.5g} | {int(s.diverged.sum())} | {'met' if met else 'not met'} |"
         )
     lines += ["", "Tuning history (evaluations, best training objective: sum over the experiments of IAE / reference IAE): "
               + ", ".join(f"({e}, {o:.3f})" for e, o in r.history[:: max(1, len(r.history) // 12)] + [r.history[-1]]) + "."]
-    if missed:
-        lines += ["", NOTE]
+    lines += ["", "Target (mean total IAE ≥ 2× lower than the reference's on the held-out plants, RMS torque and "
+              "chattering no higher, nothing diverged): " + ("**met on both experiments**." if not missed else
+                                                           "**not met** on " + " and ".join(missed) + ".")]
+    lines += ["", NOTE]
     (HERE / "REPORT.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
