@@ -298,6 +298,29 @@ def test_the_committed_tuned_law_is_a_controller_section_and_reproduces():
         assert float(rows[exp, i]["chattering_total"]) == out["metrics"]["chattering"][0].sum(), (exp, i)
 
 
+def test_the_committed_tuned_law_meets_its_target_on_the_held_out_plants():
+    """studies/tuned/runs.csv against studies/robustness/runs.csv (the same 500 plants): per
+    experiment, the best paper law by mean total IAE is the reference; the tuned law's mean total
+    IAE is >= 2x lower, its mean RMS torque and chattering no higher, and no run diverged."""
+    import csv
+    import pathlib
+
+    studies = pathlib.Path(__file__).resolve().parents[2] / "studies"
+    paper = list(csv.DictReader(open(studies / "robustness" / "runs.csv")))
+    tuned = list(csv.DictReader(open(studies / "tuned" / "runs.csv")))
+
+    def means(rows):
+        assert len(rows) == 500 and not any(int(r["diverged"]) for r in rows)
+        return {k: float(np.mean([float(r[f"{k}_total"]) for r in rows])) for k in ("iae", "rms_u", "chattering")}
+
+    for exp in ("tracking", "pick-and-place"):
+        laws = {law: means([r for r in paper if r["experiment"] == exp and r["law"] == law]) for law in rafsmc_rs.CONTROLLERS}
+        ref = min(laws.values(), key=lambda m: m["iae"])
+        got = means([r for r in tuned if r["experiment"] == exp])
+        assert ref["iae"] / got["iae"] >= 2.0, (exp, ref["iae"] / got["iae"])
+        assert got["rms_u"] <= ref["rms_u"] and got["chattering"] <= ref["chattering"], (exp, got, ref)
+
+
 def test_tune_over_the_k_supervisors_table_centres():
     """With the fuzzy systems as data, a supervisor's table is a `controller.gain_tuner.table`
     (the paper's shape by numbers) and its centres are fields the tuner can move."""

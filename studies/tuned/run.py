@@ -2,8 +2,8 @@
 """A RAFSMC controller tuned over the plant family U for both experiments at once; writes
 tuned.toml (its `controller` section is the tuned law), REPORT.md and runs.csv beside this file.
 
-    ./scripts/python-env && .venv/bin/python studies/tuned/run.py [--budget 120] [--train 8] [--seed 7]
-        [--margin-rms 0] [--margin-chattering 0]
+    ./scripts/python-env && .venv/bin/python studies/tuned/run.py [--budget 100] [--train 96] [--seed 7]
+        [--margin-rms 8e-5] [--margin-chattering 0.02]   (the defaults: REPORT.md's command)
 
 CMA-ES (`rafsmc_rs.study.tune`) over the supervisors' ranges `gain_range` and `slope_range` and
 joint 3's estimator rate `g[2]` (estimator_rate "g": Γ = g, on a log scale) of a
@@ -91,11 +91,11 @@ def toml_controller(c):
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--budget", type=int, default=120)
-    ap.add_argument("--train", type=int, default=8)
+    ap.add_argument("--budget", type=int, default=100)
+    ap.add_argument("--train", type=int, default=96)
     ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--margin-rms", type=float, default=0.0, help="margin on the RMS torque (a fraction)")
-    ap.add_argument("--margin-chattering", type=float, default=0.0, help="margin on the chattering (a fraction)")
+    ap.add_argument("--margin-rms", type=float, default=8e-5, help="margin on the RMS torque (a fraction)")
+    ap.add_argument("--margin-chattering", type=float, default=0.02, help="margin on the chattering (a fraction)")
     a = ap.parse_args(argv)
     paper = held_out_paper_results()
     refs = {exp: min(rafsmc_rs.CONTROLLERS, key=lambda law: paper[exp, law]["iae"]) for exp in EXPERIMENTS}
