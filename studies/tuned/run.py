@@ -103,10 +103,7 @@ def main(argv=None):
     # The start: the paper's law with its rate written as Γ itself (Γ = 1/G = 1/25000) on joints
     # 1 and 2, and the design that probe.py found on its own (seed-7) plants for joint 3: an
     # integral Γ3 = 1e8 with K in [25000, 55000] ("Γ3 = 1e8, K: [25000, 55000]" in PROBE.md).
-    # Started from the paper's Γ3 = 4e-5, CMA-ES found no feasible candidate in 100–200
-    # evaluations: rates between ~1e3 and ~1e7 raise the RMS torque more than the paper's or a
-    # fast integral do (the estimator winds up across the moves), so the ranking of infeasible
-    # candidates pushed the search back to the paper's rate.
+    # Why not the paper's Γ3: see NOTE (the rates between lead the search back).
     start.update(estimator_rate="g", g=[1.0 / start["g"][0], 1.0 / start["g"][1], 1e8], gain_range=[25000.0, 55000.0])
     t0 = time.perf_counter()
     r = study.tune(
