@@ -1267,3 +1267,122 @@ fn rows_give_the_same_bits_on_any_thread_count() {
         assert_eq!(fuzzy_file::pieces(sys, 1023, 2), 1, "{}: a small batch stays on one thread", sys.name);
     }
 }
+
+/// `FuzzyEngine::evaluate_rows` takes the rows of a common system eight at a time
+/// (`batches()`): each row has the bits of one row at a time, the memory ends the same, for any
+/// batch length, with NaN rows (their block goes one row at a time) and inputs off the ranges
+/// or on the terms' breakpoints; systems it does not batch go one row at a time.
+#[test]
+fn rows_in_blocks_give_the_bits_of_one_row_at_a_time() {
+    let tipper_text = std::fs::read_to_string(format!("{DATA}/tipper_matlab.fis")).unwrap();
+    let read = |text: &str, profile| {
+        fuzzy_file::read_text(text, Format::Fis, "t", profile, Some(200)).unwrap().system
+    };
+    let tipper = read(&tipper_text, Profile::Fuzzylite);
+    let product = read(&tipper_text.replace("ImpMethod='min'", "ImpMethod='prod'"), Profile::Fuzzylite);
+    let overlapping = read(&tipper_text.replace("[10 15 20]", "[8 15 22]"), Profile::Fuzzylite);
+    let sums = read(&tipper_text.replace("OrMethod='max'", "OrMethod='probor'"), Profile::Fuzzylite);
+    // The grids without their hedged rule (a hedge is not batched).
+    // (Boxed: a system holds its capacities inline, and ten of them would fill a test
+    // thread's stack.)
+    let plain = |n, conj| {
+        let text = fll::write(&grid(n, conj).0).unwrap();
+        let keep: Vec<&str> = text.lines().filter(|l| !l.contains(" very ")).collect();
+        Box::new(fll::read(&keep.join("\n")).unwrap())
+    };
+    let (grid_min, grid_prod, grid_einstein) =
+        (plain(9, "Minimum"), plain(7, "AlgebraicProduct"), plain(5, "EinsteinProduct"));
+    let mut grid_matlab = grid_min.clone();
+    grid_matlab.set_profile(Profile::Matlab);
+    let table7 =
+        Box::new(FuzzyEngine::from_two_input("fsmc", &PaperSystem::fsmc(), Profile::Fuzzylite).unwrap());
+    let locked_range = Box::new(fll::read(
+        "Engine: lr\nInputVariable: x\n  range: 0 1\n  lock-range: true\n  term: low Ramp 0.5 0\n  term: high Ramp 0.5 1\n\
+         OutputVariable: y\n  range: 0 1\n  lock-range: true\n  defuzzifier: WeightedSum\n  default: nan\n  \
+         term: c Constant 0.75\n  term: d Constant 2\nRuleBlock:\n  rule: if x is low then y is c\n  \
+         rule: if x is high then y is d with 0.5\n",
+    )
+    .unwrap());
+    let mut batched: Vec<(String, &FuzzyEngine)> = vec![
+        ("tipper".into(), &*tipper),
+        ("tipper, product".into(), &*product),
+        ("tipper, overlapping outputs".into(), &*overlapping),
+        ("tipper, algebraic sum".into(), &*sums),
+        ("grid min".into(), &*grid_min),
+        ("grid product".into(), &*grid_prod),
+        ("grid einstein".into(), &*grid_einstein),
+        ("grid matlab".into(), &*grid_matlab),
+        ("7x7".into(), &*table7),
+        ("locked range".into(), &*locked_range),
+    ];
+    for (name, sys) in &batched {
+        assert!(sys.batches(), "{name} goes eight rows at a time");
+    }
+    let fixtures = fixtures();
+    let unbatched: Vec<&str> =
+        fixtures.iter().filter(|(_, s)| !s.batches()).map(|(n, _)| n.as_str()).collect();
+    // (Hedges, a hybrid of two defuzzifiers, a chained output, the integral defuzzifiers other
+    // than Centroid; every t-norm and s-norm probe and the tipper are batched.)
+    let one_at_a_time = [
+        "hybrid_tip.fll",
+        "chained_crlf_bom.fll",
+        "sugeno_hedges.fis",
+        "Discrete 0 0 1 1 3 0.5 0.8",
+        "Cosine 1 2",
+        "Concave 1 3 0.25",
+    ];
+    assert_eq!(unbatched, one_at_a_time, "the fixtures that go one row at a time");
+    batched.extend(fixtures.iter().map(|(n, s)| (n.clone(), &**s)));
+    let mut rng = SmallRng::seed_from_u64(29);
+    for (name, sys) in batched {
+        let ni = sys.n_inputs();
+        let no = sys.n_outputs();
+        let mut table = vec![0.0; sys.samples_len()];
+        sys.fill_samples(&mut table).unwrap();
+        // Off the ranges by a margin, and now and then on a breakpoint of the terms.
+        let marks: Vec<Vec<f64>> = sys
+            .inputs()
+            .iter()
+            .map(|v| {
+                v.terms
+                    .iter()
+                    .flat_map(|t| {
+                        let mut p = [0.0; 4];
+                        let k = t.shape.params(&mut p);
+                        p[..k].to_vec()
+                    })
+                    .collect()
+            })
+            .collect();
+        for len in [1usize, 7, 8, 9, 16, 63, 64, 67, 1000] {
+            let x: Vec<f64> = (0..len * ni)
+                .map(|i| {
+                    let v = &sys.inputs()[i % ni];
+                    let m = &marks[i % ni];
+                    match rng.random_range(0..20) {
+                        0 if len > 20 => f64::NAN,
+                        1..=3 if !m.is_empty() => m[rng.random_range(0..m.len())],
+                        _ => rng.random_range(v.min - 1.0..=v.max + 1.0),
+                    }
+                })
+                .collect();
+            let (mut want, mut mem_want) = (vec![0.0; len * no], Memory::default());
+            for (xi, yi) in x.chunks_exact(ni).zip(want.chunks_exact_mut(no)) {
+                sys.evaluate_with(&mut mem_want, Some(&table), xi, yi).unwrap();
+            }
+            let (mut y, mut mem) = (vec![0.0; len * no], Memory::default());
+            sys.evaluate_rows(&mut mem, Some(&table), &x, &mut y).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&y), bits(&want), "{name}, {len} rows");
+            let memory = |m: &Memory| {
+                let (v, p) = m.values();
+                (bits(&v), bits(&p))
+            };
+            assert_eq!(
+                memory(&mem),
+                memory(&mem_want),
+                "{name}, {len} rows: the memory ends as one row at a time leaves it"
+            );
+        }
+    }
+}

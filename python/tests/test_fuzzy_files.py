@@ -231,3 +231,30 @@ def test_centroid_has_pyfuzzylites_bits_on_piecewise_linear_terms(res, threads, 
         assert np.array_equal(got.view(np.uint64), want.view(np.uint64)), float(np.max(np.abs(got - want)))
     else:
         assert float(np.max(np.abs(got - want))) <= 1e-13 * 30.0
+
+
+def test_evaluate_many_keeps_its_buffers_without_mixing_calls():
+    # evaluate_many keeps its input copy and output buffer from call to call (and a call made while
+    # another holds them uses fresh ones): calls of other sizes, forms and thread counts, one after
+    # another and from two threads at once, each give the point-by-point answers.
+    import concurrent.futures
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fs = FuzzySystem.from_file(DATA / "tipper_matlab.fis", resolution=200)
+    rng = np.random.default_rng(5)
+    batches = [rng.uniform(-1.0, 11.0, (n, 2)) for n in (3000, 5, 1024, 17)]
+    batches[0][7] = [np.nan, 2.0]
+    # (The scalar form refuses a NaN input; evaluate_many gives the empty value, NaN here.)
+    want = [np.array([np.nan if np.isnan(a) else fs.evaluate(a, b) for a, b in x]) for x in batches]
+    for threads in (1, 2, 0):
+        for x, w in zip(batches, want):
+            got = fs.evaluate_many(x, threads=threads)
+            assert got.shape == (len(x), 1)
+            np.testing.assert_array_equal(got[:, 0], w)
+            np.testing.assert_array_equal(fs.evaluate_many(x[:, 0], x[:, 1], threads=threads), w)
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda i: fs.evaluate_many(batches[i % 4])[:, 0], range(16)))
+    for i, got in enumerate(runs):
+        np.testing.assert_array_equal(got, want[i % 4])
+    assert np.isnan(want[0][7]) and np.isfinite(want[1]).all()

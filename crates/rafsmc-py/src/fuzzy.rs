@@ -23,6 +23,13 @@ enum Inner {
 #[pyclass(name = "FuzzySystem", module = "rafsmc_rs", frozen)]
 pub struct PyFuzzySystem {
     inner: Inner,
+    /// The copy of the inputs and the outputs of the last `evaluate_many`, kept for the next
+    /// one. A batch of 20 000 rows is 0.5 MB of fresh memory each call otherwise, which the C
+    /// allocator maps anew (more than its thresholds), so every page was a page fault as the
+    /// rows were written, in both threads: measured ~10 % of a one-thread call and half of a
+    /// two-thread one. (`try_lock`: a call while another holds them uses fresh buffers; buffers
+    /// of more than 2^20 values, 8 MiB, are not kept.)
+    buffers: std::sync::Mutex<(Vec<f64>, Vec<f64>)>,
 }
 
 fn profile_of(name: &str) -> PyResult<Profile> {
@@ -48,10 +55,14 @@ fn resolution_of(r: Option<i64>) -> PyResult<Option<u32>> {
 }
 
 impl PyFuzzySystem {
+    fn of(inner: Inner) -> Self {
+        PyFuzzySystem { inner, buffers: Default::default() }
+    }
+
     fn from_engine(system: Box<FuzzyEngine>) -> Self {
         let mut samples = vec![0.0; system.samples_len()];
         let _ = system.fill_samples(&mut samples);
-        PyFuzzySystem { inner: Inner::General { system, samples } }
+        PyFuzzySystem::of(Inner::General { system, samples })
     }
 
     /// `f` of the general form (the paper's systems converted first).
@@ -78,24 +89,94 @@ impl PyFuzzySystem {
     /// The outputs of rows of `x` (`ni` per row), on `pool` when given (a general system without
     /// `lock-previous` splits its rows over it; the bits do not depend on the split).
     fn rows(&self, x: &[f64], ni: usize, pool: Option<&rayon::ThreadPool>) -> Result<Vec<f64>, BindingError> {
+        let mut y = Vec::new();
+        self.rows_into(x, ni, pool, &mut y)?;
+        Ok(y)
+    }
+
+    /// [`rows`](Self::rows) into `y` (resized to fit; its memory reused).
+    fn rows_into(
+        &self,
+        x: &[f64],
+        ni: usize,
+        pool: Option<&rayon::ThreadPool>,
+        y: &mut Vec<f64>,
+    ) -> Result<(), BindingError> {
+        y.clear();
         match &self.inner {
-            Inner::Paper(p) => Ok(x.chunks_exact(2).map(|r| p.evaluate(r[0], r[1])).collect()),
+            Inner::Paper(p) => y.extend(x.chunks_exact(2).map(|r| p.evaluate(r[0], r[1]))),
             Inner::General { system, samples } => {
                 let no = system.n_outputs();
-                let mut y = vec![0.0; x.len() / ni.max(1) * no];
+                y.resize(x.len() / ni.max(1) * no, 0.0);
                 let mut mem = Memory::default();
                 // Use the pool only when the rows will be split (the calling thread works too).
                 let rows = x.len() / ni.max(1);
                 match pool {
                     Some(p) if fuzzy_file::pieces(system, rows, p.current_num_threads()) > 1 => {
-                        fuzzy_file::evaluate_rows_in(p, system, samples, &mut mem, x, &mut y)?
+                        fuzzy_file::evaluate_rows_in(p, system, samples, &mut mem, x, y)?;
+                        linger(p);
                     }
-                    _ => fuzzy_file::evaluate_rows(system, samples, &mut mem, x, &mut y, Some(1))?,
+                    _ => fuzzy_file::evaluate_rows(system, samples, &mut mem, x, y, Some(1))?,
                 }
-                Ok(y)
             }
         }
+        Ok(())
     }
+
+    /// `f(x, y)` with the kept buffers ([`buffers`](Self::buffers)) when they are free, else
+    /// fresh ones (`f` clears or resizes them; their memory stays for the next call).
+    fn with_buffers<R>(&self, f: impl FnOnce(&mut Vec<f64>, &mut Vec<f64>) -> R) -> R {
+        // (A buffer larger than this is let go after the call rather than held by the system.)
+        const KEEP: usize = 1 << 20;
+        match self.buffers.try_lock() {
+            Ok(mut b) => {
+                let (x, y) = &mut *b;
+                let r = f(x, y);
+                for v in [x, y] {
+                    if v.capacity() > KEEP {
+                        *v = Vec::new();
+                    }
+                }
+                r
+            }
+            Err(_) => f(&mut Vec::new(), &mut Vec::new()),
+        }
+    }
+}
+
+/// How long one worker of `pool` stays awake after a split evaluation, taking any work the pool
+/// is given meanwhile (as OpenMP's workers spin for a while before they sleep): a worker that
+/// went to sleep was seen to take up to a millisecond to wake on this 2-vCPU machine, so calls
+/// that come one after another ran on one thread as often as on two (measured: 2-thread calls of
+/// 20 000 tipper rows at 54–118 ns per row, bimodal, against 52–74 with it). It costs at most
+/// this much of one core's time per call, never the caller's time.
+const LINGER: std::time::Duration = std::time::Duration::from_millis(2);
+
+/// Keeps one worker of `pool` awake for [`LINGER`] (one at a time: a call while one lingers
+/// starts no other).
+fn linger(pool: &rayon::ThreadPool) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static LINGERING: AtomicBool = AtomicBool::new(false);
+    if LINGERING.compare_exchange(false, true, Ordering::AcqRel, Ordering::Relaxed).is_err() {
+        return;
+    }
+    pool.spawn(|| {
+        let start = std::time::Instant::now();
+        while start.elapsed() < LINGER {
+            if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                std::hint::spin_loop();
+            }
+        }
+        LINGERING.store(false, Ordering::Release);
+    });
+}
+
+/// A read-only borrow of `a` (an error, not a panic, if it is borrowed mutably elsewhere).
+fn borrowed<'py>(
+    a: &Bound<'py, PyArrayDyn<f64>>,
+    name: &str,
+) -> PyResult<numpy::PyReadonlyArrayDyn<'py, f64>> {
+    a.try_readonly().map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
 }
 
 fn as_f64_array<'py>(
@@ -115,15 +196,13 @@ impl PyFuzzySystem {
     /// The FSMC of Table 1 on normalised inputs s/Ns, ṡ/Nṡ ∈ [−1, 1]; output in [−1, 1].
     #[staticmethod]
     fn fsmc() -> Self {
-        PyFuzzySystem { inner: Inner::Paper(PaperSystem::fsmc()) }
+        PyFuzzySystem::of(Inner::Paper(PaperSystem::fsmc()))
     }
 
     /// The gain supervisor: inputs e [rad], ė [rad/s] on ±0.05, output K ∈ [kmin, kmax].
     #[staticmethod]
     fn gain_tuner(kmin: f64, kmax: f64) -> PyResult<Self> {
-        Ok(PyFuzzySystem {
-            inner: Inner::Paper(PaperSystem::gain_tuner(kmin, kmax).map_err(BindingError::from)?),
-        })
+        Ok(PyFuzzySystem::of(Inner::Paper(PaperSystem::gain_tuner(kmin, kmax).map_err(BindingError::from)?)))
     }
 
     /// The slope supervisor: output Λ ∈ [lmin, lmax]; rule "shrink" (default) or "grow".
@@ -131,9 +210,9 @@ impl PyFuzzySystem {
     #[pyo3(signature = (lmin, lmax, rule = "shrink"))]
     fn slope_tuner(lmin: f64, lmax: f64, rule: &str) -> PyResult<Self> {
         let rule = SlopeRule::from_name(rule).map_err(BindingError::from)?;
-        Ok(PyFuzzySystem {
-            inner: Inner::Paper(PaperSystem::slope_tuner(lmin, lmax, rule).map_err(BindingError::from)?),
-        })
+        Ok(PyFuzzySystem::of(Inner::Paper(
+            PaperSystem::slope_tuner(lmin, lmax, rule).map_err(BindingError::from)?,
+        )))
     }
 
     /// A system read from a `.fll` or `.fis` file (format by extension). `profile` is
@@ -232,7 +311,7 @@ impl PyFuzzySystem {
             }
         }
         let fis: PaperSystem = crate::convert::depythonize_at(obj, "fuzzy")?;
-        Ok(PyFuzzySystem { inner: Inner::Paper(fis) })
+        Ok(PyFuzzySystem::of(Inner::Paper(fis)))
     }
 
     /// The definition as a dict: the paper's form (variables, table, t-norm, defuzzifier,
@@ -284,7 +363,9 @@ impl PyFuzzySystem {
     /// NaN inputs give the output's empty value (its default). A general system without
     /// `lock-previous` splits the rows over `threads` threads (0: one per CPU) once there are
     /// 1024 or more, in pieces of at least 512 rows that the threads share out as they finish;
-    /// the results do not depend on `threads`.
+    /// the results do not depend on `threads`. After such a split one worker stays awake for
+    /// 2 ms (taking any work given meanwhile), so that the next call finds it awake. A common
+    /// system (see the README) goes through its rows eight at a time, with the same bits.
     #[pyo3(signature = (x1, x2 = None, *, threads = 0))]
     fn evaluate_many<'py>(
         &self,
@@ -313,16 +394,15 @@ impl PyFuzzySystem {
                     )));
                 }
                 let shape = a.shape().to_vec();
-                let (va, vb) = (a.to_vec()?, b.to_vec()?);
-                let out = py.detach(|| match &self.inner {
-                    // The paper's systems straight from the two arrays (the fast path, no copy).
-                    Inner::Paper(p) => Ok(va.iter().zip(&vb).map(|(&p1, &p2)| p.evaluate(p1, p2)).collect()),
-                    Inner::General { .. } => {
-                        let x: Vec<f64> = va.iter().zip(&vb).flat_map(|(&p, &q)| [p, q]).collect();
-                        self.rows(&x, 2, Some(&pool))
-                    }
-                })?;
-                out.to_pyarray(py).reshape(shape)
+                let (va, vb) = (borrowed(&a, "x1")?, borrowed(&b, "x2")?);
+                let (va, vb) = (va.as_slice()?, vb.as_slice()?);
+                self.with_buffers(|x, y| {
+                    // The rows, copied (interleaved) under the GIL.
+                    x.clear();
+                    x.extend(va.iter().zip(vb).flat_map(|(&p, &q)| [p, q]));
+                    py.detach(|| self.rows_into(x, 2, Some(&pool), y))?;
+                    y.to_pyarray(py).reshape(shape)
+                })
             }
             None => {
                 let a = as_f64_array(py, x1, "x")?;
@@ -337,9 +417,15 @@ impl PyFuzzySystem {
                         )))
                     }
                 };
-                let x = a.to_vec()?;
-                let out = py.detach(|| self.rows(&x, ni, Some(&pool)))?;
-                out.to_pyarray(py).reshape(vec![rows, no])
+                let a = borrowed(&a, "x")?;
+                let a = a.as_slice()?;
+                self.with_buffers(|x, y| {
+                    // The rows, copied under the GIL.
+                    x.clear();
+                    x.extend_from_slice(a);
+                    py.detach(|| self.rows_into(x, ni, Some(&pool), y))?;
+                    y.to_pyarray(py).reshape(vec![rows, no])
+                })
             }
         }
     }

@@ -76,6 +76,7 @@ pub mod fll;
 mod text;
 
 pub use norm::{Hedge, Hedges, SNorm, TNorm, MAX_HEDGES};
+use term::Flat;
 pub use term::{Cmp, Pool, Shape, Term};
 
 use crate::Error;
@@ -475,6 +476,25 @@ struct Prepared {
     /// Per rule, with `direct`: a rule `a` or `a and b` ([`Fast`]) with one plain conclusion to a
     /// `Constant` term, in one record (the same operations as the general path, fewer lookups).
     compact: [Option<Compact>; MAX_RULES],
+    /// Every rule with one plain conclusion ([`single`](Self::single)), no rule reading an
+    /// output, every enabled output a fuzzylite `Centroid` with running sums ([`Sums`]) under
+    /// `Maximum` aggregation, and every block with rules implying by the one t-norm `implication`
+    /// (`Minimum` or `AlgebraicProduct`): the activations of a term then collapse to their largest
+    /// degree as they come (the order of first activation kept), with no list of activations.
+    collapse: bool,
+    implication: TNorm,
+    /// Per output: no two of its terms are nonzero at one sample (so the pairwise check of
+    /// [`centroid_by_sums`] is not needed).
+    disjoint: [bool; MAX_OUTPUTS],
+    /// Per output: `disjoint` and every term `ok` ([`Unimodal`]): the block path then adds
+    /// its centroid's sums term by term over the rows ([`term_sums`]).
+    summed: [bool; MAX_OUTPUTS],
+    /// Rows may go [`BLOCK`] at a time through [`FuzzyEngine::evaluate_block`]: every rule a
+    /// [`Fast`] shape other than `General` with one plain conclusion (with `direct`, to a
+    /// `Constant` term: its value in `value`), every input and output enabled, no
+    /// `lock-previous`, and `collapse` or `direct`.
+    block: bool,
+    value: [f64; MAX_RULES],
 }
 
 /// A rule of [`Prepared::compact`]: its term degrees `a` (and `c` when `and`; `gate`: not fired
@@ -492,13 +512,19 @@ struct Compact {
 
 /// Where an output term's samples `μ_k` are nonzero (`lo..hi`), their first largest (`peak`),
 /// and whether they are finite, ≥ 0, rising to the peak and falling after it (`ok`; `false` for
-/// a term whose samples are not summed).
+/// a term whose samples are not summed). `rise` and `fall` are samples per unit of `μ` on the
+/// rising side (from `lo` to the sample before `peak`) and the falling side (from the sample
+/// after the last largest to `hi − 1`):
+/// where a side is straight they place the sample where `μ` crosses a level to within one, so
+/// that [`crossing`] starts next to it (0 when a side has no extent).
 #[derive(Debug, Clone, Copy, Default)]
 struct Unimodal {
     ok: bool,
     peak: u32,
     lo: u32,
     hi: u32,
+    rise: f64,
+    fall: f64,
 }
 
 impl Unimodal {
@@ -517,11 +543,38 @@ impl Unimodal {
             }
         }
         if lo >= hi {
-            return Unimodal { ok: finite, peak: 0, lo: 0, hi: 0 };
+            return Unimodal { ok: finite, ..Unimodal::default() };
         }
         let rising = (lo..peak).all(|k| mu(k) <= mu(k + 1));
         let falling = (peak..hi - 1).all(|k| mu(k) >= mu(k + 1));
-        Unimodal { ok: finite && rising && falling, peak: peak as u32, lo: lo as u32, hi: hi as u32 }
+        let last = (peak..hi).rev().find(|&k| mu(k) == mu(peak)).unwrap_or(peak);
+        let per = |samples: usize, drop: f64| {
+            let s = samples as f64 / drop;
+            if s.is_finite() && s > 0.0 {
+                s
+            } else {
+                0.0
+            }
+        };
+        Unimodal {
+            ok: finite && rising && falling,
+            peak: peak as u32,
+            lo: lo as u32,
+            hi: hi as u32,
+            // (Measured between samples of one side: the largest may lie on the other side of
+            // the shape's apex, off the side's line, which would put the guesses of
+            // `term_sums` off by one at random.)
+            rise: if peak > lo + 1 {
+                per(peak - 1 - lo, mu(peak - 1) - mu(lo))
+            } else {
+                per(peak - lo, mu(peak) - mu(lo))
+            },
+            fall: if hi > last + 2 {
+                per(hi - 2 - last, mu(last + 1) - mu(hi - 1))
+            } else {
+                per(hi - 1 - last, mu(peak) - mu(hi - 1))
+            },
+        }
     }
 }
 
@@ -558,6 +611,12 @@ impl Default for Prepared {
             shapes: [[Unimodal::default(); MAX_TERMS]; MAX_OUTPUTS],
             single: [None; MAX_RULES],
             offsets: [0; MAX_OUTPUTS + 1],
+            collapse: false,
+            implication: TNorm::Minimum,
+            disjoint: [false; MAX_OUTPUTS],
+            summed: [false; MAX_OUTPUTS],
+            block: false,
+            value: [0.0; MAX_RULES],
             direct: false,
             compact: [None; MAX_RULES],
         }
@@ -687,20 +746,73 @@ impl Prepared {
                     ix.shapes[o][t] = Unimodal::of(r as usize, mu);
                 }
             }
+            let shapes = &ix.shapes[o][..v.terms.len()];
+            ix.disjoint[o] = shapes.iter().enumerate().all(|(t, u)| {
+                shapes[..t].iter().all(|w| u.lo >= u.hi || w.lo >= w.hi || !(w.lo < u.hi && u.lo < w.hi))
+            });
+            ix.summed[o] = ix.disjoint[o] && e.sums_len(v) > 0 && shapes.iter().all(|u| u.ok);
+        }
+        let mut implications = e.blocks.iter().filter(|b| b.enabled && b.rules.1 > 0).map(|b| b.implication);
+        let first = implications.next().flatten();
+        ix.implication = first.unwrap_or(TNorm::Minimum);
+        ix.collapse = !reads_outputs
+            && matches!(first, Some(TNorm::Minimum | TNorm::AlgebraicProduct))
+            && implications.all(|i| i == first)
+            && (0..e.rules.len()).all(|g| ix.single[g].is_some())
+            && e.outputs.iter().all(|v| {
+                !v.enabled
+                    || (matches!(v.defuzzifier, Some(Defuzzifier::Centroid { .. }))
+                        && e.profile == Profile::Fuzzylite
+                        && v.aggregation.unwrap_or(SNorm::Maximum) == SNorm::Maximum
+                        && e.sums_len(v) > 0)
+            });
+        ix.block = (ix.collapse || ix.direct)
+            && !e.is_stateful()
+            && e.inputs.iter().all(|v| v.enabled)
+            && e.outputs.iter().all(|v| v.enabled)
+            && (0..e.rules.len()).all(|g| !matches!(ix.fast[g], Fast::General) && ix.single[g].is_some());
+        for g in 0..e.rules.len() {
+            if let (true, Some((o, t))) = (ix.direct, ix.single[g]) {
+                match e.outputs[o as usize].terms[t as usize].shape {
+                    Shape::Constant { value } => ix.value[g] = value,
+                    _ => ix.block = false,
+                }
+            }
         }
         ix
     }
 }
 
+/// Rows evaluated together by the block path of [`FuzzyEngine::evaluate_rows`].
+const BLOCK: usize = 8;
+
+/// No activation yet (in [`Scratch::first`]).
+const NONE: u64 = u64::MAX;
+
+/// The working space of the block path: per input term its degrees over the block's rows; per
+/// output term (with `collapse`) its largest activation and the rule that first activated it.
+struct Scratch {
+    degrees: [[f64; BLOCK]; MAX_INPUTS * MAX_TERMS],
+    clipped: [[f64; BLOCK]; MAX_OUTPUTS * MAX_TERMS],
+    first: [[u64; BLOCK]; MAX_OUTPUTS * MAX_TERMS],
+    /// Per term of the output at hand: its additions to the centroid's area and moment, and
+    /// whether a row missed ([`term_sums`]).
+    sums: [([f64; BLOCK], [f64; BLOCK], [bool; BLOCK]); MAX_TERMS],
+}
+
 /// What changes between evaluations: each output's last value (fuzzylite's `value` and
 /// `previousValue`, for `lock-previous`). [`reset`](Self::reset) clears it. It also lends each
-/// evaluation its working space for the term degrees (2 KiB, overwritten before it is read), so
+/// evaluation its working space for the term degrees and activations (3 KiB, overwritten before
+/// it is read), so
 /// that an evaluation need not clear a fresh one; `==` compares the values only.
 #[derive(Debug, Clone, Copy)]
 pub struct Memory {
     value: [f64; MAX_OUTPUTS],
     previous: [f64; MAX_OUTPUTS],
     degrees: [f64; MAX_INPUTS * MAX_TERMS],
+    /// Per output term, with [`Prepared::collapse`]: its largest activation so far (read only
+    /// for the terms activated in this evaluation).
+    clipped: [[f64; MAX_TERMS]; MAX_OUTPUTS],
 }
 
 impl Default for Memory {
@@ -709,6 +821,7 @@ impl Default for Memory {
             value: [f64::NAN; MAX_OUTPUTS],
             previous: [f64::NAN; MAX_OUTPUTS],
             degrees: [0.0; MAX_INPUTS * MAX_TERMS],
+            clipped: [[0.0; MAX_TERMS]; MAX_OUTPUTS],
         }
     }
 }
@@ -723,6 +836,12 @@ impl Memory {
     /// Forgets every previous output.
     pub fn reset(&mut self) {
         *self = Memory::default();
+    }
+
+    /// Per output, its last value and the last finite value before it (fuzzylite's `value` and
+    /// `previousValue`; NaN: none yet).
+    pub fn values(&self) -> ([f64; MAX_OUTPUTS], [f64; MAX_OUTPUTS]) {
+        (self.value, self.previous)
     }
 }
 
@@ -1016,6 +1135,18 @@ impl FuzzyEngine {
     pub fn is_stateful(&self) -> bool {
         self.outputs.iter().any(|o| o.lock_previous)
     }
+    /// Whether [`evaluate_rows`](Self::evaluate_rows) takes this system's rows eight at a time
+    /// (input term by input term, rule by rule over the eight rows, then each row's outputs):
+    /// true of a validated system without `lock-previous` whose inputs and outputs are all
+    /// enabled, whose rules are each `a`, `a and b` or `a or b` over plain input propositions
+    /// with one plain conclusion, and whose outputs are all weighted (`WeightedAverage` /
+    /// `WeightedSum` of `Constant` terms) or all fuzzylite `Centroid`s with running sums under
+    /// `Maximum` aggregation and one implication (`Minimum` or `AlgebraicProduct`). Either way
+    /// each row has the bits of [`evaluate_with`](Self::evaluate_with).
+    pub fn batches(&self) -> bool {
+        self.valid && self.index.block
+    }
+
     /// Number of rules over all blocks.
     pub fn n_rules(&self) -> usize {
         self.rules.len()
@@ -1406,6 +1537,14 @@ impl FuzzyEngine {
     /// `y` receives `n_outputs()` per row (the rows of `x` and `y` must agree), one after another
     /// with the one `memory`. (Inlined into its callers, so that a caller compiled for a wider
     /// vector unit, e.g. inside `rafsmc::batch::on_best_isa`, compiles it for that unit too.)
+    ///
+    /// A system that [`batches`](Self::batches) goes through its rows eight at a time: each
+    /// input term's degrees over the eight rows (the piecewise-linear shapes without a branch),
+    /// each rule over them (skipped where it cannot fire in any of the eight), then each
+    /// output's value row by row (a `Centroid`'s sums term by term over the rows). Each row has
+    /// the bits of [`evaluate_with`](Self::evaluate_with) and `memory` ends as it would; eight
+    /// rows holding a NaN input, and the rows left over, go one at a time. That path takes about
+    /// 40 KiB of stack for its working space.
     #[inline(always)]
     pub fn evaluate_rows(
         &self,
@@ -1414,12 +1553,273 @@ impl FuzzyEngine {
         x: &[f64],
         y: &mut [f64],
     ) -> Result<(), Error> {
-        self.rows(x.len(), y.len())?;
+        let rows = self.rows(x.len(), y.len())?;
         let (ni, no) = (self.inputs.len(), self.outputs.len());
+        let table = samples.filter(|s| s.len() == self.index.offsets[no]);
+        if self.valid && self.index.block && (self.index.direct || table.is_some()) && rows >= BLOCK {
+            // Eight rows at a time (the same bits as one at a time; a block with a NaN input,
+            // and the rows left over, one at a time).
+            let mut scratch = Scratch {
+                degrees: [[0.0; BLOCK]; MAX_INPUTS * MAX_TERMS],
+                clipped: [[0.0; BLOCK]; MAX_OUTPUTS * MAX_TERMS],
+                first: [[NONE; BLOCK]; MAX_OUTPUTS * MAX_TERMS],
+                sums: [([0.0; BLOCK], [0.0; BLOCK], [false; BLOCK]); MAX_TERMS],
+            };
+            let (xb, yb) = (x.chunks_exact(ni * BLOCK), y.chunks_exact_mut(no * BLOCK));
+            let (xr, yr) = (xb.remainder(), x.len() - xb.remainder().len());
+            for (xi, yi) in xb.zip(yb) {
+                if xi.iter().any(|v| v.is_nan()) {
+                    for (xj, yj) in xi.chunks_exact(ni).zip(yi.chunks_exact_mut(no)) {
+                        self.evaluate_inline(memory, samples, xj, yj)?;
+                    }
+                } else {
+                    self.evaluate_block(&mut scratch, memory, table, xi, yi);
+                }
+            }
+            let ys = &mut y[yr / ni * no..];
+            for (xj, yj) in xr.chunks_exact(ni).zip(ys.chunks_exact_mut(no)) {
+                self.evaluate_inline(memory, samples, xj, yj)?;
+            }
+            return Ok(());
+        }
         for (xi, yi) in x.chunks_exact(ni).zip(y.chunks_exact_mut(no)) {
             self.evaluate_inline(memory, samples, xi, yi)?;
         }
         Ok(())
+    }
+
+    /// [`BLOCK`] rows without NaN of a system with [`Prepared::block`] (its sample table
+    /// `table` checked), term by term and rule by rule over the rows, then output by output row
+    /// by row: the operations of [`evaluate_inline`](Self::evaluate_inline) on each row, in the
+    /// same order, so the same bits. (Rules are not gated here: a rule that the gate would skip
+    /// does not fire.)
+    #[inline(always)]
+    fn evaluate_block(
+        &self,
+        scratch: &mut Scratch,
+        memory: &mut Memory,
+        table: Option<&[f64]>,
+        x: &[f64],
+        y: &mut [f64],
+    ) {
+        let cmp = self.profile.cmp();
+        let (ni, no) = (self.inputs.len(), self.outputs.len());
+        let ix = &self.index;
+        let mut xs = [[0.0f64; BLOCK]; MAX_INPUTS];
+        for (i, v) in self.inputs.iter().enumerate() {
+            for (row, c) in xs[i].iter_mut().enumerate() {
+                let xi = x[row * ni + i];
+                *c = if v.lock_range { bound(xi, v.min, v.max) } else { xi };
+            }
+        }
+        let deg = &mut scratch.degrees;
+        for (i, v) in self.inputs.iter().enumerate() {
+            let xr = &xs[i];
+            for (t, term) in v.terms.iter().enumerate() {
+                let out = &mut deg[i * MAX_TERMS + t];
+                let h = term.height;
+                match term.shape {
+                    Shape::Triangle { a, b, c } => term::triangle_rows(xr, out, (a, b, c), h, cmp),
+                    Shape::Trapezoid { a, b, c, d } => term::trapezoid_rows(xr, out, (a, b, c, d), h, cmp),
+                    Shape::Ramp { start, end } => term::ramp_rows(xr, out, (start, end), h, cmp),
+                    Shape::Gaussian { mean, sd } => term::gaussian_rows(xr, out, (mean, sd), h),
+                    _ => {
+                        let (lo, hi, zero) = (ix.lo[i][t], ix.hi[i][t], ix.zero[i][t]);
+                        for row in 0..BLOCK {
+                            let xi = xr[row];
+                            out[row] = if (xi >= lo) & (xi <= hi) {
+                                let mut at = [0.0; MAX_INPUTS];
+                                for (j, a) in at.iter_mut().enumerate().take(ni) {
+                                    *a = xs[j][row];
+                                }
+                                term.membership(xi, cmp, self.pool(), &at[..ni])
+                            } else {
+                                zero
+                            };
+                        }
+                    }
+                }
+            }
+        }
+        // With `direct`, per output and row: the sums of a `Weighted`.
+        let (mut sums_w, mut weights) = ([[0.0f64; BLOCK]; MAX_OUTPUTS], [[0.0f64; BLOCK]; MAX_OUTPUTS]);
+        let mut counts = [[0u64; BLOCK]; MAX_OUTPUTS];
+        if ix.collapse {
+            for (o, v) in self.outputs.iter().enumerate() {
+                for t in 0..v.terms.len() {
+                    scratch.first[o * MAX_TERMS + t] = [NONE; BLOCK];
+                }
+            }
+        }
+        // Up to 64 rules: the rules that can fire in some row (those killed in every row, by a
+        // term of degree 0 in a pure conjunction, do not fire: see [`Prepared`]).
+        let live = if self.rules.len() <= 64 {
+            let mut killed = [0u64; BLOCK];
+            for (i, v) in self.inputs.iter().enumerate() {
+                for j in i * MAX_TERMS..i * MAX_TERMS + v.terms.len() {
+                    let (d, k) = (&deg[j], ix.kill[j]);
+                    for row in 0..BLOCK {
+                        killed[row] |= k & Flat::m(d[row] == 0.0);
+                    }
+                }
+            }
+            killed.iter().fold(0, |l, &k| l | (ix.all & !k))
+        } else {
+            u64::MAX
+        };
+        for b in self.blocks.iter().filter(|b| b.enabled) {
+            for g in b.rules.0 as usize..b.rules.0 as usize + b.rules.1 as usize {
+                if g < 64 && live & (1 << g) == 0 {
+                    continue;
+                }
+                let mut v = [0.0f64; BLOCK];
+                // Per row: all ones unless gated ([`Fast::AndZero`] with `c = 0`). (The loops
+                // below select by bit masks, so the compiler turns them into vector code.)
+                let mut open = [!0u64; BLOCK];
+                let pair = |a: u16, c: u16| (&deg[a as usize], &deg[c as usize]);
+                match ix.fast[g] {
+                    Fast::One(a) => v = deg[a as usize],
+                    Fast::And(a, c) | Fast::AndZero(a, c) => {
+                        if let Fast::AndZero(_, c) = ix.fast[g] {
+                            for row in 0..BLOCK {
+                                open[row] = Flat::m(deg[c as usize][row] != 0.0);
+                            }
+                        }
+                        match b.conjunction {
+                            Some(TNorm::Minimum) => rowwise(pair(a, c), &mut v, norm::fmin),
+                            Some(TNorm::AlgebraicProduct) => rowwise(pair(a, c), &mut v, |p, q| p * q),
+                            Some(t) => rowwise(pair(a, c), &mut v, |p, q| t.compute(p, q, cmp)),
+                            None => v = [f64::NAN; BLOCK],
+                        }
+                    }
+                    Fast::Or(a, c) => match b.disjunction {
+                        Some(SNorm::Maximum) => rowwise(pair(a, c), &mut v, norm::fmax),
+                        Some(s) => rowwise(pair(a, c), &mut v, |p, q| s.compute(p, q, cmp)),
+                        None => v = [f64::NAN; BLOCK],
+                    },
+                    // (Not with `block`.)
+                    Fast::General => continue,
+                }
+                let Some((o, t)) = ix.single[g] else { continue };
+                let w = self.rules[g].weight;
+                // (`d > 0` is the per-row path's "neither NaN nor ≤ 0". Adding 0 for a rule that
+                // does not fire leaves a sum's bits: it starts at +0, so it is never −0.)
+                if ix.direct {
+                    let (z, o) = (ix.value[g], o as usize);
+                    let (sum, weights, count) = (&mut sums_w[o], &mut weights[o], &mut counts[o]);
+                    for row in 0..BLOCK {
+                        let d = w * v[row];
+                        let fired = open[row] & Flat::m(d > 0.0);
+                        sum[row] += f64::from_bits((d * z).to_bits() & fired);
+                        weights[row] += f64::from_bits(d.to_bits() & fired);
+                        count[row] += fired & 1;
+                    }
+                } else {
+                    let at = o as usize * MAX_TERMS + t as usize;
+                    let (clip, first) = (&mut scratch.clipped[at], &mut scratch.first[at]);
+                    for row in 0..BLOCK {
+                        let d = w * v[row];
+                        let fired = open[row] & Flat::m(d > 0.0);
+                        let new = fired & Flat::m(first[row] == NONE);
+                        let (c, m) = (clip[row], norm::fmax(clip[row], d));
+                        let bits =
+                            (d.to_bits() & new) | (m.to_bits() & fired & !new) | (c.to_bits() & !fired);
+                        clip[row] = f64::from_bits(bits);
+                        first[row] = (g as u64 & new) | (first[row] & !new);
+                    }
+                }
+            }
+        }
+        // Output by output, row by row (each output's memory in row order, as one row at a
+        // time leaves it).
+        for (oi, o) in self.outputs.iter().enumerate() {
+            let r = o.defuzzifier.and_then(|d| d.resolution()).unwrap_or(1) as usize;
+            let tab = table.map(|s| &s[ix.offsets[oi]..ix.offsets[oi + 1]]);
+            // With `summed`: each term's additions to the centroid's sums at each row's degree.
+            let sums = &mut scratch.sums;
+            let summed = match tab {
+                Some(tab)
+                    if ix.collapse
+                        && ix.summed[oi]
+                        && tab.len() == r * (o.terms.len() + 1) + Sums::len(r, o.terms.len()) =>
+                {
+                    let product = ix.implication != TNorm::Minimum;
+                    for (t, (area, moment, miss)) in sums.iter_mut().enumerate().take(o.terms.len()) {
+                        let d = &scratch.clipped[oi * MAX_TERMS + t];
+                        term_sums(
+                            tab,
+                            r,
+                            o.terms.len(),
+                            t,
+                            &ix.shapes[oi][t],
+                            product,
+                            d,
+                            area,
+                            moment,
+                            miss,
+                        );
+                    }
+                    true
+                }
+                _ => false,
+            };
+            for row in 0..BLOCK {
+                if memory.value[oi].is_finite() {
+                    memory.previous[oi] = memory.value[oi];
+                }
+                let result = match (ix.direct, o.defuzzifier, tab) {
+                    (true, Some(d), _) if counts[oi][row] > 0 => {
+                        let w = Weighted { sum: sums_w[oi][row], weights: weights[oi][row], count: 1 };
+                        self.weighted(o, d, w)
+                    }
+                    (true, _, _) => self.empty_value(o, memory.previous[oi]),
+                    (false, Some(_), Some(tab)) => {
+                        // The activated terms in the order of their first activation.
+                        let mut terms = [(0u64, 0u8); MAX_TERMS];
+                        let mut n = 0;
+                        for t in 0..o.terms.len() {
+                            let f = scratch.first[oi * MAX_TERMS + t][row];
+                            if f != NONE {
+                                let mut k = n;
+                                while k > 0 && terms[k - 1].0 > f {
+                                    terms[k] = terms[k - 1];
+                                    k -= 1;
+                                }
+                                terms[k] = (f, t as u8);
+                                n += 1;
+                            }
+                        }
+                        // The sums in that order (centroid_by_sums's additions), unless a
+                        // term missed at this row.
+                        let (mut area, mut xc, mut missed) = (0.0, 0.0, !summed);
+                        for &(_, t) in &terms[..n] {
+                            let (a, m, miss) = &sums[t as usize];
+                            area += a[row];
+                            xc += m[row];
+                            missed |= miss[row];
+                        }
+                        let (imp, clipped) = (ix.implication, &scratch.clipped[oi * MAX_TERMS..]);
+                        let item = |i: usize| (terms[i].1, imp, clipped[terms[i].1 as usize][row]);
+                        if n == 0 {
+                            self.empty_value(o, memory.previous[oi])
+                        } else if !missed {
+                            xc / area
+                        } else if let Some(v) =
+                            centroid_by_sums(tab, r, o.terms.len(), n, item, &ix.shapes[oi], ix.disjoint[oi])
+                        {
+                            v
+                        } else {
+                            let all: heapless::Vec<(u8, TNorm, f64), MAX_TERMS> = (0..n).map(item).collect();
+                            centroid_max_collapsed(tab, r, &all, &ix.samples[oi])
+                        }
+                    }
+                    _ => f64::NAN,
+                };
+                let v = if o.lock_range { bound(result, o.min, o.max) } else { result };
+                memory.value[oi] = v;
+                y[row * no + oi] = v;
+            }
+        }
     }
 
     #[inline(always)]
@@ -1466,6 +1866,13 @@ impl FuzzyEngine {
         let x = &x[..n_in];
         let mut acts: heapless::Vec<Activation, MAX_CONSEQUENTS> = heapless::Vec::new();
         let mut direct = [Weighted::default(); MAX_OUTPUTS];
+        // With `collapse` (and the sample table): per output, its activated terms in the order of
+        // their first activation (`order[o][..count[o]]`, `seen[o]` their bits), each at its
+        // largest degree (`memory.clipped`).
+        let collapse = self.index.collapse && samples.is_some();
+        let (mut order, mut count, mut seen) =
+            ([[0u8; MAX_TERMS]; MAX_OUTPUTS], [0u8; MAX_OUTPUTS], [0u32; MAX_OUTPUTS]);
+        let clipped = &mut memory.clipped;
         if !any_nan {
             let deg = &mut memory.degrees;
             let ix = &self.index;
@@ -1564,6 +1971,16 @@ impl FuzzyEngine {
                             if ix.direct {
                                 let o = output as usize;
                                 self.weigh(&mut direct[o], &self.outputs[o], term, d, cmp, x);
+                            } else if collapse {
+                                let (o, t) = (output as usize, term as usize);
+                                if seen[o] & (1 << t) == 0 {
+                                    seen[o] |= 1 << t;
+                                    order[o][count[o] as usize] = term;
+                                    count[o] += 1;
+                                    clipped[o][t] = d;
+                                } else {
+                                    clipped[o][t] = norm::fmax(clipped[o][t], d);
+                                }
                             } else {
                                 let _ = acts.push(Activation { output, term, block: bi as u8, degree: d });
                             }
@@ -1600,9 +2017,32 @@ impl FuzzyEngine {
             if memory.value[oi].is_finite() {
                 memory.previous[oi] = memory.value[oi];
             }
-            let result = match (self.index.direct, o.defuzzifier) {
-                (true, Some(d)) if direct[oi].count > 0 => self.weighted(o, d, direct[oi]),
-                (true, _) => self.empty_value(o, memory.previous[oi]),
+            let result = match (self.index.direct, o.defuzzifier, table) {
+                (true, Some(d), _) if direct[oi].count > 0 => self.weighted(o, d, direct[oi]),
+                (true, _, _) => self.empty_value(o, memory.previous[oi]),
+                (_, Some(d), Some(tab)) if collapse => {
+                    let (terms, picked) = (&order[oi][..count[oi] as usize], &clipped[oi]);
+                    let r = d.resolution().unwrap_or(1) as usize;
+                    let imp = self.index.implication;
+                    let item = |i: usize| (terms[i], imp, picked[terms[i] as usize]);
+                    if terms.is_empty() {
+                        self.empty_value(o, memory.previous[oi])
+                    } else if let Some(v) = centroid_by_sums(
+                        tab,
+                        r,
+                        o.terms.len(),
+                        terms.len(),
+                        item,
+                        &self.index.shapes[oi],
+                        self.index.disjoint[oi],
+                    ) {
+                        v
+                    } else {
+                        let all: heapless::Vec<(u8, TNorm, f64), MAX_TERMS> =
+                            (0..terms.len()).map(item).collect();
+                        centroid_max_collapsed(tab, r, &all, &self.index.samples[oi])
+                    }
+                }
                 _ if !acts.iter().any(|a| a.output as usize == oi) => {
                     self.empty_value(o, memory.previous[oi])
                 }
@@ -1758,8 +2198,11 @@ impl FuzzyEngine {
         if let (true, Some(tab), Defuzzifier::Centroid { .. }, Profile::Fuzzylite) =
             (collapsible, table, d, self.profile)
         {
-            let shapes = &self.index.shapes[oi as usize];
-            if let Some(v) = centroid_by_sums(tab, r as usize, o.terms.len(), &collapsed, shapes) {
+            // (A term may come twice here, under two implications: the pairwise check stays.)
+            let (shapes, item) = (&self.index.shapes[oi as usize], |i: usize| collapsed[i]);
+            if let Some(v) =
+                centroid_by_sums(tab, r as usize, o.terms.len(), collapsed.len(), item, shapes, false)
+            {
                 return v;
             }
             return centroid_max_collapsed(tab, r as usize, &collapsed, &self.index.samples[oi as usize]);
@@ -1980,62 +2423,161 @@ impl Sums {
     }
 }
 
-/// The fuzzylite `Centroid` of `Maximum`-aggregated, collapsed activations from the running sums
-/// ([`Sums`]), when it can be had from them: every activated term `ok` ([`Unimodal`]), degrees
-/// finite and > 0, and no two terms nonzero at one sample (so that the aggregate is one clipped
-/// term at a time). `None` otherwise, for [`centroid_max_collapsed`].
+/// Term `t`'s additions to a fuzzylite `Centroid`'s area and moment ([`Sums`]) at each row's
+/// degree `d`, as [`centroid_by_sums`] makes them (the same operations), and whether a row
+/// missed: `d` not finite and > 0, or a crossing not next to where a straight side puts it
+/// (that row then goes through [`centroid_by_sums`]). `product`: the implication is
+/// `AlgebraicProduct`, else `Minimum`. A term of no nonzero sample adds 0 (the sums start at
+/// +0 and are never −0, so adding +0 leaves their bits).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn term_sums(
+    tab: &[f64],
+    r: usize,
+    terms: usize,
+    t: usize,
+    u: &Unimodal,
+    product: bool,
+    d: &[f64; BLOCK],
+    area: &mut [f64; BLOCK],
+    moment: &mut [f64; BLOCK],
+    miss: &mut [bool; BLOCK],
+) {
+    let (n, at) = (r + 1, r * (terms + 1));
+    let (peak, lo, hi) = (u.peak as usize, u.lo as usize, u.hi as usize);
+    for row in 0..BLOCK {
+        miss[row] = !((d[row] > 0.0) & d[row].is_finite());
+    }
+    if lo >= hi {
+        (*area, *moment) = ([0.0; BLOCK], [0.0; BLOCK]);
+        return;
+    }
+    let p = at + n * (1 + 4 * t);
+    let x = &tab[at..at + n];
+    let (sp, spx, ss, ssx) =
+        (&tab[p..p + n], &tab[p + n..p + 2 * n], &tab[p + 2 * n..p + 3 * n], &tab[p + 3 * n..p + 4 * n]);
+    let mu = &tab[(t + 1) * r..(t + 2) * r];
+    let (mu_lo, mu_peak, mu_last) = (mu[lo], mu[peak], mu[hi - 1]);
+    for row in 0..BLOCK {
+        let d = d[row];
+        if product {
+            (area[row], moment[row]) = (d * sp[hi], d * spx[hi]);
+        } else if mu_peak < d {
+            (area[row], moment[row]) = (sp[hi], spx[hi]);
+        } else {
+            // The first sample at or above `d` from `lo` (`mu[peak] ≥ d`, so `g < peak` when
+            // `mu[g] < d`) and the first below it from `peak` (or `hi`).
+            let g = (lo + ((d - mu_lo) * u.rise) as u32 as usize).min(peak);
+            // (Selected without a branch: which side of `g` the crossing lies on is random where
+            // the degrees are, e.g. a Gaussian's tail below `mu[lo]` puts it at `lo`.)
+            let below = mu[g] < d;
+            let (next, prev) = (mu[(g + 1).min(peak)], mu[g.saturating_sub(1).max(lo)]);
+            let a = g + below as usize;
+            let ok_a = (below & (next >= d)) | (!below & ((g == lo) | (prev < d)));
+            let h = (hi - 1).saturating_sub(((d - mu_last) * u.fall) as u32 as usize).clamp(peak, hi - 1);
+            let above = mu[h] >= d;
+            let (next, prev) = (mu[(h + 1).min(hi - 1)], mu[h.saturating_sub(1).max(peak)]);
+            let b = h + above as usize;
+            let ok_b = (above & ((h + 1 == hi) | (next < d))) | (!above & (prev >= d));
+            area[row] = sp[a] + d * (b - a) as f64 + ss[b];
+            moment[row] = spx[a] + d * (x[b] - x[a]) + ssx[b];
+            miss[row] |= !(ok_a & ok_b);
+        }
+    }
+}
+
+/// `v[row] = f(a[row], c[row])` over a block's rows.
+#[inline(always)]
+fn rowwise((a, c): (&[f64; BLOCK], &[f64; BLOCK]), v: &mut [f64; BLOCK], f: impl Fn(f64, f64) -> f64) {
+    for row in 0..BLOCK {
+        v[row] = f(a[row], c[row]);
+    }
+}
+
+/// The fuzzylite `Centroid` of `Maximum`-aggregated, collapsed activations `item(0..len)`
+/// (term, implication, degree) from the running sums ([`Sums`]), when it can be had from them:
+/// every activated term `ok` ([`Unimodal`]), degrees finite and > 0, and no two terms nonzero at
+/// one sample (so that the aggregate is one clipped term at a time; `disjoint`: true of every
+/// two terms of the output, not checked again). `None` otherwise, for
+/// [`centroid_max_collapsed`].
 #[inline(always)]
 fn centroid_by_sums(
     tab: &[f64],
     r: usize,
     terms: usize,
-    collapsed: &[(u8, TNorm, f64)],
+    len: usize,
+    item: impl Fn(usize) -> (u8, TNorm, f64),
     shapes: &[Unimodal; MAX_TERMS],
+    disjoint: bool,
 ) -> Option<f64> {
     let n = r + 1;
-    let sums = tab.get(r * (terms + 1)..)?;
-    if sums.len() != Sums::len(r, terms) {
+    let at = r * (terms + 1);
+    if tab.len() != at + Sums::len(r, terms) {
         return None;
     }
-    let x = &sums[..n];
     let (mut area, mut xc) = (0.0, 0.0);
-    for (i, &(t, imp, d)) in collapsed.iter().enumerate() {
+    for i in 0..len {
+        let (t, imp, d) = item(i);
         let (t, u) = (t as usize, shapes[t as usize]);
-        if !(u.ok && d > 0.0 && d.is_finite()) {
+        if !(u.ok & (d > 0.0) & d.is_finite()) {
             return None;
         }
-        if collapsed[..i].iter().any(|&(v, _, _)| {
-            let w = shapes[v as usize];
-            w.lo < u.hi && u.lo < w.hi
-        }) {
+        if !disjoint
+            && (0..i).any(|j| {
+                let w = shapes[item(j).0 as usize];
+                w.lo < u.hi && u.lo < w.hi
+            })
+        {
             return None;
         }
         let (peak, lo, hi) = (u.peak as usize, u.lo as usize, u.hi as usize);
         if lo >= hi {
             continue;
         }
-        let base = n * (1 + 4 * t);
-        let (p, px) = (&sums[base..base + n], &sums[base + n..base + 2 * n]);
-        let (sm, sx) = (&sums[base + 2 * n..base + 3 * n], &sums[base + 3 * n..base + 4 * n]);
+        // Term t's sums `P`, `PX`, `S`, `SX` start at `p`, `p + n`, …; `X` at `at`.
+        let p = at + n * (1 + 4 * t);
         let mu = &tab[(t + 1) * r..(t + 2) * r];
         if imp != TNorm::Minimum {
             // `μ·d` at every sample.
-            area += d * p[hi];
-            xc += d * px[hi];
+            area += d * tab[p + hi];
+            xc += d * tab[p + n + hi];
         } else if mu[peak] < d {
             // Nowhere clipped.
-            area += p[hi];
-            xc += px[hi];
+            area += tab[p + hi];
+            xc += tab[p + n + hi];
         } else {
             // Clipped on `a..b`: the first sample at or above `d` before the peak, the first
-            // below it after.
-            let a = lo + mu[lo..=peak].partition_point(|&v| v < d);
-            let b = peak + mu[peak..hi].partition_point(|&v| v >= d);
-            area += p[a] + d * (b - a) as f64 + sm[b];
-            xc += px[a] + d * (x[b] - x[a]) + sx[b];
+            // below it after (each found next to where a straight side would cross `d`).
+            // (Through `u32`: a resolution is at most `MAX_RESOLUTION`, and the cast is cheaper.)
+            let rise = lo + ((d - mu[lo]) * u.rise) as u32 as usize;
+            let a = crossing(mu, lo, peak + 1, rise, |v| v < d);
+            let fall = (hi - 1).saturating_sub(((d - mu[hi - 1]) * u.fall) as u32 as usize);
+            let b = crossing(mu, peak, hi, fall, |v| v >= d);
+            area += tab[p + a] + d * (b - a) as f64 + tab[p + 2 * n + b];
+            xc += tab[p + n + a] + d * (tab[at + b] - tab[at + a]) + tab[p + 3 * n + b];
         }
     }
     Some(xc / area)
+}
+
+/// `lo` + the number of leading samples of `mu[lo..end]` that `holds` (it holds on a prefix):
+/// what `partition_point` gives, looked for first next to `guess` (clamped into `lo..=end`;
+/// on a straight side the answer is `guess` or the sample after it), then by halving on the
+/// side where it lies.
+#[inline(always)]
+fn crossing(mu: &[f64], lo: usize, end: usize, guess: usize, holds: impl Fn(f64) -> bool) -> usize {
+    let g = guess.max(lo).min(end);
+    if g < end && holds(mu[g]) {
+        if g + 1 == end || !holds(mu[g + 1]) {
+            g + 1
+        } else {
+            g + 2 + mu[g + 2..end].partition_point(|&v| holds(v))
+        }
+    } else if g == lo || holds(mu[g - 1]) {
+        g
+    } else {
+        lo + mu[lo..g - 1].partition_point(|&v| holds(v))
+    }
 }
 
 /// One collapsed activation of [`centroid_max_collapsed`]: its term's row in the sample table,

@@ -601,3 +601,186 @@ impl Term {
         }
     }
 }
+
+/// fuzzylite's comparisons as bit masks (all ones: true), for the branch-free shapes below.
+#[derive(Clone, Copy)]
+pub(crate) struct Flat(pub(crate) f64);
+
+impl Flat {
+    /// All ones if `c` (a sign extension, not a select: the compiler cannot turn it back into
+    /// a branch).
+    #[inline(always)]
+    pub(crate) fn m(c: bool) -> u64 {
+        (c as u64).wrapping_neg()
+    }
+    #[inline(always)]
+    fn eq(self, a: f64, b: f64) -> u64 {
+        Self::m(a == b) | Self::m((a - b).abs() < self.0) | (Self::m(a.is_nan()) & Self::m(b.is_nan()))
+    }
+    #[inline(always)]
+    fn lt(self, a: f64, b: f64) -> u64 {
+        Self::m(a < b) & !self.eq(a, b)
+    }
+    #[inline(always)]
+    fn le(self, a: f64, b: f64) -> u64 {
+        Self::m(a < b) | self.eq(a, b)
+    }
+    #[inline(always)]
+    fn gt(self, a: f64, b: f64) -> u64 {
+        Self::m(a > b) & !self.eq(a, b)
+    }
+    #[inline(always)]
+    fn ge(self, a: f64, b: f64) -> u64 {
+        Self::m(a > b) | self.eq(a, b)
+    }
+}
+
+/// `m ? a : b` by bits.
+#[inline(always)]
+fn pick(m: u64, a: f64, b: f64) -> f64 {
+    f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m))
+}
+
+// The piecewise-linear shapes without a branch, over a block of inputs (the block path of
+// `FuzzyEngine::evaluate_rows`): every piece is computed, then one is selected by bit masks, so
+// that the loop vectorises and a random input mispredicts nothing. Each gives `h · μ(x)` as
+// `Term::membership` gives it at an `x` that is not NaN (the same operations on the selected
+// piece; a test compares them).
+
+/// `Triangle` over `x`.
+#[inline(always)]
+pub(crate) fn triangle_rows<const B: usize>(
+    x: &[f64; B],
+    out: &mut [f64; B],
+    (a, b, c): (f64, f64, f64),
+    h: f64,
+    cmp: Cmp,
+) {
+    let f = Flat(cmp.eps);
+    let (a_inf, c_inf) = (Flat::m(a == f64::NEG_INFINITY), Flat::m(c == f64::INFINITY));
+    for r in 0..B {
+        let x = x[r];
+        let up = pick(a_inf, 1.0, (x - a) / (b - a));
+        let down = pick(c_inf, 1.0, (c - x) / (c - b));
+        let v = pick(f.lt(x, b), up, down);
+        let v = pick(f.eq(x, b), 1.0, v);
+        out[r] = h * pick(f.lt(x, a) | f.gt(x, c), 0.0, v);
+    }
+}
+
+/// `Trapezoid` over `x`.
+#[inline(always)]
+pub(crate) fn trapezoid_rows<const B: usize>(
+    x: &[f64; B],
+    out: &mut [f64; B],
+    (a, b, c, d): (f64, f64, f64, f64),
+    h: f64,
+    cmp: Cmp,
+) {
+    let f = Flat(cmp.eps);
+    let (a_inf, d_inf) = (Flat::m(a == f64::NEG_INFINITY), Flat::m(d == f64::INFINITY));
+    for r in 0..B {
+        let x = x[r];
+        let up = pick(a_inf, 1.0, ((x - a) / (b - a)).min(1.0));
+        let v = pick(f.lt(x, d), pick(d_inf, 1.0, (d - x) / (d - c)), pick(d_inf, 1.0, 0.0));
+        let v = pick(f.le(x, c), 1.0, v);
+        let v = pick(f.lt(x, b), up, v);
+        out[r] = h * pick(f.lt(x, a) | f.gt(x, d), 0.0, v);
+    }
+}
+
+/// `Ramp` over `x`.
+#[inline(always)]
+pub(crate) fn ramp_rows<const B: usize>(
+    x: &[f64; B],
+    out: &mut [f64; B],
+    (start, end): (f64, f64),
+    h: f64,
+    cmp: Cmp,
+) {
+    let f = Flat(cmp.eps);
+    let (flat, rising) = (f.eq(start, end), f.lt(start, end));
+    for r in 0..B {
+        let x = x[r];
+        let up = pick(f.le(x, start), 0.0, pick(f.ge(x, end), 1.0, (x - start) / (end - start)));
+        let down = pick(f.ge(x, start), 0.0, pick(f.le(x, end), 1.0, (start - x) / (start - end)));
+        out[r] = h * pick(flat, 0.0, pick(rising, up, down));
+    }
+}
+
+/// `Gaussian` over `x`.
+#[inline(always)]
+pub(crate) fn gaussian_rows<const B: usize>(
+    x: &[f64; B],
+    out: &mut [f64; B],
+    (mean, sd): (f64, f64),
+    h: f64,
+) {
+    for r in 0..B {
+        out[r] = h * gaussian(x[r], mean, sd);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The branch-free shapes of the block path give `Term::membership`'s bits everywhere: on a
+    /// dense grid, at every breakpoint and within the tolerance of it, for both profiles, with
+    /// infinite feet and degenerate pieces.
+    #[test]
+    fn the_branch_free_shapes_give_the_bits_of_the_membership() {
+        let shapes = [
+            Shape::Triangle { a: -1.0, b: 0.5, c: 2.0 },
+            Shape::Triangle { a: 0.0, b: 0.0, c: 1.0 },
+            Shape::Triangle { a: 0.0, b: 1.0, c: 1.0 },
+            Shape::Triangle { a: f64::NEG_INFINITY, b: 0.0, c: 1.0 },
+            Shape::Triangle { a: -1.0, b: 0.0, c: f64::INFINITY },
+            Shape::Trapezoid { a: 0.0, b: 0.0, c: 1.0, d: 3.0 },
+            Shape::Trapezoid { a: 7.0, b: 9.0, c: 10.0, d: 10.0 },
+            Shape::Trapezoid { a: f64::NEG_INFINITY, b: 0.0, c: 1.0, d: f64::INFINITY },
+            Shape::Trapezoid { a: -2.0, b: -1.0, c: 1.0, d: f64::INFINITY },
+            Shape::Trapezoid { a: 1.0, b: 1.0, c: 1.0, d: 1.0 },
+            Shape::Ramp { start: 0.5, end: 0.0 },
+            Shape::Ramp { start: -1.0, end: 2.0 },
+            Shape::Ramp { start: 1.0, end: 1.0 },
+        ];
+        let pool = Pool { points: &[], coefficients: &[] };
+        let mut xs: Vec<f64> = (0..=2000).map(|i| -4.0 + i as f64 * 0.008).collect();
+        for p in [-2.0, -1.0, 0.0, 0.5, 1.0, 2.0, 3.0, 7.0, 9.0, 10.0] {
+            for dx in [0.0, 1e-7, -1e-7, 5e-7, -5e-7, 1e-6, -1e-6, 2e-6, -2e-6] {
+                xs.push(p + dx);
+            }
+        }
+        xs.extend([f64::INFINITY, f64::NEG_INFINITY, 1e300, -1e300]);
+        let mut n = 0;
+        for eps in [1e-6, 0.0] {
+            let cmp = Cmp { eps };
+            for shape in shapes {
+                let term = Term { name: Default::default(), shape, height: 0.75 };
+                for x8 in xs.chunks(8).filter(|c| c.len() == 8) {
+                    let x: [f64; 8] = x8.try_into().unwrap();
+                    let mut out = [0.0; 8];
+                    match shape {
+                        Shape::Triangle { a, b, c } => triangle_rows(&x, &mut out, (a, b, c), 0.75, cmp),
+                        Shape::Trapezoid { a, b, c, d } => {
+                            trapezoid_rows(&x, &mut out, (a, b, c, d), 0.75, cmp)
+                        }
+                        Shape::Ramp { start, end } => ramp_rows(&x, &mut out, (start, end), 0.75, cmp),
+                        _ => unreachable!(),
+                    }
+                    for (xi, o) in x.iter().zip(out) {
+                        let want = term.membership(*xi, cmp, pool, &[]);
+                        assert_eq!(
+                            o.to_bits(),
+                            want.to_bits(),
+                            "{shape:?} at {xi} (eps {eps}): {o} vs {want}"
+                        );
+                        n += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(n, 2 * 13 * 2088);
+    }
+}
