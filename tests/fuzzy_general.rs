@@ -1383,6 +1383,10 @@ fn rows_in_blocks_give_the_bits_of_one_row_at_a_time() {
                 memory(&mem_want),
                 "{name}, {len} rows: the memory ends as one row at a time leaves it"
             );
+            // A sample table of the wrong length is refused, batched or not.
+            let err =
+                sys.evaluate_rows(&mut mem, Some(&[0.0; 3]), &x, &mut y).expect_err("a short sample table");
+            assert!(err.to_string().contains("fuzzy.samples"), "{name}: {err}");
         }
     }
 }

@@ -1555,8 +1555,10 @@ impl FuzzyEngine {
     ) -> Result<(), Error> {
         let rows = self.rows(x.len(), y.len())?;
         let (ni, no) = (self.inputs.len(), self.outputs.len());
+        // (A sample table of the wrong length goes one row at a time, which refuses it.)
         let table = samples.filter(|s| s.len() == self.index.offsets[no]);
-        if self.valid && self.index.block && (self.index.direct || table.is_some()) && rows >= BLOCK {
+        let fits = samples.is_none() || table.is_some();
+        if self.valid && self.index.block && fits && (self.index.direct || table.is_some()) && rows >= BLOCK {
             // Eight rows at a time (the same bits as one at a time; a block with a NaN input,
             // and the rows left over, one at a time).
             let mut scratch = Scratch {
