@@ -602,36 +602,37 @@ impl Term {
     }
 }
 
-/// fuzzylite's comparisons as bit masks (all ones: true), for the branch-free shapes below.
+/// All ones if `c`, else 0 (a sign extension, not a select: the compiler cannot turn it back
+/// into a branch).
+#[inline(always)]
+pub(crate) fn mask(c: bool) -> u64 {
+    (c as u64).wrapping_neg()
+}
+
+/// fuzzylite's comparisons as bit masks ([`mask`]), for the branch-free shapes below.
 #[derive(Clone, Copy)]
-pub(crate) struct Flat(pub(crate) f64);
+struct Flat(f64);
 
 impl Flat {
-    /// All ones if `c` (a sign extension, not a select: the compiler cannot turn it back into
-    /// a branch).
-    #[inline(always)]
-    pub(crate) fn m(c: bool) -> u64 {
-        (c as u64).wrapping_neg()
-    }
     #[inline(always)]
     fn eq(self, a: f64, b: f64) -> u64 {
-        Self::m(a == b) | Self::m((a - b).abs() < self.0) | (Self::m(a.is_nan()) & Self::m(b.is_nan()))
+        mask(a == b) | mask((a - b).abs() < self.0) | (mask(a.is_nan()) & mask(b.is_nan()))
     }
     #[inline(always)]
     fn lt(self, a: f64, b: f64) -> u64 {
-        Self::m(a < b) & !self.eq(a, b)
+        mask(a < b) & !self.eq(a, b)
     }
     #[inline(always)]
     fn le(self, a: f64, b: f64) -> u64 {
-        Self::m(a < b) | self.eq(a, b)
+        mask(a < b) | self.eq(a, b)
     }
     #[inline(always)]
     fn gt(self, a: f64, b: f64) -> u64 {
-        Self::m(a > b) & !self.eq(a, b)
+        mask(a > b) & !self.eq(a, b)
     }
     #[inline(always)]
     fn ge(self, a: f64, b: f64) -> u64 {
-        Self::m(a > b) | self.eq(a, b)
+        mask(a > b) | self.eq(a, b)
     }
 }
 
@@ -657,7 +658,7 @@ pub(crate) fn triangle_rows<const B: usize>(
     cmp: Cmp,
 ) {
     let f = Flat(cmp.eps);
-    let (a_inf, c_inf) = (Flat::m(a == f64::NEG_INFINITY), Flat::m(c == f64::INFINITY));
+    let (a_inf, c_inf) = (mask(a == f64::NEG_INFINITY), mask(c == f64::INFINITY));
     for r in 0..B {
         let x = x[r];
         let up = pick(a_inf, 1.0, (x - a) / (b - a));
@@ -678,7 +679,7 @@ pub(crate) fn trapezoid_rows<const B: usize>(
     cmp: Cmp,
 ) {
     let f = Flat(cmp.eps);
-    let (a_inf, d_inf) = (Flat::m(a == f64::NEG_INFINITY), Flat::m(d == f64::INFINITY));
+    let (a_inf, d_inf) = (mask(a == f64::NEG_INFINITY), mask(d == f64::INFINITY));
     for r in 0..B {
         let x = x[r];
         let up = pick(a_inf, 1.0, ((x - a) / (b - a)).min(1.0));
