@@ -20,9 +20,9 @@
 //! assert!(isa.lanes() >= 1);
 //! # Ok::<(), rafsmc::core::Error>(())
 //! ```
-use std::borrow::BorrowMut;
+use std::borrow::{Borrow, BorrowMut};
 
-use rafsmc_core::sim::lanes::{run_lanes, Drive, LaneGroup};
+use rafsmc_core::sim::lanes::{law_form, run_lanes, Drive, LaneGroup};
 use rafsmc_core::{Error, Sample, Simulation};
 
 /// The code path a batch ran on.
@@ -106,7 +106,7 @@ fn best_isa() -> Isa {
 /// the scalar loop), as
 /// [`Simulation::run_observed`] would one by one (see [`run_lanes`] for `observe`); returns the
 /// path taken.
-pub fn run_batch(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) -> Isa {
+pub fn run_batch<S: BorrowMut<Simulation>>(sims: &mut [S], observe: impl FnMut(usize, &Sample)) -> Isa {
     // One simulation fills one lane only: the scalar loop is faster for it.
     let isa = if sims.len() == 1 { Isa::Scalar } else { Isa::detect() };
     run_batch_on(isa, sims, observe);
@@ -114,13 +114,28 @@ pub fn run_batch(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) -
 }
 
 /// [`run_batch`] on a given path (falls back to [`Isa::Portable`] if the CPU lacks it).
-pub fn run_batch_on(isa: Isa, sims: &mut [Simulation], mut observe: impl FnMut(usize, &Sample)) {
+///
+/// The lanes take the simulations in [`lane_order`] (alike laws and references share lane
+/// groups, through references: nothing is moved); `observe` still receives each simulation's
+/// own index.
+pub fn run_batch_on<S: BorrowMut<Simulation>>(
+    isa: Isa,
+    sims: &mut [S],
+    mut observe: impl FnMut(usize, &Sample),
+) {
     if isa == Isa::Scalar {
         for (i, sim) in sims.iter_mut().enumerate() {
-            sim.run_observed(|s| observe(i, s));
+            sim.borrow_mut().run_observed(|s| observe(i, s));
         }
         return;
     }
+    let order = lane_order(sims);
+    let mut all: Vec<Option<&mut Simulation>> = sims.iter_mut().map(|s| Some(s.borrow_mut())).collect();
+    let mut lanes: Vec<&mut Simulation> = order.iter().filter_map(|&i| all[i].take()).collect();
+    run_lanes_on(isa, &mut lanes, |p, s| observe(order[p], s));
+}
+
+fn run_lanes_on(isa: Isa, sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
     #[cfg(target_arch = "x86_64")]
     match isa {
         Isa::Avx512 if isa.available() => return x86::avx512(sims, observe),
@@ -128,6 +143,44 @@ pub fn run_batch_on(isa: Isa, sims: &mut [Simulation], mut observe: impl FnMut(u
         _ => {}
     }
     run_lanes::<4>(sims, observe)
+}
+
+/// The order in which a batch's simulations fill the lanes: by [`law_form`] (lane groups of one
+/// law take the same branches), then with equal references next to each other (a group whose
+/// lanes share a reference samples it once), then by index. Only speed depends on it: every
+/// order gives the same bits. References are matched against the last 16 distinct ones met, so
+/// the cost stays linear in the batch.
+///
+/// ```
+/// use rafsmc::batch::lane_order;
+/// use rafsmc::core::Scenario;
+/// let mut sims = Vec::new();
+/// for (exp, id) in [("tracking", "ctc"), ("pick-and-place", "smc"), ("tracking", "smc"), ("tracking", "ctc")] {
+///     sims.push(Scenario::paper(exp, id)?.build()?);
+/// }
+/// assert_eq!(lane_order(&sims), [2, 1, 0, 3]); // smc (tracking first), then ctc
+/// # Ok::<(), rafsmc::core::Error>(())
+/// ```
+pub fn lane_order<S: Borrow<Simulation>>(sims: &[S]) -> Vec<usize> {
+    const SEEN: usize = 16;
+    let mut seen: Vec<usize> = Vec::with_capacity(SEEN);
+    let mut keys = Vec::with_capacity(sims.len());
+    for (i, sim) in sims.iter().enumerate() {
+        let sim = sim.borrow();
+        let class = match seen.iter().position(|&j| sims[j].borrow().reference() == sim.reference()) {
+            Some(at) => seen[at],
+            None => {
+                if seen.len() == SEEN {
+                    seen.remove(0);
+                }
+                seen.push(i);
+                i
+            }
+        };
+        keys.push((law_form(sim), class, i));
+    }
+    keys.sort_unstable();
+    keys.into_iter().map(|(_, _, i)| i).collect()
 }
 
 /// One control period of a [`LaneGroup`] ([`LaneGroup::step`]) on `isa`: compiled for AVX2 where
@@ -215,16 +268,16 @@ mod x86 {
     use super::*;
 
     #[target_feature(enable = "avx2")]
-    fn avx2_body(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+    fn avx2_body(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
         run_lanes::<4>(sims, observe)
     }
 
     #[target_feature(enable = "avx512f")]
-    fn avx512_body(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+    fn avx512_body(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
         run_lanes::<8>(sims, observe)
     }
 
-    pub(super) fn avx2(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+    pub(super) fn avx2(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
         debug_assert!(std::arch::is_x86_feature_detected!("avx2"));
         // SAFETY: the only caller, `run_batch_on`, takes this path only after
         // `is_x86_feature_detected!("avx2")` (via `best_isa`) returned true on this CPU, which is
@@ -266,7 +319,7 @@ mod x86 {
         unsafe { avx2_frame_body(f) }
     }
 
-    pub(super) fn avx512(sims: &mut [Simulation], observe: impl FnMut(usize, &Sample)) {
+    pub(super) fn avx512(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
         debug_assert!(std::arch::is_x86_feature_detected!("avx512f"));
         // SAFETY: as for `avx2`, with `is_x86_feature_detected!("avx512f")`.
         unsafe { avx512_body(sims, observe) }

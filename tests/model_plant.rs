@@ -124,3 +124,39 @@ fn the_loop_disturbance_table_equals_direct_evaluation() {
         }
     }
 }
+
+#[test]
+fn the_disturbance_table_keeps_its_anchor_only_inside_the_anchors_window() {
+    // The table skips re-anchoring while t0 stays in [t_a, t_a + T) (two compares, not a floor).
+    // Whatever the history — forward by one RK4 step, back, across a window's edge by one ulp,
+    // far out where t_a + T rounds, non-finite — a reused table must give a fresh table's bits.
+    let p = paper_plant(OnsetMode::Step);
+    let h = 2e-5;
+    let mut times = Vec::new();
+    for e in -12..=4 {
+        let t = 2f64.powi(e);
+        for m in [1.0, 2.0, 3.0, 7.0, 1000.0] {
+            let edge = m * t;
+            times.extend([
+                edge,
+                edge.next_down(),
+                edge.next_up(),
+                edge - h,
+                edge + h,
+                -edge,
+                -edge.next_down(),
+            ]);
+        }
+    }
+    times.extend([0.0, -0.0, 9.007_199_254_740_992e15, 1.8e16, 2f64.powi(60), f64::INFINITY, f64::NAN, 0.5]);
+    for k in 0..2000 {
+        times.push(0.123 + k as f64 * h);
+    }
+    let bits = |w: [Vector3<f64>; 3]| w.map(|v| v.map(f64::to_bits));
+    let mut table = p.wave_table(h);
+    for (i, &t0) in times.iter().chain(times.iter().rev()).enumerate() {
+        let got = table.stage_disturbances(&p, t0, true);
+        let want = p.wave_table(h).stage_disturbances(&p, t0, true);
+        assert_eq!(bits(got), bits(want), "t0 = {t0:e} (call {i})");
+    }
+}

@@ -184,6 +184,75 @@ fn lanes_that_share_a_reference_give_the_scalar_bits() {
     assert_eq!(lanes::<8>(&batch), want);
 }
 
+#[test]
+fn lanes_that_share_a_disturbance_give_the_scalar_bits() {
+    // One dt and substeps: the lanes' disturbance tables are equal, and while the lanes move in
+    // lockstep the group sums the waves once. Around that: onsets at random times and in both
+    // modes (each lane's own cases on the shared sums), disturbances switched off, one plant with
+    // other amplitudes (its own waves), durations that end lanes at different times (the next
+    // scenario starts at t = 0 beside lanes further on), one diverging lane.
+    use rafsmc::core::OnsetMode;
+    let mut rng = SmallRng::seed_from_u64(4242);
+    let ids = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc"];
+    for round in 0..4 {
+        let substeps = 1 + round % 2;
+        let batch: Vec<Scenario> = (0..23)
+            .map(|i| {
+                let exp = if rng.random_bool(0.5) { "tracking" } else { "pick-and-place" };
+                let mut s = Scenario::paper(exp, ids[rng.random_range(0..ids.len())]).unwrap();
+                s.sim.substeps = substeps;
+                s.sim.duration = [0.004, 0.01, 0.016][rng.random_range(0..3)];
+                s.uncertainty.onset.time = rng.random_range(0.0..s.sim.duration);
+                if rng.random_bool(0.5) {
+                    s.uncertainty.onset.mode = OnsetMode::Step;
+                }
+                if rng.random_bool(0.2) {
+                    s.uncertainty.disturbance.enabled = false;
+                }
+                if i == 7 {
+                    s.uncertainty.disturbance.amplitude[1] *= 3.0;
+                }
+                if i == 11 {
+                    s.sim.max_abs_qd = 1e-3;
+                }
+                s
+            })
+            .collect();
+        let want = scalar(&batch);
+        assert!(want[11].starts_with("Diverged"), "round {round}");
+        assert_eq!(lanes::<4>(&batch), want, "L = 4, round {round}");
+        assert_eq!(lanes::<8>(&batch), want, "L = 8, round {round}");
+    }
+}
+
+#[test]
+fn a_batch_runs_in_its_lane_order_and_reports_in_its_own() {
+    use rafsmc::batch::{lane_order, run_batch_on, Isa};
+    let mut rng = SmallRng::seed_from_u64(7);
+    let batch: Vec<Scenario> = (0..29).map(|_| random_scenario(&mut rng)).collect();
+    let sims: Vec<Simulation> = batch.iter().map(|s| s.build().unwrap()).collect();
+    let order = lane_order(&sims);
+    // A permutation that puts equal laws together, equal references together within a law.
+    let mut seen = order.clone();
+    seen.sort_unstable();
+    assert_eq!(seen, (0..29).collect::<Vec<_>>());
+    let form = |i: usize| rafsmc::core::sim::lanes::law_form(&sims[i]);
+    assert!(order.windows(2).all(|w| form(w[0]) <= form(w[1])), "{order:?}");
+    for w in order.windows(2) {
+        if form(w[0]) == form(w[1]) && sims[w[0]].reference() == sims[w[1]].reference() {
+            assert!(w[0] < w[1], "equal keys keep the index order: {order:?}");
+        }
+    }
+    assert_ne!(order, (0..29).collect::<Vec<_>>(), "the random batch was already in order");
+    // The batch ends in its own order, each simulation with its own samples.
+    let want = scalar(&batch);
+    let mut run = sims.clone();
+    let mut samples = vec![Vec::new(); run.len()];
+    run_batch_on(Isa::Portable, &mut run, |i, smp| samples[i].push(*smp));
+    let got: Vec<String> = run.iter().zip(&samples).map(|(sim, smp)| record(sim, smp)).collect();
+    assert_eq!(got, want);
+}
+
 /// A random drive for one lane and period: the law, a torque, a residual (zero one time in
 /// four), or idle.
 fn random_drive(rng: &mut SmallRng) -> rafsmc::core::sim::lanes::Drive {

@@ -328,52 +328,61 @@ pub fn rollouts_into_arrays<'py>(
                 core::array::from_fn(|f| field_chunks[f].next().unwrap_or(&mut []));
             slots.push(Slot { t, fields });
         }
-        py.detach(|| {
-            let pool = thread_pool(threads)?;
-            Ok::<_, String>(pool.install(|| {
-                // Chunks of a few lane groups: rayon balances them over the threads, and inside a
-                // chunk a lane that finishes takes the chunk's next scenario.
-                let chunk = 4 * rafsmc::batch::Isa::detect().lanes();
-                sims.par_chunks_mut(chunk)
-                    .zip(slots.par_chunks_mut(chunk))
-                    .flat_map_iter(|(sims, slots)| {
-                        for slot in slots.iter_mut() {
-                            slot.t.fill(f64::NAN);
-                            for f in slot.fields.iter_mut() {
-                                f.fill(f64::NAN);
+        // Alike scenarios side by side (`lane_order`), so that the chunks' lane groups share
+        // laws and references; the outcomes go back to the caller's order below.
+        let order = rafsmc::batch::lane_order(&sims);
+        let mut pairs: Vec<_> = sims.iter_mut().zip(slots.iter_mut()).map(Some).collect();
+        let (mut sims, mut slots): (Vec<_>, Vec<_>) = order.iter().filter_map(|&i| pairs[i].take()).unzip();
+        let sorted = py
+            .detach(|| {
+                let pool = thread_pool(threads)?;
+                Ok::<_, String>(pool.install(|| {
+                    // Chunks of a few lane groups: rayon balances them over the threads, and inside a
+                    // chunk a lane that finishes takes the chunk's next scenario.
+                    let chunk = 4 * rafsmc::batch::Isa::detect().lanes();
+                    sims.par_chunks_mut(chunk)
+                        .zip(slots.par_chunks_mut(chunk))
+                        .flat_map_iter(|(sims, slots)| {
+                            for slot in slots.iter_mut() {
+                                slot.t.fill(f64::NAN);
+                                for f in slot.fields.iter_mut() {
+                                    f.fill(f64::NAN);
+                                }
                             }
-                        }
-                        let mut written = vec![0usize; sims.len()];
-                        rafsmc::batch::run_batch(sims, |i, smp| {
-                            let (slot, row) = (&mut slots[i], written[i]);
-                            written[i] += 1;
-                            slot.t[row] = smp.t;
-                            let c = &smp.control;
-                            let values = [
-                                &smp.state.q,
-                                &smp.state.qd,
-                                &smp.reference.q,
-                                &smp.reference.qd,
-                                &smp.e,
-                                &c.s,
-                                &c.u,
-                                &c.k,
-                                &c.lam,
-                                &c.d_est,
-                            ];
-                            for (dst, v) in slot.fields.iter_mut().zip(values) {
-                                dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
-                            }
-                        });
-                        sims.iter()
-                            .zip(written)
-                            .map(|(sim, n)| (sim.outcome(), sim.metrics(), n))
-                            .collect::<Vec<_>>()
-                    })
-                    .collect::<Vec<_>>()
-            }))
-        })
-        .map_err(pyo3::exceptions::PyValueError::new_err)?
+                            let mut written = vec![0usize; sims.len()];
+                            rafsmc::batch::run_batch(sims, |i, smp| {
+                                let (slot, row) = (&mut *slots[i], written[i]);
+                                written[i] += 1;
+                                slot.t[row] = smp.t;
+                                let c = &smp.control;
+                                let values = [
+                                    &smp.state.q,
+                                    &smp.state.qd,
+                                    &smp.reference.q,
+                                    &smp.reference.qd,
+                                    &smp.e,
+                                    &c.s,
+                                    &c.u,
+                                    &c.k,
+                                    &c.lam,
+                                    &c.d_est,
+                                ];
+                                for (dst, v) in slot.fields.iter_mut().zip(values) {
+                                    dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
+                                }
+                            });
+                            sims.iter()
+                                .zip(written)
+                                .map(|(sim, n)| (sim.outcome(), sim.metrics(), n))
+                                .collect::<Vec<_>>()
+                        })
+                        .collect::<Vec<_>>()
+                }))
+            })
+            .map_err(pyo3::exceptions::PyValueError::new_err)?;
+        let mut outcomes: Vec<_> = sorted.into_iter().zip(order).collect();
+        outcomes.sort_unstable_by_key(|(_, i)| *i);
+        outcomes.into_iter().map(|(o, _)| o).collect::<Vec<_>>()
     };
     let d = PyDict::new(py);
     d.set_item("t", &t_arr)?;

@@ -152,6 +152,18 @@ impl<T: Real> Rasmc<T> {
         ControlOutput::of_law(st, reach, *k, *lam, d_est)
     }
 
+    /// Which kinds of gain and slope the law has (`0` fixed, `1` table, `2` general), as one
+    /// number: laws alike in it run the same code (the lane loop groups by it).
+    pub(crate) fn form(&self) -> u8 {
+        let kind = |t: &Tuned<T>| match t {
+            Tuned::Fixed(_) => 0,
+            Tuned::Fuzzy(_) => 1,
+            #[cfg(any(feature = "std", feature = "serde"))]
+            Tuned::General(_) => 2,
+        };
+        3 * kind(&self.gain) + kind(&self.slope)
+    }
+
     /// The current estimate `Dest` `[rad/s²]`.
     pub fn d_est(&self) -> &Vector3<T> {
         &self.d_est

@@ -348,10 +348,15 @@ pub struct WaveTable {
     /// Per joint and wave: the index of its ω and, per stage, `(α, β)` with
     /// `amplitude · wave(t0 + b) = α sin ω t0 + β cos ω t0` (`b = 0, h/2, h`).
     slots: [[(usize, [(f64, f64); 3]); 4]; 3],
+    /// `slots`' coefficients by stage: per joint and wave, `[α_b]` and `[β_b]` for `b = 0, 1, 2`
+    /// and a zero (four stages to a vector, for the lane loop).
+    stage_ab: [[[[f64; 4]; 2]; 4]; 3],
     /// Anchor spacing `T` `[s]` (a power of two).
     period: f64,
     /// The anchor in use: `t_a` (NaN before the first), `ω t_a` and `sin_cos(ω t_a)` per ω.
     anchor_t: f64,
+    /// `t_a + T`, exact (or `t_a` where that sum would round): the end of the anchor's window.
+    anchor_end: f64,
     anchor_arg: [f64; MAX_OMEGAS],
     anchor_sc: [(f64, f64); MAX_OMEGAS],
 }
@@ -367,8 +372,10 @@ impl WaveTable {
             omegas: [0.0; MAX_OMEGAS],
             n: 0,
             slots: [[(0, [(0.0, 0.0); 3]); 4]; 3],
+            stage_ab: [[[[0.0; 4]; 2]; 4]; 3],
             period: 1.0,
             anchor_t: f64::NAN,
+            anchor_end: f64::NAN,
             anchor_arg: [0.0; MAX_OMEGAS],
             anchor_sc: [(0.0, 1.0); MAX_OMEGAS],
         };
@@ -392,7 +399,9 @@ impl WaveTable {
                         WaveKind::Cos => (-a * sb, a * cb),
                     }
                 };
-                t.slots[j][k] = (idx, [stage(0.0), stage(0.5 * h), stage(h)]);
+                let ab = [stage(0.0), stage(0.5 * h), stage(h)];
+                t.slots[j][k] = (idx, ab);
+                t.stage_ab[j][k] = [[ab[0].0, ab[1].0, ab[2].0, 0.0], [ab[0].1, ab[1].1, ab[2].1, 0.0]];
             }
         }
         let w_max = t.omegas[..t.n].iter().fold(0.0_f64, |m, w| m.max(w.abs()));
@@ -409,17 +418,46 @@ impl WaveTable {
     /// Moves the anchor to `t_a = ⌊t0 / T⌋ T` if it is elsewhere; true when it moved.
     #[inline]
     pub(crate) fn refresh_anchor(&mut self, t0: f64) -> bool {
+        // Inside the window [t_a, t_a + T) the anchor stays: ⌊t0 / T⌋ T = t_a there, as t0 / T is
+        // exact. Two compares instead of a division and a floor, for every RK4 step.
+        if self.anchor_t <= t0 && t0 < self.anchor_end {
+            return false;
+        }
+        self.move_anchor(t0)
+    }
+
+    /// [`refresh_anchor`](Self::refresh_anchor) past its window (about every `T / h` steps).
+    #[inline(never)]
+    fn move_anchor(&mut self, t0: f64) -> bool {
         // T is a power of two, so t_a is exact.
-        let ta = math::floor(t0 / self.period) * self.period;
+        let n = math::floor(t0 / self.period);
+        let ta = n * self.period;
         if ta == self.anchor_t {
             return false;
         }
         self.anchor_t = ta;
+        // Exact while n + 1 is (|n| < 2⁵³); past that it rounds to n and the window is empty.
+        self.anchor_end = (n + 1.0) * self.period;
         for i in 0..self.n {
             self.anchor_arg[i] = self.omegas[i] * ta;
             self.anchor_sc[i] = math::sin_cos(self.anchor_arg[i]);
         }
         true
+    }
+
+    /// True when `self` and `other` give the same waves at every time (same frequencies, slots,
+    /// coefficients and anchor spacing; the anchor in use does not change a value).
+    pub(crate) fn same_waves(&self, other: &Self) -> bool {
+        // By bits: a coefficient of −0 and one of +0 can round a zero sum differently.
+        let slot = |(i, ab): &(usize, [(f64, f64); 3])| (*i, ab.map(|(a, b)| (a.to_bits(), b.to_bits())));
+        let slots = |t: &Self| t.slots.map(|j| j.map(|k| slot(&k)));
+        self.n == other.n
+            && self.omegas[..self.n]
+                .iter()
+                .zip(&other.omegas[..other.n])
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+            && slots(self) == slots(other)
+            && self.period.to_bits() == other.period.to_bits()
     }
 
     /// Per joint and wave: the index of its ω and its per-stage coefficients (the lane loop).
@@ -432,9 +470,15 @@ impl WaveTable {
         (self.omegas[i], self.anchor_arg[i], self.anchor_sc[i])
     }
 
-    /// `sin_cos(ω t0)` for every distinct ω.
-    #[inline]
-    fn phases(&mut self, t0: f64) -> [(f64, f64); MAX_OMEGAS] {
+    /// `slots`' coefficients four stages to a vector (`α`, then `β`; the fourth is zero).
+    pub(crate) fn stage_coefficients(&self) -> &[[[[f64; 4]; 2]; 4]; 3] {
+        &self.stage_ab
+    }
+
+    /// `sin_cos(ω t0)` for every distinct ω (always inlined: returned through memory, the
+    /// 192-byte array cost the scalar loop a copy and stalled loads, 7 % of its step).
+    #[inline(always)]
+    pub(crate) fn phases(&mut self, t0: f64) -> [(f64, f64); MAX_OMEGAS] {
         self.refresh_anchor(t0);
         let mut p = [(0.0, 1.0); MAX_OMEGAS];
         for (i, out) in p.iter_mut().enumerate().take(self.n) {
@@ -454,7 +498,7 @@ impl WaveTable {
 
     /// `amplitude_i Σ waves` at `t0`, `t0 + h/2`, `t0 + h`.
     #[inline]
-    fn waves(&mut self, t0: f64) -> [Vector3<f64>; 3] {
+    pub(crate) fn waves(&mut self, t0: f64) -> [Vector3<f64>; 3] {
         let p = self.phases(t0);
         let mut out = [Vector3::zeros(); 3];
         for (j, joint) in self.slots.iter().enumerate() {

@@ -389,13 +389,50 @@ impl<const L: usize> WaveLanes<L> {
                 }
             }
         }
+        self.cases(out, active)
+    }
+
+    /// [`stages`](Self::stages) where every lane has the same waves at the same `t0`: their sums
+    /// `w` (`WaveTable::waves`, the scalar code, evaluated once for the group) in every lane.
+    #[inline(always)]
+    fn stages_shared(&self, w: &[Vector3<f64>; 3], active: Mask<L>) -> [V<L>; 3] {
+        let c = Lanes::<L>::splat;
+        self.cases(w.map(|w| Vector3::new(c(w[0]), c(w[1]), c(w[2]))), active)
+    }
+
+    /// `Plant::stage_disturbances`'s cases on the wave sums `w`: nothing before an event onset,
+    /// waves only before a step onset, the offset once active.
+    #[inline(always)]
+    fn cases(&self, w: [V<L>; 3], active: Mask<L>) -> [V<L>; 3] {
+        let z = Lanes::splat(0.0);
         let on = Mask::from_bools(&self.enabled).and(active.or(Mask::from_bools(&self.step_mode)));
         let offset = [0, 1, 2].map(|j| Lanes::select(active, self.offset[j], z));
-        out.map(|w| {
+        w.map(|w| {
             let v = |j: usize| Lanes::select(on, offset[j] + w[j], z);
             Vector3::new(v(0), v(1), v(2))
         })
     }
+}
+
+/// `WaveTable::waves` (the group's shared wave sums at `t0`, `t0 + h/2`, `t0 + h`) with its three
+/// stages in the lanes of one vector: per joint and wave, `o_b += α_b s + β_b c` for all `b` at
+/// once, the scalar operations in the scalar order.
+#[inline(always)]
+fn waves_shared(table: &mut WaveTable, t0: f64) -> [Vector3<f64>; 3] {
+    let p = table.phases(t0);
+    let (slots, ab) = (table.slots(), table.stage_coefficients());
+    let mut out = [Vector3::zeros(); 3];
+    for j in 0..3 {
+        let mut o = Lanes::<4>::splat(0.0);
+        for k in 0..4 {
+            let (s, c) = p[slots[j][k].0];
+            o += Lanes(ab[j][k][0]) * Lanes::splat(s) + Lanes(ab[j][k][1]) * Lanes::splat(c);
+        }
+        for (b, w) in out.iter_mut().enumerate() {
+            w[j] = o.0[b];
+        }
+    }
+    out
 }
 
 /// [`State`] per lane.
@@ -506,7 +543,7 @@ fn finish(c: &mut AnyController, st: &SurfaceTerms, p: &Prelude) -> ControlOutpu
     }
 }
 
-/// Runs every simulation in `sims` to its end, `L` at a time, as
+/// Runs every simulation in `sims` (owned, or `&mut` references in any order) to its end, `L` at a time, as
 /// [`Simulation::run_observed`] would one by one: `observe(i, sample)` receives simulation `i`'s
 /// every `log_every`-th sample and its final sample, in order for each `i` (the samples of
 /// different simulations interleave). Afterwards each simulation holds its final state, metrics
@@ -531,7 +568,10 @@ fn finish(c: &mut AnyController, st: &SurfaceTerms, p: &Prelude) -> ControlOutpu
 /// # Ok::<(), rafsmc_core::Error>(())
 /// ```
 #[inline(always)]
-pub fn run_lanes<const L: usize>(sims: &mut [Simulation], mut observe: impl FnMut(usize, &Sample)) {
+pub fn run_lanes<const L: usize>(
+    sims: &mut [impl BorrowMut<Simulation>],
+    mut observe: impl FnMut(usize, &Sample),
+) {
     let mut group = Group::<L>::new();
     let mut next = 0;
     for l in 0..L {
@@ -541,13 +581,35 @@ pub fn run_lanes<const L: usize>(sims: &mut [Simulation], mut observe: impl FnMu
         group.step::<false, _>(sims, |_| Drive::Controller, false, &mut observe);
         for l in 0..L {
             if let Some(i) = group.slot[l] {
-                if sims[i].is_done() {
-                    finalize(i, &mut sims[i], &mut observe);
+                if sims[i].borrow().is_done() {
+                    finalize(i, sims[i].borrow_mut(), &mut observe);
                     group.slot[l] = None;
                     group.fill(l, sims, &mut next, &mut observe);
                 }
             }
         }
+    }
+}
+
+/// A number that is equal for two simulations whose laws run the same code: the law, and for
+/// RASMC the kinds of its gain and slope (fixed, table, general). Lane groups of one such law
+/// take the same branches; callers that may reorder a batch group by it ([`run_lanes`] gives the
+/// same bits in any order).
+///
+/// ```
+/// use rafsmc_core::{Scenario, sim::lanes::law_form};
+/// let form = |id: &str| Ok::<_, rafsmc_core::Error>(law_form(&Scenario::paper("tracking", id)?.build()?));
+/// assert_eq!(form("rafsmc-k")?, form("rafsmc-k")?);
+/// assert_ne!(form("rafsmc-k")?, form("rafsmc-lambda")?);
+/// assert_ne!(form("smc")?, form("ctc")?);
+/// # Ok::<(), rafsmc_core::Error>(())
+/// ```
+pub fn law_form(sim: &Simulation) -> u8 {
+    match &sim.controller {
+        AnyController::Smc(_) => 0,
+        AnyController::Fsmc(_) => 1,
+        AnyController::Ctc(_) => 2,
+        AnyController::Rasmc(c) => 3 + c.form(),
     }
 }
 
@@ -695,6 +757,9 @@ struct Group<const L: usize> {
     /// The first lower lane whose scenario has an equal reference: at equal times it samples the
     /// same bits, so lane `l` copies them (a Monte-Carlo batch shares one reference).
     same_ref: [Option<usize>; L],
+    /// The first lower lane whose plant has the same disturbance waves: when every moving lane
+    /// shares one lane's waves and time, τd's waves are summed once for the group.
+    same_waves: [Option<usize>; L],
 }
 
 impl<const L: usize> Group<L> {
@@ -715,14 +780,15 @@ impl<const L: usize> Group<L> {
             substeps: [1; L],
             moving: [false; L],
             same_ref: [None; L],
+            same_waves: [None; L],
         }
     }
 
     /// Puts the next simulation that still has steps into lane `l` (or leaves it empty).
-    fn fill(
+    fn fill<S: BorrowMut<Simulation>>(
         &mut self,
         l: usize,
-        sims: &mut [Simulation],
+        sims: &mut [S],
         next: &mut usize,
         observe: &mut impl FnMut(usize, &Sample),
     ) {
@@ -730,7 +796,7 @@ impl<const L: usize> Group<L> {
         while *next < sims.len() {
             let i = *next;
             *next += 1;
-            let sim = &mut sims[i];
+            let sim: &mut Simulation = sims[i].borrow_mut();
             if sim.is_done() {
                 finalize(i, sim, observe);
                 continue;
@@ -761,11 +827,12 @@ impl<const L: usize> Group<L> {
     /// Recomputes [`same_ref`](Self::same_ref) after a lane changed scenario.
     fn relink<S: Borrow<Simulation>>(&mut self, sims: &[S]) {
         for l in 0..L {
-            self.same_ref[l] = self.slot[l].and_then(|i| {
-                (0..l).find(|&m| {
-                    self.slot[m].is_some_and(|j| sims[j].borrow().reference == sims[i].borrow().reference)
-                })
-            });
+            let first = |same: &dyn Fn(&Simulation, &Simulation) -> bool| {
+                let i = self.slot[l]?;
+                (0..l).find(|&m| self.slot[m].is_some_and(|j| same(sims[j].borrow(), sims[i].borrow())))
+            };
+            self.same_ref[l] = first(&|a, b| a.reference == b.reference);
+            self.same_waves[l] = first(&|a, b| a.waves.same_waves(&b.waves));
         }
     }
 
@@ -898,7 +965,23 @@ impl<const L: usize> Group<L> {
                     tr.set(l, &JointTrig::new(&get3(&x.q, l)));
                 }
             }
-            let tau_d = self.waves.stages(t0, Mask::from_bools(&active));
+            // One lane's waves for all when every running lane shares them and its time (a batch
+            // of one plant family in lockstep), else each lane's.
+            // (`same_waves` points at the first lane of each class, so a class is named by it.)
+            let class = |l: usize| self.same_waves[l].unwrap_or(l);
+            let lead = (0..L).find(|&l| run.0[l] != 0).filter(|&f| {
+                (0..L).all(|l| {
+                    run.0[l] == 0 || (class(l) == class(f) && t0.0[l].to_bits() == t0.0[f].to_bits())
+                })
+            });
+            let active_mask = Mask::from_bools(&active);
+            let tau_d = match lead.and_then(|f| Some((f, self.slot[f]?))) {
+                Some((f, i)) => {
+                    let w = waves_shared(&mut sims[i].borrow_mut().waves, t0.0[f]);
+                    self.waves.stages_shared(&w, active_mask)
+                }
+                None => self.waves.stages(t0, active_mask),
+            };
             let next = rk4(&self.plant, self.hs, &x, &tr, &u, &tau_d);
             let pick = |new: &V<L>, old: &V<L>| {
                 Vector3::new(
