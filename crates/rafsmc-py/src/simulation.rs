@@ -328,18 +328,26 @@ pub fn rollouts_into_arrays<'py>(
                 core::array::from_fn(|f| field_chunks[f].next().unwrap_or(&mut []));
             slots.push(Slot { t, fields });
         }
-        // Alike scenarios side by side (`lane_order`), so that the chunks' lane groups share
-        // laws and references; the outcomes go back to the caller's order below.
-        let order = rafsmc::batch::lane_order(&sims);
+        // Chunks of one to four lane groups, at least four chunks per worker where the batch
+        // allows: rayon balances them over the threads, and inside a chunk a lane that finishes
+        // takes the chunk's next scenario. Alike scenarios side by side (`lane_order`), so that a
+        // lane group shares its law and reference, and the groups dealt out to the chunks in
+        // turn, so that each chunk holds a like share of the costlier laws. The outcomes go back
+        // to the caller's order below.
+        let pool = thread_pool(threads).map_err(pyo3::exceptions::PyValueError::new_err)?;
+        let lanes = rafsmc::batch::Isa::detect().lanes();
+        let chunk = (b / (4 * pool.current_num_threads().max(1))).clamp(lanes, 4 * lanes) / lanes * lanes;
+        let by_law = rafsmc::batch::lane_order(&sims);
+        let groups: Vec<&[usize]> = by_law.chunks(lanes).collect();
+        let n_chunks = b.div_ceil(chunk).max(1);
+        let order: Vec<usize> = (0..n_chunks)
+            .flat_map(|c| groups.iter().skip(c).step_by(n_chunks).flat_map(|g| g.iter().copied()))
+            .collect();
         let mut pairs: Vec<_> = sims.iter_mut().zip(slots.iter_mut()).map(Some).collect();
         let (mut sims, mut slots): (Vec<_>, Vec<_>) = order.iter().filter_map(|&i| pairs[i].take()).unzip();
         let sorted = py
             .detach(|| {
-                let pool = thread_pool(threads)?;
                 Ok::<_, String>(pool.install(|| {
-                    // Chunks of a few lane groups: rayon balances them over the threads, and inside a
-                    // chunk a lane that finishes takes the chunk's next scenario.
-                    let chunk = 4 * rafsmc::batch::Isa::detect().lanes();
                     sims.par_chunks_mut(chunk)
                         .zip(slots.par_chunks_mut(chunk))
                         .flat_map_iter(|(sims, slots)| {
