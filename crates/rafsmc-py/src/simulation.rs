@@ -345,49 +345,47 @@ pub fn rollouts_into_arrays<'py>(
             .collect();
         let mut pairs: Vec<_> = sims.iter_mut().zip(slots.iter_mut()).map(Some).collect();
         let (mut sims, mut slots): (Vec<_>, Vec<_>) = order.iter().filter_map(|&i| pairs[i].take()).unzip();
-        let sorted = py
-            .detach(|| {
-                Ok::<_, String>(pool.install(|| {
-                    sims.par_chunks_mut(chunk)
-                        .zip(slots.par_chunks_mut(chunk))
-                        .flat_map_iter(|(sims, slots)| {
-                            for slot in slots.iter_mut() {
-                                slot.t.fill(f64::NAN);
-                                for f in slot.fields.iter_mut() {
-                                    f.fill(f64::NAN);
-                                }
+        let sorted = py.detach(|| {
+            pool.install(|| {
+                sims.par_chunks_mut(chunk)
+                    .zip(slots.par_chunks_mut(chunk))
+                    .flat_map_iter(|(sims, slots)| {
+                        for slot in slots.iter_mut() {
+                            slot.t.fill(f64::NAN);
+                            for f in slot.fields.iter_mut() {
+                                f.fill(f64::NAN);
                             }
-                            let mut written = vec![0usize; sims.len()];
-                            rafsmc::batch::run_batch(sims, |i, smp| {
-                                let (slot, row) = (&mut *slots[i], written[i]);
-                                written[i] += 1;
-                                slot.t[row] = smp.t;
-                                let c = &smp.control;
-                                let values = [
-                                    &smp.state.q,
-                                    &smp.state.qd,
-                                    &smp.reference.q,
-                                    &smp.reference.qd,
-                                    &smp.e,
-                                    &c.s,
-                                    &c.u,
-                                    &c.k,
-                                    &c.lam,
-                                    &c.d_est,
-                                ];
-                                for (dst, v) in slot.fields.iter_mut().zip(values) {
-                                    dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
-                                }
-                            });
-                            sims.iter()
-                                .zip(written)
-                                .map(|(sim, n)| (sim.outcome(), sim.metrics(), n))
-                                .collect::<Vec<_>>()
-                        })
-                        .collect::<Vec<_>>()
-                }))
+                        }
+                        let mut written = vec![0usize; sims.len()];
+                        rafsmc::batch::run_batch(sims, |i, smp| {
+                            let (slot, row) = (&mut *slots[i], written[i]);
+                            written[i] += 1;
+                            slot.t[row] = smp.t;
+                            let c = &smp.control;
+                            let values = [
+                                &smp.state.q,
+                                &smp.state.qd,
+                                &smp.reference.q,
+                                &smp.reference.qd,
+                                &smp.e,
+                                &c.s,
+                                &c.u,
+                                &c.k,
+                                &c.lam,
+                                &c.d_est,
+                            ];
+                            for (dst, v) in slot.fields.iter_mut().zip(values) {
+                                dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
+                            }
+                        });
+                        sims.iter()
+                            .zip(written)
+                            .map(|(sim, n)| (sim.outcome(), sim.metrics(), n))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect::<Vec<_>>()
             })
-            .map_err(pyo3::exceptions::PyValueError::new_err)?;
+        });
         let mut outcomes: Vec<_> = sorted.into_iter().zip(order).collect();
         outcomes.sort_unstable_by_key(|(_, i)| *i);
         outcomes.into_iter().map(|(o, _)| o).collect::<Vec<_>>()

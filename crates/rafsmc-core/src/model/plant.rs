@@ -498,7 +498,7 @@ impl WaveTable {
 
     /// `amplitude_i Σ waves` at `t0`, `t0 + h/2`, `t0 + h`.
     #[inline]
-    pub(crate) fn waves(&mut self, t0: f64) -> [Vector3<f64>; 3] {
+    fn waves(&mut self, t0: f64) -> [Vector3<f64>; 3] {
         let p = self.phases(t0);
         let mut out = [Vector3::zeros(); 3];
         for (j, joint) in self.slots.iter().enumerate() {

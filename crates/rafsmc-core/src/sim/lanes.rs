@@ -393,7 +393,7 @@ impl<const L: usize> WaveLanes<L> {
     }
 
     /// [`stages`](Self::stages) where every lane has the same waves at the same `t0`: their sums
-    /// `w` (`WaveTable::waves`, the scalar code, evaluated once for the group) in every lane.
+    /// `w` ([`waves_shared`], evaluated once for the group) in every lane.
     #[inline(always)]
     fn stages_shared(&self, w: &[Vector3<f64>; 3], active: Mask<L>) -> [V<L>; 3] {
         let c = Lanes::<L>::splat;
@@ -543,12 +543,13 @@ fn finish(c: &mut AnyController, st: &SurfaceTerms, p: &Prelude) -> ControlOutpu
     }
 }
 
-/// Runs every simulation in `sims` (owned, or `&mut` references in any order) to its end, `L` at a time, as
-/// [`Simulation::run_observed`] would one by one: `observe(i, sample)` receives simulation `i`'s
-/// every `log_every`-th sample and its final sample, in order for each `i` (the samples of
-/// different simulations interleave). Afterwards each simulation holds its final state, metrics
-/// and outcome, bit for bit what [`Simulation::run_observed`] leaves. Simulations already done are
-/// skipped (a completed one still reports its final sample, as `run_observed` does).
+/// Runs every simulation in `sims` (owned, or `&mut` references in any order) to its end, `L`
+/// at a time, as [`Simulation::run_observed`] would one by one: `observe(i, sample)` receives
+/// simulation `i`'s every `log_every`-th sample and its final sample, in order for each `i` (the
+/// samples of different simulations interleave). Afterwards each simulation holds its final
+/// state, metrics and outcome, bit for bit what [`Simulation::run_observed`] leaves. Simulations
+/// already done are skipped (a completed one still reports its final sample, as `run_observed`
+/// does).
 ///
 /// ```
 /// use rafsmc_core::{Scenario, sim::lanes::run_lanes};
@@ -824,7 +825,8 @@ impl<const L: usize> Group<L> {
         self.hs.0[l] = sim.cfg.dt / m as f64;
     }
 
-    /// Recomputes [`same_ref`](Self::same_ref) after a lane changed scenario.
+    /// Recomputes [`same_ref`](Self::same_ref) and [`same_waves`](Self::same_waves) after a lane
+    /// changed scenario.
     fn relink<S: Borrow<Simulation>>(&mut self, sims: &[S]) {
         for l in 0..L {
             let first = |same: &dyn Fn(&Simulation, &Simulation) -> bool| {
