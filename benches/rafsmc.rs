@@ -167,21 +167,14 @@ fn rollouts(c: &mut Criterion) {
     g.finish();
 }
 
-/// 64 mixed scenarios (both experiments, the seven laws, each 0.05 s = 2 500 steps past the
-/// onset), one thread: one at a time on the scalar loop, and on each lane path this CPU has.
+/// 64 mixed scenarios (both experiments, the seven laws, each 0.05 s = 2 500 steps, 2 000 past
+/// the onset), one thread: one at a time on the scalar loop, and on each lane path this CPU has;
+/// then 64 of one law, and 64 driven by a fixed torque (no law), scalar against AVX2 × 4.
 fn lanes(c: &mut Criterion) {
     use rafsmc::batch::{run_batch_on, Isa};
     let mut g = c.benchmark_group("lanes");
     g.sample_size(10).measurement_time(Duration::from_secs(6));
-    let sims: Vec<_> = (0..64)
-        .map(|i| {
-            let exp = if i % 2 == 0 { "tracking" } else { "pick-and-place" };
-            let mut s = Scenario::paper(exp, LAWS[(i / 2) % 7]).expect("paper scenario");
-            s.sim.duration = 0.05;
-            s.uncertainty.onset.time = 0.01;
-            s.build().expect("valid")
-        })
-        .collect();
+    let sims = batch_of_64(|i| LAWS[(i / 2) % 7]);
     g.throughput(criterion::Throughput::Elements(64 * 2500));
     g.bench_function("64_mixed/scalar", |b| {
         b.iter(|| {
@@ -204,7 +197,66 @@ fn lanes(c: &mut Criterion) {
             })
         });
     }
+    // One law at a time: how far the lanes get past the scalar loop when every lane runs the
+    // cheapest law (`ctc`, no fuzzy supervisor) or the paper's (`rafsmc-k-lambda`).
+    for law in ["ctc", "rafsmc-k-lambda"] {
+        let sims = batch_of_64(|_| law);
+        for isa in [Isa::Scalar, Isa::Avx2].into_iter().filter(|i| i.available()) {
+            g.bench_function(format!("64_{law}/{}", path_name(isa)), |b| {
+                b.iter(|| {
+                    let mut v = sims.clone();
+                    run_batch_on(isa, &mut v, |_, _| ());
+                    v
+                })
+            });
+        }
+    }
+    // No law at all: a fixed torque through `LaneGroup` (the vector environment's path), so the
+    // plant, τd, the reference, the metrics and the bookkeeping are all that is timed.
+    {
+        use rafsmc::batch::step_group_on;
+        use rafsmc::core::sim::lanes::{Drive, LaneGroup};
+        let sims = batch_of_64(|_| "ctc");
+        let drive = [Drive::Torque(Vector3::new(1.0, -0.5, 0.2)); 4];
+        for isa in [Isa::Scalar, Isa::Avx2].into_iter().filter(|i| i.available()) {
+            g.bench_function(format!("64_torque_only/{}", path_name(isa)), |b| {
+                b.iter(|| {
+                    let mut v = sims.clone();
+                    for chunk in v.chunks_mut(4) {
+                        let mut group = LaneGroup::<4>::new();
+                        group.load(chunk);
+                        for _ in 0..2500 {
+                            step_group_on(isa, &mut group, chunk, &drive, |_, _| ()).expect("finite torque");
+                        }
+                    }
+                    v
+                })
+            });
+        }
+    }
     g.finish();
+}
+
+/// 64 scenarios of 0.05 s (onset at 0.01 s), tracking and pick-and-place in turn, scenario `i`
+/// under `law(i)`.
+fn batch_of_64(law: impl Fn(usize) -> &'static str) -> Vec<rafsmc::core::Simulation> {
+    (0..64)
+        .map(|i| {
+            let exp = if i % 2 == 0 { "tracking" } else { "pick-and-place" };
+            let mut s = Scenario::paper(exp, law(i)).expect("paper scenario");
+            s.sim.duration = 0.05;
+            s.uncertainty.onset.time = 0.01;
+            s.build().expect("valid")
+        })
+        .collect()
+}
+
+/// A lane path's bench name: `scalar`, or the ISA and its lane count (`avx2x4`).
+fn path_name(isa: rafsmc::batch::Isa) -> String {
+    match isa {
+        rafsmc::batch::Isa::Scalar => "scalar".into(),
+        _ => format!("{}x{}", isa.name(), isa.lanes()),
+    }
 }
 
 /// A whole short run with and without MCAP logging (logging must add little to the run itself).
