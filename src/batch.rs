@@ -45,9 +45,10 @@ impl Isa {
     pub fn detect() -> Isa {
         let best = best_isa();
         // AVX2 by default even where AVX-512 exists. Measured in the shipped wheel on this
-        // project's machine (benches/RESULTS.md "Lanes"): 8 AVX-512 lanes ran ≈ 10 % faster than
-        // 4 AVX2 lanes on one thread, but ≈ 10 % slower on both cores at once, and batches
-        // usually run on every core.
+        // project's machine (benches/RESULTS.md "Lanes", fourth and fifth rounds): 8 AVX-512
+        // lanes ran ≈ 10 % faster than 4 AVX2 lanes on one thread, but level on both cores at
+        // once (their fewer, wider groups balance worse over the threads), and batches usually
+        // run on every core.
         let default = if best == Isa::Avx512 { Isa::Avx2 } else { best };
         match std::env::var("RAFSMC_ISA").as_deref() {
             Ok("scalar") => Isa::Scalar,

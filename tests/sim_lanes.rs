@@ -1,7 +1,8 @@
 //! The lane-batched loop (core `sim::lanes`): every lane gets the bits of the scalar loop, for
 //! random batches of mixed scenarios (all laws, both experiments, random plants, initial states,
-//! `dt`, `substeps`, durations, onsets, logging, diverging runs), any batch size, lane width and
-//! instruction-set path (`rafsmc::batch`).
+//! `dt`, `substeps`, durations, onsets, logging, diverging runs; supervised laws on tables,
+//! t-norms and general systems of their own), any batch size, lane width and instruction-set path
+//! (`rafsmc::batch`).
 use rafsmc::core::reference::{ReferenceConfig, SineTerm, Sinusoids};
 use rafsmc::core::sim::lanes::run_lanes;
 use rafsmc::core::{ControllerConfig, InitialState, Outcome, Sample, Scenario, Simulation};
@@ -350,4 +351,87 @@ fn a_lane_group_refuses_a_non_finite_torque_before_any_lane_moves() {
     // A slice shorter than the lanes loaded.
     let e = group.step(&mut sims[..1], &[Drive::Controller; 4], |_, _| {}).unwrap_err();
     assert!(matches!(e, rafsmc::core::Error::SizeMismatch { expected: 2, found: 1, .. }), "{e:?}");
+}
+
+/// A supervised law on tables of its own: random input ranges (narrow ones put the errors on the
+/// shoulders, wide ones inside the cells), centres and rules by numbers, the product t-norm
+/// (through `.fll`), or a general system; so a lane group holds different tables, t-norms and
+/// kinds side by side.
+fn random_supervised(rng: &mut SmallRng) -> Scenario {
+    use rafsmc::core::control::{FuzzySource, TableSource};
+    use rafsmc::core::fuzzy::general::{fll, FuzzyEngine, Profile};
+    use rafsmc::core::fuzzy::PaperSystem;
+    let ids = ["rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc", "smc"];
+    let mut s = random_scenario(rng);
+    let exp =
+        if matches!(s.reference, ReferenceConfig::Sinusoids(_)) { "tracking" } else { "pick-and-place" };
+    let mut paper = Scenario::paper(exp, ids[rng.random_range(0..ids.len())]).unwrap();
+    let source = |rng: &mut SmallRng, range: [f64; 2]| -> Option<FuzzySource> {
+        let width = |rng: &mut SmallRng| 10f64.powi(rng.random_range(-4..=0));
+        let (w1, w2) = (width(rng), 10.0 * width(rng));
+        let inputs = [[-w1 * rng.random_range(0.5..1.5), w1], [-w2, w2 * rng.random_range(0.5..1.5)]];
+        let centre = |rng: &mut SmallRng| rng.random_range(0.5 * range[0]..1.5 * range[1]);
+        match rng.random_range(0..4) {
+            0 => None,
+            1 => Some(FuzzySource {
+                table: Some(TableSource {
+                    inputs,
+                    centres: core::array::from_fn(|_| centre(rng)),
+                    rules: rng.random_bool(0.5).then(|| core::array::from_fn(|_| core::array::from_fn(|_| rng.random_range(0..7)))),
+                }),
+                ..Default::default()
+            }),
+            2 => {
+                let p = PaperSystem::gain_tuner(range[0], range[1]).unwrap();
+                let text = fll::write(&FuzzyEngine::from_two_input("k", &p, Profile::Fuzzylite).unwrap()).unwrap();
+                let text = text.replace("conjunction: Minimum", "conjunction: AlgebraicProduct");
+                assert!(text.contains("AlgebraicProduct"));
+                Some(FuzzySource { fll: Some(text), ..Default::default() })
+            }
+            _ => Some(FuzzySource {
+                fll: Some(format!(
+                    "Engine: g\nInputVariable: e\n  range: -1 1\n  term: z Gaussian 0 {w1}\n  term: p Ramp 0 {w1}\n\
+                     InputVariable: ed\n  range: -1 1\n  term: z Gaussian 0 {w2}\nOutputVariable: y\n  range: {} {}\n  \
+                     aggregation: Maximum\n  defuzzifier: Centroid 51\n  default: {}\n  term: lo Triangle {} {} {}\n  \
+                     term: hi Triangle {} {} {}\nRuleBlock:\n  conjunction: Minimum\n  disjunction: Maximum\n  \
+                     implication: Minimum\n  rule: if e is z and ed is z then y is lo\n  rule: if e is p then y is hi\n",
+                    range[0], range[1], range[0], range[0], range[0], range[1], range[0], range[1], range[1]
+                )),
+                ..Default::default()
+            }),
+        }
+    };
+    match &mut paper.controller {
+        ControllerConfig::RafsmcK { gain_range, gain_tuner, .. } => *gain_tuner = source(rng, *gain_range),
+        ControllerConfig::RafsmcLambda { slope_range, slope_tuner, .. } => {
+            *slope_tuner = source(rng, *slope_range)
+        }
+        ControllerConfig::RafsmcKLambda { gain_range, slope_range, gain_tuner, slope_tuner, .. } => {
+            *gain_tuner = source(rng, *gain_range);
+            *slope_tuner = source(rng, *slope_range);
+        }
+        _ => {}
+    }
+    s.controller = paper.controller;
+    s
+}
+
+#[test]
+fn lanes_give_the_scalar_bits_with_each_lane_on_tables_of_its_own() {
+    let mut rng = SmallRng::seed_from_u64(2026);
+    let mut kinds = [0usize; 3];
+    for size in [1usize, 3, 4, 6, 8, 13, 29] {
+        let batch: Vec<Scenario> = (0..size).map(|_| random_supervised(&mut rng)).collect();
+        for s in &batch {
+            let text = format!("{:?}", s.controller);
+            kinds[0] += text.matches("table: Some").count();
+            kinds[1] += text.matches("AlgebraicProduct").count();
+            kinds[2] += text.matches("Gaussian").count();
+        }
+        let want = scalar(&batch);
+        assert_eq!(lanes::<4>(&batch), want, "L = 4, batch of {size}");
+        assert_eq!(lanes::<8>(&batch), want, "L = 8, batch of {size}");
+    }
+    // Tables by numbers, product tables and general systems all ran.
+    assert!(kinds.iter().all(|&n| n >= 3), "{kinds:?}");
 }
