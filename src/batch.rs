@@ -117,7 +117,7 @@ pub fn run_batch<S: BorrowMut<Simulation>>(sims: &mut [S], observe: impl FnMut(u
 
 /// [`run_batch`] on a given path (falls back to [`Isa::Portable`] if the CPU lacks it).
 ///
-/// The lanes take the simulations in [`lane_order`] (alike laws and references share lane
+/// The lanes take the simulations in [`lane_groups`] order (alike laws and references share lane
 /// groups, through references: nothing is moved); `observe` still receives each simulation's
 /// own index.
 pub fn run_batch_on<S: BorrowMut<Simulation>>(
@@ -131,7 +131,7 @@ pub fn run_batch_on<S: BorrowMut<Simulation>>(
         }
         return;
     }
-    let order = lane_order(sims);
+    let order = lane_groups(sims, isa.lanes());
     let mut all: Vec<Option<&mut Simulation>> = sims.iter_mut().map(|s| Some(s.borrow_mut())).collect();
     let mut lanes: Vec<&mut Simulation> = order.iter().filter_map(|&i| all[i].take()).collect();
     run_lanes_on(isa, &mut lanes, |p, s| observe(order[p], s));
@@ -164,6 +164,11 @@ fn run_lanes_on(isa: Isa, sims: &mut [&mut Simulation], observe: impl FnMut(usiz
 /// # Ok::<(), rafsmc::core::Error>(())
 /// ```
 pub fn lane_order<S: Borrow<Simulation>>(sims: &[S]) -> Vec<usize> {
+    lane_keys(sims).into_iter().map(|(_, _, i)| i).collect()
+}
+
+/// `(law_form, reference class, index)` of each simulation, sorted (see [`lane_order`]).
+fn lane_keys<S: Borrow<Simulation>>(sims: &[S]) -> Vec<(u8, usize, usize)> {
     const SEEN: usize = 16;
     let mut seen: Vec<usize> = Vec::with_capacity(SEEN);
     let mut keys = Vec::with_capacity(sims.len());
@@ -182,7 +187,40 @@ pub fn lane_order<S: Borrow<Simulation>>(sims: &[S]) -> Vec<usize> {
         keys.push((law_form(sim), class, i));
     }
     keys.sort_unstable();
-    keys.into_iter().map(|(_, _, i)| i).collect()
+    keys
+}
+
+/// [`lane_order`] arranged for groups of `lanes`: each class's (law form and reference) whole
+/// groups first, so that they fill lane groups of their own (which may then run resident, see
+/// [`run_lanes`]); then the rest of each class, by kind of law (the RASMC forms together), then
+/// reference and form, so that what is left can still share groups of one kind of law. Only speed
+/// depends on it.
+///
+/// ```
+/// use rafsmc::batch::lane_groups;
+/// use rafsmc::core::Scenario;
+/// let mut sims = Vec::new();
+/// for id in ["ctc", "ctc", "ctc", "smc", "smc", "rafsmc-k", "rafsmc-lambda", "ctc", "ctc", "rafsmc-k"] {
+///     sims.push(Scenario::paper("tracking", id)?.build()?);
+/// }
+/// // Four `ctc` make a group; the rest follows by kind of law: smc, ctc, the RASMC forms.
+/// assert_eq!(lane_groups(&sims, 4), [0, 1, 2, 7, 3, 4, 8, 6, 5, 9]);
+/// # Ok::<(), rafsmc::core::Error>(())
+/// ```
+pub fn lane_groups<S: Borrow<Simulation>>(sims: &[S], lanes: usize) -> Vec<usize> {
+    let keys = lane_keys(sims);
+    if lanes <= 1 {
+        return keys.into_iter().map(|(_, _, i)| i).collect();
+    }
+    let (mut out, mut rest) = (Vec::with_capacity(keys.len()), Vec::new());
+    for class in keys.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
+        let whole = class.len() / lanes * lanes;
+        out.extend(class[..whole].iter().map(|k| k.2));
+        rest.extend(class[whole..].iter().map(|&(form, reference, i)| (form.min(3), reference, form, i)));
+    }
+    rest.sort_unstable();
+    out.extend(rest.into_iter().map(|(.., i)| i));
+    out
 }
 
 /// One control period of a [`LaneGroup`] ([`LaneGroup::step`]) on `isa`: compiled for AVX2 where

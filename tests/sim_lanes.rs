@@ -435,3 +435,96 @@ fn lanes_give_the_scalar_bits_with_each_lane_on_tables_of_its_own() {
     // Tables by numbers, product tables and general systems all ran.
     assert!(kinds.iter().all(|&n| n >= 3), "{kinds:?}");
 }
+
+/// A group's worth of alike scenarios in lockstep, as `run_lanes` runs resident (one law, `dt`,
+/// duration, reference and disturbance), each lane with its own plant, initial state, gains,
+/// onset, friction and logging; with `diverge`, one lane's gain is raised until it leaves its
+/// bounds.
+fn lockstep_batch(rng: &mut SmallRng, id: &str, size: usize, diverge: bool) -> Vec<Scenario> {
+    let exp = if rng.random_bool(0.5) { "tracking" } else { "pick-and-place" };
+    let dt = [2e-5, 5e-5][rng.random_range(0..2)];
+    let duration = rng.random_range(0.005..0.03);
+    let wild = rng.random_range(0..size);
+    (0..size)
+        .map(|i| {
+            let mut s = Scenario::paper(exp, id).unwrap();
+            s.sim.dt = dt;
+            s.sim.duration = duration;
+            s.sim.log_every = rng.random_range(1..=40);
+            s.uncertainty.onset.time = rng.random_range(0.0..duration);
+            s.uncertainty.friction.enabled = rng.random_bool(0.7);
+            let mut plant = s.arm;
+            for m in plant.link_mass.iter_mut() {
+                *m *= rng.random_range(0.8..1.2);
+            }
+            s.plant = Some(plant);
+            let x0 = s.initial.resolve(&s.reference.clone());
+            let q: [f64; 3] = core::array::from_fn(|j| x0.q[j] + rng.random_range(-0.05..0.05));
+            let qd: [f64; 3] = core::array::from_fn(|_| rng.random_range(-0.5..0.5));
+            s.initial = InitialState::Given { q, qd };
+            let f = if diverge && i == wild { 1e5 } else { rng.random_range(0.5..1.5) };
+            match &mut s.controller {
+                ControllerConfig::Ctc { gain, .. }
+                | ControllerConfig::Smc { gain, .. }
+                | ControllerConfig::Fsmc { gain, .. }
+                | ControllerConfig::Rasmc { gain, .. }
+                | ControllerConfig::RafsmcLambda { gain, .. } => gain[0] *= f,
+                ControllerConfig::RafsmcK { gain_range, .. }
+                | ControllerConfig::RafsmcKLambda { gain_range, .. } => gain_range[1] *= f,
+            }
+            s
+        })
+        .collect()
+}
+
+#[test]
+fn lockstep_groups_of_every_law_give_the_scalar_bits() {
+    let mut rng = SmallRng::seed_from_u64(1618);
+    let ids = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc"];
+    let mut diverged = 0;
+    for (n, id) in ids.iter().cycle().take(28).enumerate() {
+        let size = [4, 8, 12, 5][n % 4];
+        let batch = lockstep_batch(&mut rng, id, size, n % 3 == 0);
+        let want = scalar(&batch);
+        diverged += want.iter().filter(|r| r.starts_with("Diverged")).count();
+        assert_eq!(lanes::<4>(&batch), want, "{id}, L = 4, batch of {size}");
+        assert_eq!(lanes::<8>(&batch), want, "{id}, L = 8, batch of {size}");
+    }
+    assert!(diverged >= 5, "{diverged} lanes diverged");
+    // Supervisors of their own (tables, product t-norm, general systems) in lockstep too.
+    for _ in 0..6 {
+        let template = random_supervised(&mut rng);
+        let mut batch = lockstep_batch(&mut rng, "rafsmc-k-lambda", 8, false);
+        for s in batch.iter_mut() {
+            s.controller = template.controller.clone();
+        }
+        assert_eq!(lanes::<4>(&batch), scalar(&batch), "{:?}", template.controller);
+    }
+}
+
+#[test]
+fn lockstep_groups_without_metrics_give_the_scalar_bits() {
+    let mut rng = SmallRng::seed_from_u64(314);
+    for id in ["rafsmc-k-lambda", "ctc", "fsmc"] {
+        let batch = lockstep_batch(&mut rng, id, 8, true);
+        let build = || -> Vec<Simulation> {
+            batch
+                .iter()
+                .map(|s| {
+                    let mut sim = s.build().unwrap();
+                    sim.set_metrics(false);
+                    sim
+                })
+                .collect()
+        };
+        let mut want = build();
+        for sim in want.iter_mut() {
+            sim.run_observed(|_| {});
+        }
+        let mut got = build();
+        run_lanes::<4>(&mut got, |_, _| {});
+        for (a, b) in got.iter().zip(&want) {
+            assert_eq!(record(a, &[]), record(b, &[]), "{id}");
+        }
+    }
+}

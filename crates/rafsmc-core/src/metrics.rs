@@ -38,21 +38,21 @@ pub struct Metrics {
 /// Online accumulator of [`Metrics`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricsAccumulator {
-    dt: f64,
+    pub(crate) dt: f64,
     /// Whether pushes accumulate (see [`set_enabled`](Self::set_enabled)).
-    on: bool,
-    grid_every: usize,
-    prev: Option<(f64, Vector3<f64>)>,
-    prev_u: Option<Vector3<f64>>,
-    n_u: usize,
-    iae: Vector3<f64>,
-    itae: Vector3<f64>,
-    ise: Vector3<f64>,
-    iae_sum: Vector3<f64>,
-    itae_sum: Vector3<f64>,
-    max_abs_e: Vector3<f64>,
-    u2: Vector3<f64>,
-    tv: Vector3<f64>,
+    pub(crate) on: bool,
+    pub(crate) grid_every: usize,
+    pub(crate) prev: Option<(f64, Vector3<f64>)>,
+    pub(crate) prev_u: Option<Vector3<f64>>,
+    pub(crate) n_u: usize,
+    pub(crate) iae: Vector3<f64>,
+    pub(crate) itae: Vector3<f64>,
+    pub(crate) ise: Vector3<f64>,
+    pub(crate) iae_sum: Vector3<f64>,
+    pub(crate) itae_sum: Vector3<f64>,
+    pub(crate) max_abs_e: Vector3<f64>,
+    pub(crate) u2: Vector3<f64>,
+    pub(crate) tv: Vector3<f64>,
 }
 
 impl MetricsAccumulator {

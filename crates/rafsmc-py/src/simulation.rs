@@ -330,14 +330,14 @@ pub fn rollouts_into_arrays<'py>(
         }
         // Chunks of one to four lane groups, at least four chunks per worker where the batch
         // allows: rayon balances them over the threads, and inside a chunk a lane that finishes
-        // takes the chunk's next scenario. Alike scenarios side by side (`lane_order`), so that a
+        // takes the chunk's next scenario. Alike scenarios side by side (`lane_groups`), so that a
         // lane group shares its law and reference, and the groups dealt out to the chunks in
         // turn, so that each chunk holds a like share of the costlier laws. The outcomes go back
         // to the caller's order below.
         let pool = thread_pool(threads).map_err(pyo3::exceptions::PyValueError::new_err)?;
         let lanes = rafsmc::batch::Isa::detect().lanes();
         let chunk = (b / (4 * pool.current_num_threads().max(1))).clamp(lanes, 4 * lanes) / lanes * lanes;
-        let by_law = rafsmc::batch::lane_order(&sims);
+        let by_law = rafsmc::batch::lane_groups(&sims, lanes);
         let groups: Vec<&[usize]> = by_law.chunks(lanes).collect();
         let n_chunks = b.div_ceil(chunk).max(1);
         let order: Vec<usize> = (0..n_chunks)

@@ -38,6 +38,11 @@ impl<T: Real> Ctc<T> {
         &self.lam
     }
 
+    /// K `[1/s]`.
+    pub(crate) fn gain(&self) -> &Vector3<T> {
+        &self.k
+    }
+
     /// The law from its surface terms (shared by the scalar and the lane loop).
     #[inline(always)]
     pub(crate) fn finish(&self, st: &SurfaceTerms<T>) -> ControlOutput<3, T> {

@@ -74,12 +74,20 @@ impl<T: Real> Fsmc<T> {
     /// backward difference.
     #[inline(always)]
     pub(crate) fn finish(&mut self, st: &SurfaceTerms<T>) -> ControlOutput<3, T> {
+        let uf = self.fuzzy_part(&st.s);
+        let reach = -self.kf.component_mul(&uf);
+        ControlOutput::of_law(st, reach, self.kf, self.lam, Vector3::zeros())
+    }
+
+    /// `uf` at the surface `s` `[rad/s]` (advances the backward difference `ṡ`).
+    #[inline(always)]
+    pub(crate) fn fuzzy_part(&mut self, s: &Vector3<T>) -> Vector3<T> {
         let sd = match self.prev_s {
-            Some(p) => (st.s - p) / self.dt,
+            Some(p) => (s - p) / self.dt,
             None => Vector3::zeros(),
         };
-        self.prev_s = Some(st.s);
-        let (x1, x2) = (st.s * self.inv_ns, sd * self.inv_nsd);
+        self.prev_s = Some(*s);
+        let (x1, x2) = (s * self.inv_ns, sd * self.inv_nsd);
         #[cfg(any(feature = "std", feature = "serde"))]
         let uf = match &mut self.general {
             Some(g) => Vector3::from_fn(|i, _| T::c(g.evaluate(i, x1[i].to_f64(), x2[i].to_f64()))),
@@ -87,8 +95,12 @@ impl<T: Real> Fsmc<T> {
         };
         #[cfg(not(any(feature = "std", feature = "serde")))]
         let uf = Vector3::from_fn(|i, _| self.fis.evaluate(x1[i], x2[i]));
-        let reach = -self.kf.component_mul(&uf);
-        ControlOutput::of_law(st, reach, self.kf, self.lam, Vector3::zeros())
+        uf
+    }
+
+    /// Kf `[N·m]`.
+    pub(crate) fn gain(&self) -> &Vector3<T> {
+        &self.kf
     }
 }
 

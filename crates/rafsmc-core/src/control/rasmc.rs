@@ -120,11 +120,36 @@ impl<T: Real> Rasmc<T> {
         &self.nominal
     }
 
+    /// The fixed `(K, Λ)` where they are fixed (`None` for a tuned one).
+    pub(crate) fn fixed_gains(&self) -> (Option<&Vector3<T>>, Option<&Vector3<T>>) {
+        fn fixed<T: Real>(t: &Tuned<T>) -> Option<&Vector3<T>> {
+            match t {
+                Tuned::Fixed(v) => Some(v),
+                _ => None,
+            }
+        }
+        (fixed(&self.gain), fixed(&self.slope))
+    }
+
+    /// `h Γ` per joint.
+    pub(crate) fn h_gamma(&self) -> &Vector3<T> {
+        &self.h_gamma
+    }
+
+    /// Sets `Dest` (the lane loop keeps it in its lanes while it runs).
+    pub(crate) fn set_d_est(&mut self, d: Vector3<T>) {
+        self.d_est = d;
+    }
+
     /// `(K, Λ)` in force at `(x, r)`: fixed, or from the supervisors at `(e_i, ė_i)`.
     #[inline(always)]
     pub(crate) fn gains(&mut self, x: &State<3, T>, r: &RefSample<3, T>) -> (Vector3<T>, Vector3<T>) {
-        let e = x.q - r.q;
-        let ed = x.qd - r.qd;
+        self.gains_at(&(x.q - r.q), &(x.qd - r.qd))
+    }
+
+    /// [`gains`](Self::gains) at the errors `e = q − q_r` `[rad]`, `ė = q̇ − q̇_r` `[rad/s]`.
+    #[inline(always)]
+    pub(crate) fn gains_at(&mut self, e: &Vector3<T>, ed: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
         match (&mut self.gain, &mut self.slope) {
             (Tuned::Fuzzy(g), Tuned::Fuzzy(l)) => {
                 let mut k = Vector3::zeros();
@@ -134,7 +159,7 @@ impl<T: Real> Rasmc<T> {
                 }
                 (k, lam)
             }
-            (gain, slope) => (gain.at(&e, &ed), slope.at(&e, &ed)),
+            (gain, slope) => (gain.at(e, ed), slope.at(e, ed)),
         }
     }
 

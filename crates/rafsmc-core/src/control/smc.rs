@@ -36,6 +36,11 @@ impl<T: Real> Smc<T> {
         &self.lam
     }
 
+    /// Kr `[N·m]`.
+    pub(crate) fn hitting_gain(&self) -> &Vector3<T> {
+        &self.kr
+    }
+
     /// The law from its surface terms (shared by the scalar and the lane loop).
     #[inline(always)]
     pub(crate) fn finish(&self, st: &SurfaceTerms<T>) -> ControlOutput<3, T> {

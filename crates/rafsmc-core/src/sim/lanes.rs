@@ -11,6 +11,12 @@
 //! code itself, called per lane. A result therefore does not depend on which lanes, which batch or
 //! which thread a scenario ran in.
 //!
+//! A full group of alike scenarios in lockstep (one `dt`, duration and disturbance family, one
+//! kind of law, one substep) runs *resident* instead (`resident`): its state, sines, the laws'
+//! terms and estimator and the metrics stay in the lanes for the whole run, and each
+//! [`Simulation`] is touched only to sample, to call a law's supervisor or fuzzy system, and when
+//! its lane ends. Same bits again, by the same rule.
+//!
 //! Two faces: [`run_lanes`] runs a whole batch to its end (a lane whose run ends takes the next
 //! scenario), and [`LaneGroup`] steps up to `L` simulations one control period at a time, each
 //! with its [`Drive`] — the law, an external torque, the law plus a residual, or idle — for
@@ -19,6 +25,8 @@
 //! Scenarios in a group may differ in anything: controller kind, gains, plant, reference, initial
 //! state, `dt`, `substeps`, duration. A lane whose run ends (completed or diverged) takes the next
 //! scenario at once; a diverging lane stops on its own and its NaNs never reach another lane.
+mod resident;
+
 use core::borrow::{Borrow, BorrowMut};
 
 use nalgebra::{Matrix3, Vector3};
@@ -578,14 +586,25 @@ pub fn run_lanes<const L: usize>(
     for l in 0..L {
         group.fill(l, sims, &mut next, &mut observe);
     }
+    // Whether the group may run resident, found again whenever a lane takes a new scenario.
+    let (mut check, mut resident) = (true, false);
     while group.slot.iter().any(Option::is_some) {
-        group.step::<false, _>(sims, |_| Drive::Controller, false, &mut observe);
+        if check {
+            resident = resident::eligible(&group, sims);
+            check = false;
+        }
+        if resident {
+            resident::run(&mut group, sims, &mut observe);
+        } else {
+            group.step::<false, _>(sims, |_| Drive::Controller, false, &mut observe);
+        }
         for l in 0..L {
             if let Some(i) = group.slot[l] {
                 if sims[i].borrow().is_done() {
                     finalize(i, sims[i].borrow_mut(), &mut observe);
                     group.slot[l] = None;
                     group.fill(l, sims, &mut next, &mut observe);
+                    check = true;
                 }
             }
         }
