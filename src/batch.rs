@@ -22,7 +22,7 @@
 //! ```
 use std::borrow::{Borrow, BorrowMut};
 
-use rafsmc_core::sim::lanes::{law_form, run_lanes, Drive, LaneGroup};
+use rafsmc_core::sim::lanes::{law_form, law_kind, run_lanes, Drive, LaneGroup};
 use rafsmc_core::{Error, Sample, Simulation};
 
 /// The code path a batch ran on.
@@ -216,7 +216,11 @@ pub fn lane_groups<S: Borrow<Simulation>>(sims: &[S], lanes: usize) -> Vec<usize
     for class in keys.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
         let whole = class.len() / lanes * lanes;
         out.extend(class[..whole].iter().map(|k| k.2));
-        rest.extend(class[whole..].iter().map(|&(form, reference, i)| (form.min(3), reference, form, i)));
+        rest.extend(
+            class[whole..]
+                .iter()
+                .map(|&(form, reference, i)| (law_kind(sims[i].borrow()), reference, form, i)),
+        );
     }
     rest.sort_unstable();
     out.extend(rest.into_iter().map(|(.., i)| i));

@@ -239,7 +239,14 @@ impl Plant {
     /// `t_k ≥ t_c − h/2` (decided once per step, SPEC A6).
     #[inline]
     pub fn onset_active(&self, t_k: f64, h: f64) -> bool {
-        t_k >= self.cfg.onset.time - 0.5 * h
+        t_k >= self.onset_threshold(h)
+    }
+
+    /// `t_c − h/2` `[s]`: a step starting at or after it is past the onset
+    /// ([`onset_active`](Self::onset_active)).
+    #[inline]
+    pub(crate) fn onset_threshold(&self, h: f64) -> f64 {
+        self.cfg.onset.time - 0.5 * h
     }
 
     /// The rigid arm in force: link 3 changed once the onset is active.

@@ -633,6 +633,20 @@ pub fn law_form(sim: &Simulation) -> u8 {
     }
 }
 
+/// The law alone, RASMC's forms together: [`law_form`] without the kinds of RASMC's gain and
+/// slope. A full lockstep group of one kind may run resident in [`run_lanes`].
+///
+/// ```
+/// use rafsmc_core::{Scenario, sim::lanes::law_kind};
+/// let kind = |id: &str| Ok::<_, rafsmc_core::Error>(law_kind(&Scenario::paper("tracking", id)?.build()?));
+/// assert_eq!(kind("rafsmc-k")?, kind("rafsmc-lambda")?);
+/// assert_ne!(kind("smc")?, kind("ctc")?);
+/// # Ok::<(), rafsmc_core::Error>(())
+/// ```
+pub fn law_kind(sim: &Simulation) -> u8 {
+    law_form(sim).min(3)
+}
+
 /// What moves one lane through a control period of [`LaneGroup::step`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Drive {

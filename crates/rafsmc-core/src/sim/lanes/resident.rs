@@ -57,7 +57,7 @@ pub(super) fn eligible<const L: usize>(g: &Group<L>, sims: &[impl core::borrow::
                     && b.end_time().to_bits() == a.end_time().to_bits()
                     && b.cfg.max_abs_q.to_bits() == a.cfg.max_abs_q.to_bits()
                     && b.cfg.max_abs_qd.to_bits() == a.cfg.max_abs_qd.to_bits()
-                    && Law::of(&b.controller) == Law::of(&a.controller)
+                    && super::law_kind(b) == super::law_kind(a)
                     && n.on == m.on
                     && (!m.on
                         || (n.prev.map(|p| p.0.to_bits()) == m.prev.map(|p| p.0.to_bits())
@@ -249,7 +249,7 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
             set3(&mut x.q, l, &sim.state.q);
             set3(&mut x.qd, l, &sim.state.qd);
             trig.set(l, &sim.trig);
-            onset.0[l] = sim.plant.config().onset.time - 0.5 * sim.cfg.dt;
+            onset.0[l] = sim.plant.onset_threshold(sim.cfg.dt);
             every[l] = sim.cfg.log_every as usize;
             next_log[l] = sim.k.div_ceil(every[l]) * every[l];
             match &sim.controller {
