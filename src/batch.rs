@@ -193,7 +193,8 @@ fn lane_keys<S: Borrow<Simulation>>(sims: &[S]) -> Vec<(u8, usize, usize)> {
 /// [`lane_order`] arranged for groups of `lanes`: each class's (law form and reference) whole
 /// groups first, so that they fill lane groups of their own (which may then run resident, see
 /// [`run_lanes`]); then the rest of each class, by kind of law (the RASMC forms together), then
-/// reference and form, so that what is left can still share groups of one kind of law. Only speed
+/// reference and form, so that what is left shares groups of few kinds of law (a resident group
+/// computes each law present for all its lanes). Only speed
 /// depends on it.
 ///
 /// ```

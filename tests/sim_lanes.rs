@@ -357,51 +357,67 @@ fn a_lane_group_refuses_a_non_finite_torque_before_any_lane_moves() {
 /// shoulders, wide ones inside the cells), centres and rules by numbers, the product t-norm
 /// (through `.fll`), or a general system; so a lane group holds different tables, t-norms and
 /// kinds side by side.
-fn random_supervised(rng: &mut SmallRng) -> Scenario {
+/// A supervisor or FSMC system of a lane's own for outputs in about `range`: the paper's (`None`),
+/// a table by numbers, the paper's table with the product t-norm (as `.fll`), or a general system;
+/// `tables_only` leaves out the general one.
+fn random_source(
+    rng: &mut SmallRng,
+    range: [f64; 2],
+    tables_only: bool,
+) -> Option<rafsmc::core::control::FuzzySource> {
     use rafsmc::core::control::{FuzzySource, TableSource};
     use rafsmc::core::fuzzy::general::{fll, FuzzyEngine, Profile};
     use rafsmc::core::fuzzy::PaperSystem;
+    let width = |rng: &mut SmallRng| 10f64.powi(rng.random_range(-4..=0));
+    let (w1, w2) = (width(rng), 10.0 * width(rng));
+    let inputs = [[-w1 * rng.random_range(0.5..1.5), w1], [-w2, w2 * rng.random_range(0.5..1.5)]];
+    let centre = |rng: &mut SmallRng| rng.random_range(0.5 * range[0]..1.5 * range[1]);
+    match rng.random_range(0..if tables_only { 3 } else { 4 }) {
+        0 => None,
+        1 => Some(FuzzySource {
+            table: Some(TableSource {
+                inputs,
+                centres: core::array::from_fn(|_| centre(rng)),
+                rules: rng.random_bool(0.5).then(|| core::array::from_fn(|_| core::array::from_fn(|_| rng.random_range(0..7)))),
+            }),
+            ..Default::default()
+        }),
+        2 => {
+            let p = PaperSystem::gain_tuner(range[0], range[1]).unwrap();
+            let text = fll::write(&FuzzyEngine::from_two_input("k", &p, Profile::Fuzzylite).unwrap()).unwrap();
+            let text = text.replace("conjunction: Minimum", "conjunction: AlgebraicProduct");
+            assert!(text.contains("AlgebraicProduct"));
+            Some(FuzzySource { fll: Some(text), ..Default::default() })
+        }
+        _ => Some(FuzzySource {
+            fll: Some(format!(
+                "Engine: g\nInputVariable: e\n  range: -1 1\n  term: z Gaussian 0 {w1}\n  term: p Ramp 0 {w1}\n\
+                 InputVariable: ed\n  range: -1 1\n  term: z Gaussian 0 {w2}\nOutputVariable: y\n  range: {} {}\n  \
+                 aggregation: Maximum\n  defuzzifier: Centroid 51\n  default: {}\n  term: lo Triangle {} {} {}\n  \
+                 term: hi Triangle {} {} {}\nRuleBlock:\n  conjunction: Minimum\n  disjunction: Maximum\n  \
+                 implication: Minimum\n  rule: if e is z and ed is z then y is lo\n  rule: if e is p then y is hi\n",
+                range[0], range[1], range[0], range[0], range[0], range[1], range[0], range[1], range[1]
+            )),
+            ..Default::default()
+        }),
+    }
+}
+
+fn random_supervised(rng: &mut SmallRng) -> Scenario {
     let ids = ["rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc", "smc"];
     let mut s = random_scenario(rng);
     let exp =
         if matches!(s.reference, ReferenceConfig::Sinusoids(_)) { "tracking" } else { "pick-and-place" };
     let mut paper = Scenario::paper(exp, ids[rng.random_range(0..ids.len())]).unwrap();
-    let source = |rng: &mut SmallRng, range: [f64; 2]| -> Option<FuzzySource> {
-        let width = |rng: &mut SmallRng| 10f64.powi(rng.random_range(-4..=0));
-        let (w1, w2) = (width(rng), 10.0 * width(rng));
-        let inputs = [[-w1 * rng.random_range(0.5..1.5), w1], [-w2, w2 * rng.random_range(0.5..1.5)]];
-        let centre = |rng: &mut SmallRng| rng.random_range(0.5 * range[0]..1.5 * range[1]);
-        match rng.random_range(0..4) {
-            0 => None,
-            1 => Some(FuzzySource {
-                table: Some(TableSource {
-                    inputs,
-                    centres: core::array::from_fn(|_| centre(rng)),
-                    rules: rng.random_bool(0.5).then(|| core::array::from_fn(|_| core::array::from_fn(|_| rng.random_range(0..7)))),
-                }),
-                ..Default::default()
-            }),
-            2 => {
-                let p = PaperSystem::gain_tuner(range[0], range[1]).unwrap();
-                let text = fll::write(&FuzzyEngine::from_two_input("k", &p, Profile::Fuzzylite).unwrap()).unwrap();
-                let text = text.replace("conjunction: Minimum", "conjunction: AlgebraicProduct");
-                assert!(text.contains("AlgebraicProduct"));
-                Some(FuzzySource { fll: Some(text), ..Default::default() })
-            }
-            _ => Some(FuzzySource {
-                fll: Some(format!(
-                    "Engine: g\nInputVariable: e\n  range: -1 1\n  term: z Gaussian 0 {w1}\n  term: p Ramp 0 {w1}\n\
-                     InputVariable: ed\n  range: -1 1\n  term: z Gaussian 0 {w2}\nOutputVariable: y\n  range: {} {}\n  \
-                     aggregation: Maximum\n  defuzzifier: Centroid 51\n  default: {}\n  term: lo Triangle {} {} {}\n  \
-                     term: hi Triangle {} {} {}\nRuleBlock:\n  conjunction: Minimum\n  disjunction: Maximum\n  \
-                     implication: Minimum\n  rule: if e is z and ed is z then y is lo\n  rule: if e is p then y is hi\n",
-                    range[0], range[1], range[0], range[0], range[0], range[1], range[0], range[1], range[1]
-                )),
-                ..Default::default()
-            }),
-        }
-    };
-    match &mut paper.controller {
+    supervise(rng, &mut paper.controller, false);
+    s.controller = paper.controller;
+    s
+}
+
+/// Gives `controller` (of the RASMC family) supervisors of its own ([`random_source`]).
+fn supervise(rng: &mut SmallRng, controller: &mut ControllerConfig, tables_only: bool) {
+    let source = |rng: &mut SmallRng, range: [f64; 2]| random_source(rng, range, tables_only);
+    match controller {
         ControllerConfig::RafsmcK { gain_range, gain_tuner, .. } => *gain_tuner = source(rng, *gain_range),
         ControllerConfig::RafsmcLambda { slope_range, slope_tuner, .. } => {
             *slope_tuner = source(rng, *slope_range)
@@ -412,8 +428,6 @@ fn random_supervised(rng: &mut SmallRng) -> Scenario {
         }
         _ => {}
     }
-    s.controller = paper.controller;
-    s
 }
 
 #[test]
@@ -500,6 +514,61 @@ fn lockstep_groups_of_every_law_give_the_scalar_bits() {
         }
         assert_eq!(lanes::<4>(&batch), scalar(&batch), "{:?}", template.controller);
     }
+}
+
+#[test]
+fn lockstep_groups_with_laws_and_systems_of_their_own_give_the_scalar_bits() {
+    // Resident groups whose lanes differ in their supervisors, FSMC system or law: RASMC's forms
+    // side by side (fixed, tables by numbers, product t-norm, general systems); FSMC lanes each on
+    // a table of its own (the lanes' table path) or with general systems among them (the scalar
+    // call per lane); and groups of several laws, one lane's gain raised until it diverges.
+    let mut rng = SmallRng::seed_from_u64(2718);
+    let ids = ["rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "fsmc", "smc", "ctc"];
+    let (mut general, mut diverged) = (0, 0);
+    for round in 0..18 {
+        let tables_only = round % 2 == 0;
+        // 0: RASMC's forms, 1: FSMC, 2: every law.
+        let laws = match round % 3 {
+            0 => &ids[..4],
+            1 => &ids[4..5],
+            _ => &ids[..],
+        };
+        let size = [4, 8, 12, 5][round % 4];
+        let mut batch = lockstep_batch(&mut rng, "ctc", size, false);
+        let wild = (round % 3 == 2 && round % 2 == 1).then(|| rng.random_range(0..size));
+        for (i, s) in batch.iter_mut().enumerate() {
+            let exp = if matches!(s.reference, ReferenceConfig::Sinusoids(_)) {
+                "tracking"
+            } else {
+                "pick-and-place"
+            };
+            let mut c = Scenario::paper(exp, laws[rng.random_range(0..laws.len())]).unwrap().controller;
+            supervise(&mut rng, &mut c, tables_only);
+            match &mut c {
+                ControllerConfig::Fsmc { fuzzy, gain, .. } => {
+                    *fuzzy = random_source(&mut rng, [0.1, 1.0], tables_only);
+                    gain[0] *= if wild == Some(i) { 1e5 } else { 1.0 };
+                }
+                ControllerConfig::Ctc { gain, .. }
+                | ControllerConfig::Smc { gain, .. }
+                | ControllerConfig::Rasmc { gain, .. }
+                | ControllerConfig::RafsmcLambda { gain, .. } => {
+                    gain[0] *= if wild == Some(i) { 1e5 } else { 1.0 }
+                }
+                ControllerConfig::RafsmcK { gain_range, .. }
+                | ControllerConfig::RafsmcKLambda { gain_range, .. } => {
+                    gain_range[1] *= if wild == Some(i) { 1e5 } else { 1.0 }
+                }
+            }
+            general += format!("{c:?}").matches("Gaussian").count();
+            s.controller = c;
+        }
+        let want = scalar(&batch);
+        diverged += want.iter().filter(|r| r.starts_with("Diverged")).count();
+        assert_eq!(lanes::<4>(&batch), want, "round {round}, L = 4");
+        assert_eq!(lanes::<8>(&batch), want, "round {round}, L = 8");
+    }
+    assert!(general >= 3 && diverged >= 2, "{general} general systems, {diverged} lanes diverged");
 }
 
 #[test]

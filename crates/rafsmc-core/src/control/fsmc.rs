@@ -98,6 +98,22 @@ impl<T: Real> Fsmc<T> {
         uf
     }
 
+    /// The parts of [`fuzzy_part`](Self::fuzzy_part) a lane loop runs for all its lanes at
+    /// once: the 7 × 7 table (`None` when a general system replaces it), `1/Ns`, `1/Nṡ`, the
+    /// control period `[s]` and the last surface `[rad/s]`.
+    pub(crate) fn table_parts(&self) -> Option<(&PaperTable<T>, T, T, T, Option<Vector3<T>>)> {
+        #[cfg(any(feature = "std", feature = "serde"))]
+        if self.general.is_some() {
+            return None;
+        }
+        Some((&self.fis, self.inv_ns, self.inv_nsd, self.dt, self.prev_s))
+    }
+
+    /// Sets the last surface `[rad/s]` (the lane loop keeps it in its lanes while it runs).
+    pub(crate) fn set_prev_s(&mut self, s: Vector3<T>) {
+        self.prev_s = Some(s);
+    }
+
     /// Kf `[N·m]`.
     pub(crate) fn gain(&self) -> &Vector3<T> {
         &self.kf

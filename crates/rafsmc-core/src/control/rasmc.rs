@@ -63,7 +63,7 @@ pub enum Tuned<T: Real = f64> {
 }
 
 impl<T: Real> Tuned<T> {
-    #[inline]
+    #[inline(always)]
     fn at(&mut self, e: &Vector3<T>, ed: &Vector3<T>) -> Vector3<T> {
         match self {
             Tuned::Fixed(v) => *v,
@@ -134,6 +134,21 @@ impl<T: Real> Rasmc<T> {
     /// `h Γ` per joint.
     pub(crate) fn h_gamma(&self) -> &Vector3<T> {
         &self.h_gamma
+    }
+
+    /// The gain's and the slope's 7 × 7 tables (`None` for a fixed one), and whether both locate
+    /// their rules alike; `None` when either is a general system (whose memories need the scalar
+    /// call). The lane loop evaluates the tables for all its lanes at once.
+    pub(crate) fn tables(&self) -> Option<(Option<&PaperTable<T>>, Option<&PaperTable<T>>, bool)> {
+        fn table<T: Real>(t: &Tuned<T>) -> Option<Option<&PaperTable<T>>> {
+            match t {
+                Tuned::Fixed(_) => Some(None),
+                Tuned::Fuzzy(f) => Some(Some(f)),
+                #[cfg(any(feature = "std", feature = "serde"))]
+                Tuned::General(_) => None,
+            }
+        }
+        Some((table(&self.gain)?, table(&self.slope)?, self.shared_firing))
     }
 
     /// Sets `Dest` (the lane loop keeps it in its lanes while it runs).

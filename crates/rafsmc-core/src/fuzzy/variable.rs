@@ -16,8 +16,6 @@ pub struct Variable<const N: usize, T: Real = f64> {
     terms: [Membership<T>; N],
     centres: [T; N],
     uniform: bool,
-    // (N − 1) / (max − min): locates an input's cell by a multiply (uniform partitions).
-    inv_step: T,
 }
 
 impl<const N: usize> Variable<N> {
@@ -31,6 +29,14 @@ impl<const N: usize> Variable<N> {
         // Interpolated from both ends, so a symmetric range gives exactly mirrored centres.
         let n = (N - 1) as f64;
         let centres: [f64; N] = core::array::from_fn(|i| (min * (n - i as f64) + max * i as f64) / n);
+        // The cells are located by counting centres (`active_split`): they must ascend strictly.
+        if centres.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(Error::invalid(
+                "fuzzy.variable.range",
+                max - min,
+                "too narrow for distinct centres at its magnitude",
+            ));
+        }
         let terms = core::array::from_fn(|i| {
             if i == 0 {
                 Membership::LeftShoulder { c: centres[0], d: centres[1] }
@@ -40,7 +46,7 @@ impl<const N: usize> Variable<N> {
                 Membership::Triangle { a: centres[i - 1], b: centres[i], c: centres[i + 1] }
             }
         });
-        Ok(Variable { min, max, terms, centres, uniform: true, inv_step: n / (max - min) })
+        Ok(Variable { min, max, terms, centres, uniform: true })
     }
 
     /// A variable with the given terms (validated). Evaluated by the full engine.
@@ -53,7 +59,7 @@ impl<const N: usize> Variable<N> {
             t.validate("fuzzy.variable.terms")?;
         }
         let centres = core::array::from_fn(|i| terms[i].centre());
-        Ok(Variable { min, max, terms, centres, uniform: false, inv_step: (N - 1) as f64 / (max - min) })
+        Ok(Variable { min, max, terms, centres, uniform: false })
     }
 
     fn check_range(min: f64, max: f64) -> Result<(), Error> {
@@ -82,7 +88,6 @@ impl<const N: usize, T: Real> Variable<N, T> {
             terms: self.terms.map(|t| t.cast()),
             centres: self.centres.map(c),
             uniform: self.uniform,
-            inv_step: c(self.inv_step),
         }
     }
 
@@ -120,26 +125,30 @@ impl<const N: usize, T: Real> Variable<N, T> {
     /// Uniform partitions only: the index `i` and degrees `(μ_i, μ_{i+1})` of the two terms that can
     /// be non-zero at `x`, computed with the very formulas of [`Membership::degree`] so the fast path
     /// reproduces the full evaluation bit for bit.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn active_pair(&self, x: T) -> (usize, T, T) {
+        let (i, n0, n1, d) = self.active_split(x);
+        (i, n0 / d, n1 / d)
+    }
+
+    /// [`active_pair`](Self::active_pair) before its two divisions: `(i, n0, n1, d)` with the
+    /// degrees `n0 / d`, `n1 / d` — `(hi − x, x − lo, hi − lo)` inside the centres, `(1, 0, 1)`
+    /// or `(0, 1, 1)` beyond them (exactly 1 and 0). The lanes divide for all lanes at once.
+    #[inline(always)]
+    pub(crate) fn active_split(&self, x: T) -> (usize, T, T, T) {
         let c = &self.centres;
+        let (one, zero) = (T::one(), T::zero());
         if x <= c[0] {
-            return (0, T::one(), T::zero());
+            return (0, one, zero, one);
         }
         if x >= c[N - 1] {
-            return (N - 2, T::zero(), T::one());
+            return (N - 2, zero, one, one);
         }
-        // A first guess only: the loops below settle the cell against the stored centres. Both stop
-        // inside the table because c[0] < x < c[N−1] here (a NaN fails every comparison).
-        let mut i = ((x - self.min) * self.inv_step).to_index().min(N - 2);
-        while x < c[i] {
-            i -= 1;
-        }
-        while x >= c[i + 1] {
-            i += 1;
-        }
+        // c[0] < x < c[N−1]: the cell `i` with c[i] ≤ x < c[i+1] is the count of inner centres ≤ x
+        // (the centres ascend). No loop and no branch: a lane group's lanes all take it at once.
+        let i = c[1..N - 1].iter().fold(0, |n, &ck| n + usize::from(ck <= x));
         let (lo, hi) = (c[i], c[i + 1]);
         // At x == lo the formulas give exactly (1, 0), as the triangle's peak does.
-        (i, (hi - x) / (hi - lo), (x - lo) / (hi - lo))
+        (i, hi - x, x - lo, hi - lo)
     }
 }

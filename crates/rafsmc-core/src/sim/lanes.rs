@@ -11,11 +11,11 @@
 //! code itself, called per lane. A result therefore does not depend on which lanes, which batch or
 //! which thread a scenario ran in.
 //!
-//! A full group of alike scenarios in lockstep (one `dt`, duration and disturbance family, one
-//! kind of law, one substep) runs *resident* instead (`resident`): its state, sines, the laws'
-//! terms and estimator and the metrics stay in the lanes for the whole run, and each
-//! [`Simulation`] is touched only to sample, to call a law's supervisor or fuzzy system, and when
-//! its lane ends. Same bits again, by the same rule.
+//! A full group of scenarios in lockstep (one `dt`, duration and disturbance family, one
+//! substep) runs *resident* instead (`resident`): its state, sines, the laws' terms, tables and
+//! estimator and the metrics stay in the lanes for the whole run, and each [`Simulation`] is
+//! touched only to sample, to call a general fuzzy system, and when its lane ends. Same bits
+//! again, by the same rule.
 //!
 //! Two faces: [`run_lanes`] runs a whole batch to its end (a lane whose run ends takes the next
 //! scenario), and [`LaneGroup`] steps up to `L` simulations one control period at a time, each
@@ -634,7 +634,8 @@ pub fn law_form(sim: &Simulation) -> u8 {
 }
 
 /// The law alone, RASMC's forms together: [`law_form`] without the kinds of RASMC's gain and
-/// slope. A full lockstep group of one kind may run resident in [`run_lanes`].
+/// slope. `rafsmc::batch::lane_groups` puts scenarios of one kind together: a resident
+/// group of one kind computes one law's term, not each present law's.
 ///
 /// ```
 /// use rafsmc_core::{Scenario, sim::lanes::law_kind};

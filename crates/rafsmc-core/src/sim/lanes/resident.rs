@@ -1,18 +1,21 @@
-//! The resident lane loop: a full group of `L` alike scenarios in lockstep runs to its end with
-//! everything per step in the lanes — state, sines, the law, the metrics — and its
-//! [`Simulation`]s touched only to sample, to call a law's own supervisor or fuzzy system, and
-//! when a lane ends.
+//! The resident lane loop: a full group of `L` scenarios in lockstep runs to its end with
+//! everything per step in the lanes — state, sines, the laws, their 7 × 7 tables, the metrics —
+//! and its [`Simulation`]s touched only to sample, to call a general fuzzy system, and when a
+//! lane ends.
 //!
 //! [`run_lanes`](super::run_lanes) takes this path for a group whose lanes share the control
-//! period, the number of steps, one substep, the disturbance waves and the kind of law (`ctc`,
-//! `smc`, `fsmc` or RASMC with any supervisors), and whose metrics are all on or all off;
-//! any other group takes the general step ([`Group::step`]). Same bits: each expression is the
-//! scalar one over [`Lanes`], in the scalar order; a law's tables, fuzzy systems and memories are
+//! period, the number of steps, one substep and the disturbance waves, and whose metrics are all
+//! on or all off; any other group takes the general step ([`Group::step`]). The lanes may run
+//! different laws (each law's term is computed for all lanes and each lane takes its own) and
+//! tables of their own ([`TableLanes`] holds them across the lanes). Same bits: each expression
+//! is the scalar one over [`Lanes`], in the scalar order; general systems and their memories are
 //! the scalar calls, lane by lane.
 use nalgebra::Vector3;
 
 use super::{cmul, get3, matvec, rk4, set3, waves_shared, Group, JointTrigLanes, LaneState, V};
 use crate::control::{AnyController, ControlOutput};
+use crate::fuzzy::table::TableLanes;
+use crate::fuzzy::PaperTable;
 use crate::lane::{Lanes, Mask};
 use crate::metrics::MetricsAccumulator;
 use crate::model::trig::JointTrig;
@@ -20,7 +23,7 @@ use crate::model::State;
 use crate::reference::{RefSample, Reference};
 use crate::sim::{Outcome, Sample, Simulation};
 
-/// The law every lane of a resident group runs.
+/// A lane's law in a resident group.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Law {
     Ctc,
@@ -30,6 +33,8 @@ enum Law {
 }
 
 impl Law {
+    const ALL: [Law; 4] = [Law::Ctc, Law::Smc, Law::Fsmc, Law::Rasmc];
+
     fn of(c: &AnyController) -> Law {
         match c {
             AnyController::Ctc(_) => Law::Ctc,
@@ -57,7 +62,6 @@ pub(super) fn eligible<const L: usize>(g: &Group<L>, sims: &[impl core::borrow::
                     && b.end_time().to_bits() == a.end_time().to_bits()
                     && b.cfg.max_abs_q.to_bits() == a.cfg.max_abs_q.to_bits()
                     && b.cfg.max_abs_qd.to_bits() == a.cfg.max_abs_qd.to_bits()
-                    && super::law_kind(b) == super::law_kind(a)
                     && n.on == m.on
                     && (!m.on
                         || (n.prev.map(|p| p.0.to_bits()) == m.prev.map(|p| p.0.to_bits())
@@ -202,6 +206,33 @@ impl<const L: usize> MetricsLanes<L> {
     }
 }
 
+/// RASMC's tables, as [`Rasmc::tables`](crate::control::Rasmc) gives them.
+type RasmcTables<'a> = (Option<&'a PaperTable>, Option<&'a PaperTable>, bool);
+
+/// The tables of a RASMC lane whose supervisors are fixed or tables (`None` otherwise).
+fn rasmc_tables(sim: &Simulation) -> Option<RasmcTables<'_>> {
+    match &sim.controller {
+        AnyController::Rasmc(ra) => ra.tables(),
+        _ => None,
+    }
+}
+
+/// The table of an FSMC lane without a general system (`None` otherwise).
+fn fsmc_table(sim: &Simulation) -> Option<&PaperTable> {
+    match &sim.controller {
+        AnyController::Fsmc(f) => f.table_parts().map(|p| p.0),
+        _ => None,
+    }
+}
+
+/// Each lane's table where it has one, a stand-in (the first one found, its value never used)
+/// where not, across the lanes, and the mask of the lanes that have one; `None` when no lane has one.
+fn lane_tables<const L: usize>(found: [Option<&PaperTable>; L]) -> Option<(TableLanes<7, 7, L>, Mask<L>)> {
+    let first = found.iter().flatten().next().copied()?;
+    let tabs = core::array::from_fn(|l| found[l].unwrap_or(first));
+    Some((TableLanes::new(&tabs), Mask::from_bools(&found.map(|f| f.is_some()))))
+}
+
 /// Lanes whose `|v_i| ≤ lim_i` for every joint `i` (false for NaN).
 #[inline(always)]
 fn within<const L: usize>(v: &V<L>, lim: Lanes<L>) -> Mask<L> {
@@ -240,10 +271,19 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
     let (mut x, mut trig) = (LaneState { q: zv, qd: zv }, JointTrigLanes { sin: [z; 3], cos: [z; 3] });
     let (mut k_fixed, mut lam_fixed, mut h_gamma, mut d_est) = (zv, zv, zv, zv);
     let mut tuned = [false; L];
+    // RASMC lanes whose tuned supervisors are general systems: the scalar call, lane by lane.
+    let mut general = [false; L];
+    // Every tuned lane's supervisors are two tables that fire alike (one cell per joint).
+    let mut pair_all = true;
+    // FSMC: 1/Ns, 1/Nṡ, the control period and the last surface, for the lanes; `fsmc_tables`
+    // when no lane has a general system (else each lane's `fuzzy_part`).
+    let (mut inv_ns, mut inv_nsd, mut fdt, mut s_prev) = (z, z, c(1.0), zv);
+    let mut has_prev = [false; L];
+    let mut fsmc_tables = true;
     let mut onset = z;
     // Each lane's log period and its next logged step (a count, not a division per step).
     let (mut every, mut next_log) = ([1usize; L], [0usize; L]);
-    let (law, k0, n, dt, t_end, lim_q, lim_qd, mut metrics) = {
+    let (laws, k0, n, dt, t_end, lim_q, lim_qd, mut metrics) = {
         let all: [&Simulation; L] = core::array::from_fn(|l| sims[slot[l]].borrow());
         for (l, sim) in all.iter().enumerate() {
             set3(&mut x.q, l, &sim.state.q);
@@ -264,10 +304,26 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
                 AnyController::Fsmc(f) => {
                     set3(&mut k_fixed, l, f.gain());
                     set3(&mut lam_fixed, l, f.slope());
+                    match f.table_parts() {
+                        Some((_, a, b, h, p)) => {
+                            (inv_ns.0[l], inv_nsd.0[l], fdt.0[l]) = (a, b, h);
+                            if let Some(p) = p {
+                                set3(&mut s_prev, l, &p);
+                                has_prev[l] = true;
+                            }
+                        }
+                        None => fsmc_tables = false,
+                    }
                 }
                 AnyController::Rasmc(ra) => {
                     let (k, lam) = ra.fixed_gains();
                     tuned[l] = k.is_none() || lam.is_none();
+                    match ra.tables() {
+                        None => general[l] = tuned[l],
+                        Some((kt, lt, shared)) => {
+                            pair_all &= !tuned[l] || (kt.is_some() && lt.is_some() && shared)
+                        }
+                    }
                     set3(&mut k_fixed, l, k.unwrap_or(&Vector3::zeros()));
                     set3(&mut lam_fixed, l, lam.unwrap_or(&Vector3::zeros()));
                     set3(&mut h_gamma, l, ra.h_gamma());
@@ -277,7 +333,7 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
         }
         let a = all[0];
         (
-            Law::of(&a.controller),
+            all.map(|sim| Law::of(&sim.controller)),
             a.k,
             a.n_steps,
             a.cfg.dt,
@@ -287,7 +343,24 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
             MetricsLanes::load(&all, a.k),
         )
     };
-    let any_tuned = tuned.iter().any(|&t| t);
+    let any_general = general.iter().any(|&t| t);
+    let any_table = (0..L).any(|l| tuned[l] && !general[l]);
+    // The tables across the lanes: RASMC's gains and slopes, FSMC's fuzzy parts.
+    let (gains, slopes, fsmc_tabs) = {
+        let all: [&Simulation; L] = core::array::from_fn(|l| sims[slot[l]].borrow());
+        let found: [Option<RasmcTables<'_>>; L] =
+            core::array::from_fn(|l| if tuned[l] && !general[l] { rasmc_tables(all[l]) } else { None });
+        (
+            lane_tables(found.map(|f| f.and_then(|t| t.0))),
+            lane_tables(found.map(|f| f.and_then(|t| t.1))),
+            lane_tables(all.map(fsmc_table)).map(|t| t.0),
+        )
+    };
+    // The lanes of each law (`None` where no lane has it); one law for all: no blends.
+    let of_law = Law::ALL.map(|w| laws.contains(&w).then(|| Mask::from_bools(&laws.map(|x| x == w))));
+    let one_law = of_law.iter().flatten().count() == 1;
+    // The FSMC lanes hold `ṡ`'s last surface only on the table path.
+    let fsmc_lanes = laws.contains(&Law::Fsmc) && fsmc_tables;
     // Each lane's reference sample; with one reference for all, lane 0's only.
     let mut r: [RefSample<3>; L] = core::array::from_fn(|l| sims[slot[l]].borrow().r_now);
     let lanes3 = |r: &[RefSample<3>; L], f: fn(&RefSample<3>) -> &Vector3<f64>| {
@@ -312,9 +385,9 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
         let e = x.q - rq;
         let ed = x.qd - rqd;
         let (mut kv, mut lam) = (k_fixed, lam_fixed);
-        if any_tuned {
+        if any_general {
             for l in 0..L {
-                if tuned[l] && !ended[l] {
+                if general[l] && !ended[l] {
                     if let AnyController::Rasmc(ra) = &mut sims[slot[l]].borrow_mut().controller {
                         // `gains` reads `x.q − r.q` and `x.qd − r.qd`: these very `e`, `ė`.
                         let (kl, ll) = ra.gains_at(&get3(&e, l), &get3(&ed, l));
@@ -324,36 +397,77 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
                 }
             }
         }
+        if any_table {
+            // `gains_at` on the tables, for all lanes at once (ended lanes compute unused values).
+            for i in 0..3 {
+                match (&gains, &slopes) {
+                    (Some((kt, km)), Some((lt, lm))) if pair_all => {
+                        let (a, b) = kt.evaluate_pair(lt, e[i], ed[i]);
+                        kv[i] = Lanes::select(*km, a, kv[i]);
+                        lam[i] = Lanes::select(*lm, b, lam[i]);
+                    }
+                    _ => {
+                        if let Some((kt, km)) = &gains {
+                            kv[i] = Lanes::select(*km, kt.evaluate(e[i], ed[i]), kv[i]);
+                        }
+                        if let Some((lt, lm)) = &slopes {
+                            lam[i] = Lanes::select(*lm, lt.evaluate(e[i], ed[i]), lam[i]);
+                        }
+                    }
+                }
+            }
+        }
         // SurfaceTerms::with_trig and each law's `finish`.
         let s = ed + cmul(&lam, &e);
         let (b, nn) = g.nominal.dynamics_terms_trig(&trig, &x.qd);
         let ueq = matvec(&b, &(rqdd - cmul(&lam, &ed))) + nn;
         let d_before = d_est;
-        let reach = match law {
-            Law::Ctc => -matvec(&b, &cmul(&kv, &s)),
-            Law::Smc => {
-                let sg = Vector3::new(s[0].sign(), s[1].sign(), s[2].sign());
-                -cmul(&kv, &sg)
-            }
-            Law::Rasmc => {
-                let reach = -matvec(&b, &(cmul(&kv, &s) + d_est));
-                d_est += cmul(&h_gamma, &s);
-                reach
-            }
-            Law::Fsmc => {
-                // `Fsmc::finish`: its fuzzy part lane by lane (the table or system, `ṡ`).
-                let mut uf = zv;
-                for l in 0..L {
-                    if ended[l] {
-                        continue;
-                    }
-                    if let AnyController::Fsmc(f) = &mut sims[slot[l]].borrow_mut().controller {
-                        set3(&mut uf, l, &f.fuzzy_part(&get3(&s, l)));
-                    }
+        let mut reach = zv;
+        for (law, lanes) in Law::ALL.into_iter().zip(of_law) {
+            let Some(lanes) = lanes else { continue };
+            let r = match law {
+                Law::Ctc => -matvec(&b, &cmul(&kv, &s)),
+                Law::Smc => {
+                    let sg = Vector3::new(s[0].sign(), s[1].sign(), s[2].sign());
+                    -cmul(&kv, &sg)
                 }
-                -cmul(&kv, &uf)
-            }
-        };
+                Law::Rasmc => {
+                    let reach = -matvec(&b, &(cmul(&kv, &s) + d_est));
+                    d_est += cmul(&h_gamma, &s);
+                    reach
+                }
+                Law::Fsmc if fsmc_lanes => {
+                    // `Fsmc::fuzzy_part` for all lanes at once: `ṡ` by the backward difference (zero
+                    // at the first step), the scaled inputs, the table.
+                    let first = Mask::from_bools(&has_prev.map(|h| !h));
+                    let mut uf = zv;
+                    if let Some(tabs) = &fsmc_tabs {
+                        for i in 0..3 {
+                            let sd = Lanes::select(first, z, (s[i] - s_prev[i]) / fdt);
+                            uf[i] = tabs.evaluate(s[i] * inv_ns, sd * inv_nsd);
+                        }
+                    }
+                    s_prev = s;
+                    has_prev = [true; L];
+                    -cmul(&kv, &uf)
+                }
+                Law::Fsmc => {
+                    // `Fsmc::finish`: its fuzzy part lane by lane (the table or system, `ṡ`).
+                    let mut uf = zv;
+                    for l in 0..L {
+                        if ended[l] {
+                            continue;
+                        }
+                        if let AnyController::Fsmc(f) = &mut sims[slot[l]].borrow_mut().controller {
+                            set3(&mut uf, l, &f.fuzzy_part(&get3(&s, l)));
+                        }
+                    }
+                    -cmul(&kv, &uf)
+                }
+            };
+            // A group of several laws: each lane takes its own law's term (each computed for all).
+            reach = if one_law { r } else { r.zip_map(&reach, |a, b| Lanes::select(lanes, a, b)) };
+        }
         let u = ueq + reach;
         metrics.push_error(k, t, &e);
         // A lane whose torque is not finite ends here, after its error is recorded.
@@ -368,7 +482,7 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
                 reach: get3(&reach, l),
                 k: get3(&kv, l),
                 lam: get3(&lam, l),
-                d_est: if law == Law::Rasmc { get3(&d_before, l) } else { Vector3::zeros() },
+                d_est: if laws[l] == Law::Rasmc { get3(&d_before, l) } else { Vector3::zeros() },
             };
             for l in 0..L {
                 let (bad, logged) = (finite.0[l] == 0, k == next_log[l]);
@@ -390,7 +504,17 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
                     let joint = smp.control.u.iter().position(|v| !v.is_finite()).unwrap_or(0);
                     let sim: &mut Simulation = sims[slot[l]].borrow_mut();
                     sim.outcome = Outcome::Diverged { t, joint };
-                    store(sim, l, &metrics, &d_est, k, &smp.state, &trig, &r[at(l)]);
+                    store(
+                        sim,
+                        l,
+                        &metrics,
+                        &d_est,
+                        fsmc_lanes.then_some(&s_prev),
+                        k,
+                        &smp.state,
+                        &trig,
+                        &r[at(l)],
+                    );
                     stopped[l] = true;
                 }
                 if logged {
@@ -442,7 +566,7 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
             let xl = State { q: get3(&x.q, l), qd: get3(&x.qd, l) };
             let joint = sim.cfg.out_of_bounds(&xl).unwrap_or(0);
             sim.outcome = Outcome::Diverged { t: t1, joint };
-            store(sim, l, &metrics, &d_est, k, &xl, &trig, &r[at(l)]);
+            store(sim, l, &metrics, &d_est, fsmc_lanes.then_some(&s_prev), k, &xl, &trig, &r[at(l)]);
             stopped[l] = true;
         }
         end_lanes(&stopped, &mut ended, &mut x, &mut trig);
@@ -455,7 +579,7 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
                 let sim: &mut Simulation = sims[slot[l]].borrow_mut();
                 sim.outcome = Outcome::Completed;
                 let xl = State { q: get3(&x.q, l), qd: get3(&x.qd, l) };
-                store(sim, l, &metrics, &d_est, k, &xl, &trig, &r[at(l)]);
+                store(sim, l, &metrics, &d_est, fsmc_lanes.then_some(&s_prev), k, &xl, &trig, &r[at(l)]);
                 ended[l] = true;
             }
         }
@@ -490,6 +614,7 @@ fn store<const L: usize>(
     l: usize,
     metrics: &MetricsLanes<L>,
     d_est: &V<L>,
+    s_prev: Option<&V<L>>,
     k: usize,
     x: &State<3>,
     trig: &JointTrigLanes<L>,
@@ -500,7 +625,13 @@ fn store<const L: usize>(
     sim.trig = trig.get(l);
     sim.r_now = *r;
     metrics.store(l, &mut sim.metrics);
-    if let AnyController::Rasmc(ra) = &mut sim.controller {
-        ra.set_d_est(get3(d_est, l));
+    match &mut sim.controller {
+        AnyController::Rasmc(ra) => ra.set_d_est(get3(d_est, l)),
+        AnyController::Fsmc(f) => {
+            if let Some(p) = s_prev {
+                f.set_prev_s(get3(p, l));
+            }
+        }
+        _ => {}
     }
 }
