@@ -62,34 +62,6 @@ fn f64_sincos_is_libms_and_constants_round_once() {
     assert_eq!(<f32 as Real>::c(0.1), 0.1_f32);
     assert_eq!(<f64 as Real>::c(0.1).to_bits(), 0.1_f64.to_bits());
     assert_eq!(<f32 as Real>::c(1e300), f32::INFINITY);
-    assert_eq!((2.9_f32).to_index(), 2);
-    assert_eq!(f64::NAN.to_index(), 0);
     assert_eq!(<f32 as Real>::NAME, "f32");
     assert_eq!(1.5_f32.to_bits_u64(), 1.5_f32.to_bits() as u64);
-}
-
-#[test]
-fn to_index_truncates_toward_zero_and_clamps_negatives_nan_and_huge_values() {
-    fn check<T: Real>(x: f64, want: usize) {
-        assert_eq!(T::c(x).to_index(), want, "{} {x}", T::NAME);
-    }
-    for (x, want) in [
-        (0.0, 0),
-        (-0.0, 0),
-        (0.999_999, 0),
-        (1.0, 1),
-        (5.5, 5),
-        (6.0, 6),
-        (-1e-300, 0),
-        (-3.7, 0),
-        (f64::NAN, 0),
-        (f64::NEG_INFINITY, 0),
-        (1e300, i32::MAX as usize),
-        (f64::INFINITY, i32::MAX as usize),
-    ] {
-        check::<f64>(x, want);
-        check::<f32>(x, want);
-    }
-    assert_eq!((2_147_483_520.0_f32).to_index(), 2_147_483_520);
-    assert_eq!(123_456_789.0_f64.to_index(), 123_456_789);
 }

@@ -47,10 +47,6 @@ pub trait Real:
     fn to_f64(self) -> f64;
     /// `(sin x, cos x)` from libm, with one shared argument reduction.
     fn sincos(self) -> (Self, Self);
-    /// `x` truncated toward zero to an index: `x as usize` for `0 ≤ x < 2³¹`, 0 for negatives and
-    /// NaN, saturating at `i32::MAX` above (through `i32`: on x86-64 that conversion is half the
-    /// instructions of a float-to-unsigned one, and an index never needs more).
-    fn to_index(self) -> usize;
     /// The IEEE bits, widened to `u64`.
     fn to_bits_u64(self) -> u64;
 }
@@ -69,10 +65,6 @@ impl Real for f64 {
     #[inline(always)]
     fn sincos(self) -> (Self, Self) {
         libm::sincos(self)
-    }
-    #[inline(always)]
-    fn to_index(self) -> usize {
-        (self as i32).max(0) as usize
     }
     #[inline(always)]
     fn to_bits_u64(self) -> u64 {
@@ -94,10 +86,6 @@ impl Real for f32 {
     #[inline(always)]
     fn sincos(self) -> (Self, Self) {
         sincos_f32(self)
-    }
-    #[inline(always)]
-    fn to_index(self) -> usize {
-        (self as i32).max(0) as usize
     }
     #[inline(always)]
     fn to_bits_u64(self) -> u64 {

@@ -202,7 +202,7 @@ pub(crate) struct TableLanes<const N1: usize, const N2: usize, const L: usize> {
 }
 
 /// Where `x` falls on a partition whose centres `c` ascend, in each lane: the cell `i` and the
-/// degrees' numerators and denominator, as [`Variable::active_split`] gives them.
+/// degrees' numerators and denominator, whose quotients are [`Variable::active_pair`]'s degrees.
 #[inline(always)]
 fn split_lanes<const N: usize, const L: usize>(
     c: &[Lanes<L>; N],

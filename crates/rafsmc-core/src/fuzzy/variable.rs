@@ -29,7 +29,7 @@ impl<const N: usize> Variable<N> {
         // Interpolated from both ends, so a symmetric range gives exactly mirrored centres.
         let n = (N - 1) as f64;
         let centres: [f64; N] = core::array::from_fn(|i| (min * (n - i as f64) + max * i as f64) / n);
-        // The cells are located by counting centres (`active_split`): they must ascend strictly.
+        // The cells are located by counting centres (`active_pair`): they must ascend strictly.
         if centres.windows(2).any(|w| w[0] >= w[1]) {
             return Err(Error::invalid(
                 "fuzzy.variable.range",
@@ -127,28 +127,19 @@ impl<const N: usize, T: Real> Variable<N, T> {
     /// reproduces the full evaluation bit for bit.
     #[inline(always)]
     pub(crate) fn active_pair(&self, x: T) -> (usize, T, T) {
-        let (i, n0, n1, d) = self.active_split(x);
-        (i, n0 / d, n1 / d)
-    }
-
-    /// [`active_pair`](Self::active_pair) before its two divisions: `(i, n0, n1, d)` with the
-    /// degrees `n0 / d`, `n1 / d` — `(hi − x, x − lo, hi − lo)` inside the centres, `(1, 0, 1)`
-    /// or `(0, 1, 1)` beyond them (exactly 1 and 0). The lanes divide for all lanes at once.
-    #[inline(always)]
-    pub(crate) fn active_split(&self, x: T) -> (usize, T, T, T) {
         let c = &self.centres;
-        let (one, zero) = (T::one(), T::zero());
         if x <= c[0] {
-            return (0, one, zero, one);
+            return (0, T::one(), T::zero());
         }
         if x >= c[N - 1] {
-            return (N - 2, zero, one, one);
+            return (N - 2, T::zero(), T::one());
         }
         // c[0] < x < c[N−1]: the cell `i` with c[i] ≤ x < c[i+1] is the count of inner centres ≤ x
-        // (the centres ascend). No loop and no branch: a lane group's lanes all take it at once.
+        // (the centres ascend; a NaN counts none). No loop: the lane loop's `TableLanes` counts the
+        // same way, in vector compares.
         let i = c[1..N - 1].iter().fold(0, |n, &ck| n + usize::from(ck <= x));
         let (lo, hi) = (c[i], c[i + 1]);
         // At x == lo the formulas give exactly (1, 0), as the triangle's peak does.
-        (i, hi - x, x - lo, hi - lo)
+        (i, (hi - x) / (hi - lo), (x - lo) / (hi - lo))
     }
 }

@@ -353,14 +353,15 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
         (
             lane_tables(found.map(|f| f.and_then(|t| t.0))),
             lane_tables(found.map(|f| f.and_then(|t| t.1))),
-            lane_tables(all.map(fsmc_table)).map(|t| t.0),
+            // Only when every FSMC lane has its table (else each lane's `fuzzy_part`).
+            if fsmc_tables { lane_tables(all.map(fsmc_table)).map(|t| t.0) } else { None },
         )
     };
     // The lanes of each law (`None` where no lane has it); one law for all: no blends.
     let of_law = Law::ALL.map(|w| laws.contains(&w).then(|| Mask::from_bools(&laws.map(|x| x == w))));
     let one_law = of_law.iter().flatten().count() == 1;
     // The FSMC lanes hold `ṡ`'s last surface only on the table path.
-    let fsmc_lanes = laws.contains(&Law::Fsmc) && fsmc_tables;
+    let fsmc_lanes = fsmc_tabs.is_some();
     // Each lane's reference sample; with one reference for all, lane 0's only.
     let mut r: [RefSample<3>; L] = core::array::from_fn(|l| sims[slot[l]].borrow().r_now);
     let lanes3 = |r: &[RefSample<3>; L], f: fn(&RefSample<3>) -> &Vector3<f64>| {
@@ -436,30 +437,31 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
                     d_est += cmul(&h_gamma, &s);
                     reach
                 }
-                Law::Fsmc if fsmc_lanes => {
-                    // `Fsmc::fuzzy_part` for all lanes at once: `ṡ` by the backward difference (zero
-                    // at the first step), the scaled inputs, the table.
-                    let first = Mask::from_bools(&has_prev.map(|h| !h));
-                    let mut uf = zv;
-                    if let Some(tabs) = &fsmc_tabs {
-                        for i in 0..3 {
-                            let sd = Lanes::select(first, z, (s[i] - s_prev[i]) / fdt);
-                            uf[i] = tabs.evaluate(s[i] * inv_ns, sd * inv_nsd);
-                        }
-                    }
-                    s_prev = s;
-                    has_prev = [true; L];
-                    -cmul(&kv, &uf)
-                }
                 Law::Fsmc => {
-                    // `Fsmc::finish`: its fuzzy part lane by lane (the table or system, `ṡ`).
                     let mut uf = zv;
-                    for l in 0..L {
-                        if ended[l] {
-                            continue;
+                    match &fsmc_tabs {
+                        // `Fsmc::fuzzy_part` for all lanes at once: `ṡ` by the backward difference
+                        // (zero at the first step), the scaled inputs, the table.
+                        Some(tabs) => {
+                            let first = Mask::from_bools(&has_prev.map(|h| !h));
+                            for i in 0..3 {
+                                let sd = Lanes::select(first, z, (s[i] - s_prev[i]) / fdt);
+                                uf[i] = tabs.evaluate(s[i] * inv_ns, sd * inv_nsd);
+                            }
+                            s_prev = s;
+                            has_prev = [true; L];
                         }
-                        if let AnyController::Fsmc(f) = &mut sims[slot[l]].borrow_mut().controller {
-                            set3(&mut uf, l, &f.fuzzy_part(&get3(&s, l)));
+                        // General systems among the lanes: each lane's `fuzzy_part` (table or
+                        // system, `ṡ`).
+                        None => {
+                            for l in 0..L {
+                                if ended[l] {
+                                    continue;
+                                }
+                                if let AnyController::Fsmc(f) = &mut sims[slot[l]].borrow_mut().controller {
+                                    set3(&mut uf, l, &f.fuzzy_part(&get3(&s, l)));
+                                }
+                            }
                         }
                     }
                     -cmul(&kv, &uf)
