@@ -161,6 +161,63 @@ def test_rollouts_of_mixed_batches_equal_separate_runs_at_any_size_and_thread_co
                     np.testing.assert_array_equal(batch["metrics"][m][row], run.metrics[m])
 
 
+def _as_general(x):
+    """`x` with every float a `numpy.float64` and every dict an `OrderedDict`: the same values, but
+    not plain data, so the binding reads it with pythonize instead of its plain-data reader."""
+    from collections import OrderedDict
+
+    if isinstance(x, dict):
+        return OrderedDict((k, _as_general(v)) for k, v in x.items())
+    if isinstance(x, (list, tuple)):
+        return [_as_general(v) for v in x]
+    return np.float64(x) if type(x) is float else x
+
+
+@pytest.mark.filterwarnings("ignore:sim.dt")
+def test_the_plain_data_reader_and_pythonize_read_the_same_scenarios():
+    import pathlib
+    import tomllib
+
+    rng = np.random.default_rng(11)
+    pool = _random_mixed(rng, 24)
+    root = pathlib.Path(__file__).resolve().parents[2]
+    tuned = rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda")
+    tuned["controller"] = tomllib.loads((root / "studies" / "tuned" / "tuned.toml").read_text())["controller"]
+    table = short(rafsmc_rs.paper_scenario("pick-and-place", "rafsmc-k"), 0.01)
+    table["controller"]["gain_tuner"] = {"table": {"inputs": [[-0.05, 0.05], [-0.04, 0.06]], "centres": [float(c) for c in range(7)]}}
+    for s in pool + [tuned, table]:
+        a, b = rafsmc_rs.Simulation(s), rafsmc_rs.Simulation(_as_general(s))
+        assert a.scenario() == b.scenario()
+        if s is not tuned:
+            ra, rb = a.run(), b.run()
+            for f in ("q", "u", "k", "lam"):
+                np.testing.assert_array_equal(getattr(ra, f), getattr(rb, f))
+    # Integers where floats go, tuples where lists go: read as pythonize reads them.
+    s = rafsmc_rs.paper_scenario("tracking", "smc")
+    s["arm"]["link_mass"] = (10, 10, 20)
+    got = rafsmc_rs.Simulation(s).scenario()["arm"]["link_mass"]
+    assert list(got) == [10.0, 10.0, 20.0] and all(type(m) is float for m in got)
+
+
+@pytest.mark.parametrize("mutate, needle", [
+    (lambda s: s.update(sim=list(s["sim"].values())), "scenario.sim"),  # a struct as a list
+    (lambda s: s["arm"].update(link_mass=(10.0, 10.0, 10.0, 10.0)), "arm.link_mass"),  # too long
+    (lambda s: s["arm"].update(link_mass=[10.0, None, 10.0]), "arm.link_mass"),
+    (lambda s: s["sim"].update(log_every=2.0), "sim.log_every"),
+    (lambda s: s["sim"].update({1: 2}), "scenario.sim"),
+    (lambda s: s["uncertainty"]["onset"].update(mode="later"), "uncertainty.onset.mode"),
+])
+def test_what_pythonize_refuses_the_plain_data_reader_refuses(mutate, needle):
+    """Where the plain-data reader would be laxer than pythonize (a struct as a list, a tuple too
+    long), it refuses, and pythonize's error, naming the field, is what the user sees."""
+    s = rafsmc_rs.paper_scenario("tracking", "rasmc")
+    mutate(s)
+    for obj in (s, _as_general(s)):
+        with pytest.raises(ValueError) as e:
+            rafsmc_rs.Simulation(obj)
+        assert needle in str(e.value)
+
+
 @pytest.mark.parametrize("mutate, exc, needle", [
     (lambda s: s["sim"].update(dt=-1e-3), ValueError, "sim.dt"),
     (lambda s: s["sim"].update(dt=float("nan")), ValueError, "sim.dt"),

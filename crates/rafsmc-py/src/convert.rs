@@ -61,7 +61,11 @@ pub fn scenario(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 }
 
 /// Deserialises `obj`, naming the path of the offending key in the error (`scenario.sim.dt: …`).
+/// Plain data is read by [`crate::plain`]; anything else, and anything invalid, by pythonize.
 pub fn depythonize_at<T: serde::de::DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+    if let Ok(value) = crate::plain::from_plain(obj) {
+        return Ok(value);
+    }
     let mut de = pythonize::Depythonizer::from_object(obj);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();

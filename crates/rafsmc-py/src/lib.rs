@@ -14,6 +14,7 @@ mod env;
 mod env_workers;
 mod error;
 mod fuzzy;
+mod plain;
 mod simulation;
 
 use error::BindingError;

@@ -272,11 +272,6 @@ struct Slot<'a> {
 /// The field order of [`Slot::fields`] and of the returned dict.
 const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"];
 
-/// Runs `scenarios` in parallel on `threads` (0 = rayon's default) with the GIL released, each
-/// writing its logged samples straight into its rows of preallocated numpy arrays (B, T, 3); rows
-/// past a diverged run's end stay NaN. Peak memory is the output arrays plus one simulation per
-/// worker. The runs go through the lane-batched loop (`rafsmc::batch`), several scenarios per
-/// core at once; bit-identical to one-at-a-time runs whatever the thread count or batch.
 /// The rayon pool with `threads` workers (0: one per CPU), built on first use and kept: spawning
 /// threads on every `rollouts` call cost ~0.15 ms, a tenth of a short batch.
 pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
@@ -292,6 +287,12 @@ pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::Thread
     Ok(pool)
 }
 
+/// Runs `scenarios` on `threads` (0 = one per CPU) with the GIL released, each writing its logged
+/// samples straight into its rows of preallocated numpy arrays (B, T, 3); rows past a diverged
+/// run's end stay NaN. Peak memory is the output arrays plus the simulations (≈ 24 KB each). The
+/// runs go through the lane-batched loop (`rafsmc::batch`), several scenarios per core at once;
+/// bit-identical to one-at-a-time runs whatever the thread count or batch. One thread is the
+/// caller's own, with no pool: the simulations were just built in its cache.
 pub fn rollouts_into_arrays<'py>(
     py: Python<'py>,
     scenarios: &[Scenario],
@@ -306,10 +307,23 @@ pub fn rollouts_into_arrays<'py>(
     let t_arr = PyArray2::<f64>::zeros(py, [b, t_max], false);
     let arrays: Vec<Bound<'py, PyArray3<f64>>> =
         (0..10).map(|_| PyArray3::<f64>::zeros(py, [b, t_max, 3], false)).collect();
-    let mut sims = Vec::with_capacity(b);
-    for s in scenarios {
-        sims.push(s.build().map_err(BindingError::from)?);
-    }
+    let pool = match threads {
+        1 => None,
+        n => Some(thread_pool(n).map_err(pyo3::exceptions::PyValueError::new_err)?),
+    };
+    // Built on the workers too (a build copies ≈ 24 KB several times: a tenth of a 64-scenario
+    // batch's fixed cost); on an error, the first failing scenario's, found in order.
+    let built = match &pool {
+        None => scenarios.iter().map(Scenario::build).collect::<Result<Vec<_>, _>>(),
+        Some(p) => py.detach(|| p.install(|| scenarios.par_iter().map(Scenario::build).collect())),
+    };
+    let mut sims = match built {
+        Ok(sims) => sims,
+        // The workers' error is any one of them; the builds are deterministic, so this finds one.
+        Err(e) => {
+            return Err(BindingError::from(scenarios.iter().find_map(|s| s.build().err()).unwrap_or(e)).into())
+        }
+    };
     let outcomes = {
         let mut t_rw = t_arr.readwrite();
         let mut rws: Vec<_> = arrays.iter().map(|a| a.readwrite()).collect();
@@ -334,9 +348,14 @@ pub fn rollouts_into_arrays<'py>(
         // lane group shares its law and reference, and the groups dealt out to the chunks in
         // turn, so that each chunk holds a like share of the costlier laws. The outcomes go back
         // to the caller's order below.
-        let pool = thread_pool(threads).map_err(pyo3::exceptions::PyValueError::new_err)?;
+        let workers = pool.as_ref().map_or(1, |p| p.current_num_threads().max(1));
         let lanes = rafsmc::batch::Isa::detect().lanes();
-        let chunk = (b / (4 * pool.current_num_threads().max(1))).clamp(lanes, 4 * lanes) / lanes * lanes;
+        // One thread takes the batch as one chunk: chunks only balance workers (cut in four,
+        // 64 mixed scenarios ran ≈ 2 % slower).
+        let chunk = match pool {
+            None => b.max(1),
+            Some(_) => (b / (4 * workers)).clamp(lanes, 4 * lanes) / lanes * lanes,
+        };
         let by_law = rafsmc::batch::lane_groups(&sims, lanes);
         let groups: Vec<&[usize]> = by_law.chunks(lanes).collect();
         let n_chunks = b.div_ceil(chunk).max(1);
@@ -345,46 +364,42 @@ pub fn rollouts_into_arrays<'py>(
             .collect();
         let mut pairs: Vec<_> = sims.iter_mut().zip(slots.iter_mut()).map(Some).collect();
         let (mut sims, mut slots): (Vec<_>, Vec<_>) = order.iter().filter_map(|&i| pairs[i].take()).unzip();
-        let sorted = py.detach(|| {
-            pool.install(|| {
-                sims.par_chunks_mut(chunk)
-                    .zip(slots.par_chunks_mut(chunk))
-                    .flat_map_iter(|(sims, slots)| {
-                        for slot in slots.iter_mut() {
-                            slot.t.fill(f64::NAN);
-                            for f in slot.fields.iter_mut() {
-                                f.fill(f64::NAN);
-                            }
-                        }
-                        let mut written = vec![0usize; sims.len()];
-                        rafsmc::batch::run_batch(sims, |i, smp| {
-                            let (slot, row) = (&mut *slots[i], written[i]);
-                            written[i] += 1;
-                            slot.t[row] = smp.t;
-                            let c = &smp.control;
-                            let values = [
-                                &smp.state.q,
-                                &smp.state.qd,
-                                &smp.reference.q,
-                                &smp.reference.qd,
-                                &smp.e,
-                                &c.s,
-                                &c.u,
-                                &c.k,
-                                &c.lam,
-                                &c.d_est,
-                            ];
-                            for (dst, v) in slot.fields.iter_mut().zip(values) {
-                                dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
-                            }
-                        });
-                        sims.iter()
-                            .zip(written)
-                            .map(|(sim, n)| (sim.outcome(), sim.metrics(), n))
-                            .collect::<Vec<_>>()
-                    })
-                    .collect::<Vec<_>>()
-            })
+        let run_chunk = |(sims, slots): (&mut [&mut Simulation], &mut [&mut Slot<'_>])| {
+            for slot in slots.iter_mut() {
+                slot.t.fill(f64::NAN);
+                for f in slot.fields.iter_mut() {
+                    f.fill(f64::NAN);
+                }
+            }
+            let mut written = vec![0usize; sims.len()];
+            rafsmc::batch::run_batch(sims, |i, smp| {
+                let (slot, row) = (&mut *slots[i], written[i]);
+                written[i] += 1;
+                slot.t[row] = smp.t;
+                let c = &smp.control;
+                let values = [
+                    &smp.state.q,
+                    &smp.state.qd,
+                    &smp.reference.q,
+                    &smp.reference.qd,
+                    &smp.e,
+                    &c.s,
+                    &c.u,
+                    &c.k,
+                    &c.lam,
+                    &c.d_est,
+                ];
+                for (dst, v) in slot.fields.iter_mut().zip(values) {
+                    dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
+                }
+            });
+            sims.iter().zip(written).map(|(sim, n)| (sim.outcome(), sim.metrics(), n)).collect::<Vec<_>>()
+        };
+        let sorted: Vec<_> = py.detach(|| match &pool {
+            None => sims.chunks_mut(chunk).zip(slots.chunks_mut(chunk)).flat_map(run_chunk).collect(),
+            Some(pool) => pool.install(|| {
+                sims.par_chunks_mut(chunk).zip(slots.par_chunks_mut(chunk)).flat_map_iter(run_chunk).collect()
+            }),
         });
         let mut outcomes: Vec<_> = sorted.into_iter().zip(order).collect();
         outcomes.sort_unstable_by_key(|(_, i)| *i);
