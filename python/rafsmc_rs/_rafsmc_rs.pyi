@@ -22,8 +22,9 @@ def paper_arm(link3_changed: bool = False) -> dict[str, Any]:
     rotor_inertia, gear_ratio (3 each) and gravity."""
 
 def rollouts(scenarios: list[dict[str, Any]], threads: Optional[int] = None) -> dict[str, Any]:
-    """Runs all scenarios in parallel; stacked arrays (B, T, 3), `t` (B, T), `n_samples`,
-    `diverged`, `metrics` (dict of (B, 3))."""
+    """Runs all scenarios in parallel on `threads` threads, the caller's included (None: one per
+    CPU); stacked arrays (B, T, 3), `t` (B, T), `n_samples`, `diverged`, `metrics` (dict of (B, 3)).
+    Bit-identical whatever `threads` is."""
 
 def read_log(path: str) -> "Run":
     """Reads an MCAP log written by this library (`Simulation.run(log=...)`, `rafsmc run --log`).

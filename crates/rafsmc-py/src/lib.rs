@@ -37,7 +37,8 @@ fn paper_arm(py: Python<'_>, link3_changed: bool) -> PyResult<Bound<'_, PyAny>> 
 /// Runs every scenario in parallel in Rust with the GIL released. Returns a dict of stacked numpy
 /// arrays: `t` (B, T), `q, qd, q_ref, qd_ref, e, s, u, k, lam, d_est` (B, T, 3), `n_samples` (B,),
 /// `diverged` (B,), `metrics` (dict of (B, 3)). Runs shorter than T (diverged) are NaN-padded.
-/// Results are bit-identical whatever `threads` is.
+/// Results are bit-identical whatever `threads` is: the number of threads, the calling one
+/// included (None: one per CPU; 1: the caller alone).
 #[pyfunction]
 #[pyo3(signature = (scenarios, threads = None))]
 fn rollouts<'py>(

@@ -6,6 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rafsmc_core::sim::RunResult;
 use rafsmc_core::{Outcome, Scenario, Simulation};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 use crate::convert::{scenario, to_py, vec3};
 use crate::error::BindingError;
@@ -272,10 +274,38 @@ struct Slot<'a> {
 /// The field order of [`Slot::fields`] and of the returned dict.
 const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"];
 
+/// `f(0)`, …, `f(n - 1)` in order, computed by the caller and the `helpers`' threads, each taking
+/// the next index when it finishes one (a scope in place: the caller does not wait while there is
+/// work, and a pool of `threads - 1` makes `threads`).
+fn on_threads<T: Send>(
+    helpers: Option<&rayon::ThreadPool>,
+    n: usize,
+    f: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
+    let Some(pool) = helpers else { return (0..n).map(f).collect() };
+    let next = AtomicUsize::new(0);
+    let done: Vec<Mutex<Option<T>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let work = || loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        if i >= n {
+            break;
+        }
+        let value = f(i);
+        *done[i].lock().unwrap_or_else(PoisonError::into_inner) = Some(value);
+    };
+    pool.in_place_scope(|scope| {
+        for _ in 0..pool.current_num_threads().min(n.saturating_sub(1)) {
+            scope.spawn(|_| work());
+        }
+        work();
+    });
+    done.into_iter().filter_map(|m| m.into_inner().unwrap_or_else(PoisonError::into_inner)).collect()
+}
+
 /// The rayon pool with `threads` workers (0: one per CPU), built on first use and kept: spawning
 /// threads on every `rollouts` call cost ~0.15 ms, a tenth of a short batch.
 pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
-    use std::sync::{Arc, Mutex};
+    use std::sync::Arc;
     static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
     let mut pools = POOLS.lock().map_err(|_| "the thread-pool cache is poisoned".to_string())?;
     if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
@@ -291,15 +321,14 @@ pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::Thread
 /// samples straight into its rows of preallocated numpy arrays (B, T, 3); rows past a diverged
 /// run's end stay NaN. Peak memory is the output arrays plus the simulations (≈ 24 KB each). The
 /// runs go through the lane-batched loop (`rafsmc::batch`), several scenarios per core at once;
-/// bit-identical to one-at-a-time runs whatever the thread count or batch. One thread is the
-/// caller's own, with no pool: the simulations were just built in its cache.
+/// bit-identical to one-at-a-time runs whatever the thread count or batch. The caller computes
+/// too, beside `threads - 1` helpers ([`on_threads`]): one thread is the caller alone.
 pub fn rollouts_into_arrays<'py>(
     py: Python<'py>,
     scenarios: &[Scenario],
     threads: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     use numpy::PyArrayMethods;
-    use rayon::prelude::*;
     let b = scenarios.len();
     // Every `log_every`-th sample, plus the final one at t = duration.
     let per_run = |s: &Scenario| s.sim.n_steps().div_ceil(s.sim.log_every as usize) + 1;
@@ -307,23 +336,23 @@ pub fn rollouts_into_arrays<'py>(
     let t_arr = PyArray2::<f64>::zeros(py, [b, t_max], false);
     let arrays: Vec<Bound<'py, PyArray3<f64>>> =
         (0..10).map(|_| PyArray3::<f64>::zeros(py, [b, t_max, 3], false)).collect();
-    let pool = match threads {
+    // The caller works too, with `threads - 1` helpers: one thread is the caller alone.
+    let n_threads = match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    let helpers = match n_threads {
         1 => None,
-        n => Some(thread_pool(n).map_err(pyo3::exceptions::PyValueError::new_err)?),
+        n => Some(thread_pool(n - 1).map_err(pyo3::exceptions::PyValueError::new_err)?),
     };
-    // Built on the workers too (a build copies ≈ 24 KB several times: a tenth of a 64-scenario
-    // batch's fixed cost); on an error, the first failing scenario's, found in order.
-    let built = match &pool {
-        None => scenarios.iter().map(Scenario::build).collect::<Result<Vec<_>, _>>(),
-        Some(p) => py.detach(|| p.install(|| scenarios.par_iter().map(Scenario::build).collect())),
-    };
-    let mut sims = match built {
-        Ok(sims) => sims,
-        // The workers' error is any one of them; the builds are deterministic, so this finds one.
-        Err(e) => {
-            return Err(BindingError::from(scenarios.iter().find_map(|s| s.build().err()).unwrap_or(e)).into())
-        }
-    };
+    let helpers = helpers.as_deref();
+    // Built on all the threads (a build copies ≈ 24 KB several times: a tenth of a 64-scenario
+    // batch's fixed cost); an error is the first failing scenario's.
+    let built = py.detach(|| on_threads(helpers, b, |i| scenarios[i].build()));
+    let mut sims = Vec::with_capacity(b);
+    for s in built {
+        sims.push(s.map_err(BindingError::from)?);
+    }
     let outcomes = {
         let mut t_rw = t_arr.readwrite();
         let mut rws: Vec<_> = arrays.iter().map(|a| a.readwrite()).collect();
@@ -348,13 +377,12 @@ pub fn rollouts_into_arrays<'py>(
         // lane group shares its law and reference, and the groups dealt out to the chunks in
         // turn, so that each chunk holds a like share of the costlier laws. The outcomes go back
         // to the caller's order below.
-        let workers = pool.as_ref().map_or(1, |p| p.current_num_threads().max(1));
         let lanes = rafsmc::batch::Isa::detect().lanes();
         // One thread takes the batch as one chunk: chunks only balance workers (cut in four,
         // 64 mixed scenarios ran ≈ 2 % slower).
-        let chunk = match pool {
-            None => b.max(1),
-            Some(_) => (b / (4 * workers)).clamp(lanes, 4 * lanes) / lanes * lanes,
+        let chunk = match n_threads {
+            1 => b.max(1),
+            n => (b / (4 * n)).clamp(lanes, 4 * lanes) / lanes * lanes,
         };
         let by_law = rafsmc::batch::lane_groups(&sims, lanes);
         let groups: Vec<&[usize]> = by_law.chunks(lanes).collect();
@@ -395,12 +423,15 @@ pub fn rollouts_into_arrays<'py>(
             });
             sims.iter().zip(written).map(|(sim, n)| (sim.outcome(), sim.metrics(), n)).collect::<Vec<_>>()
         };
-        let sorted: Vec<_> = py.detach(|| match &pool {
-            None => sims.chunks_mut(chunk).zip(slots.chunks_mut(chunk)).flat_map(run_chunk).collect(),
-            Some(pool) => pool.install(|| {
-                sims.par_chunks_mut(chunk).zip(slots.par_chunks_mut(chunk)).flat_map_iter(run_chunk).collect()
-            }),
+        let parts: Vec<_> =
+            sims.chunks_mut(chunk).zip(slots.chunks_mut(chunk)).map(|part| Mutex::new(Some(part))).collect();
+        let sorted: Vec<_> = py.detach(|| {
+            on_threads(helpers, parts.len(), |i| {
+                let part = parts[i].lock().unwrap_or_else(PoisonError::into_inner).take();
+                part.map(run_chunk).unwrap_or_default()
+            })
         });
+        let sorted = sorted.into_iter().flatten();
         let mut outcomes: Vec<_> = sorted.into_iter().zip(order).collect();
         outcomes.sort_unstable_by_key(|(_, i)| *i);
         outcomes.into_iter().map(|(o, _)| o).collect::<Vec<_>>()
