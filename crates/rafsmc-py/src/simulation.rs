@@ -346,12 +346,11 @@ pub fn rollouts_into_arrays<'py>(
         n => Some(thread_pool(n - 1).map_err(pyo3::exceptions::PyValueError::new_err)?),
     };
     let helpers = helpers.as_deref();
-    // Built on all the threads (a build copies ≈ 24 KB several times: a tenth of a 64-scenario
-    // batch's fixed cost); an error is the first failing scenario's.
-    let built = py.detach(|| on_threads(helpers, b, |i| scenarios[i].build()));
+    // Built in order, straight into the vector: the first failing scenario's error. (Built on
+    // the threads, through a vector of results, the batch's fixed cost grew by ≈ 2 ms.)
     let mut sims = Vec::with_capacity(b);
-    for s in built {
-        sims.push(s.map_err(BindingError::from)?);
+    for s in scenarios {
+        sims.push(s.build().map_err(BindingError::from)?);
     }
     let outcomes = {
         let mut t_rw = t_arr.readwrite();
@@ -371,9 +370,9 @@ pub fn rollouts_into_arrays<'py>(
                 core::array::from_fn(|f| field_chunks[f].next().unwrap_or(&mut []));
             slots.push(Slot { t, fields });
         }
-        // Chunks of one to four lane groups, at least four chunks per worker where the batch
-        // allows: rayon balances them over the threads, and inside a chunk a lane that finishes
-        // takes the chunk's next scenario. Alike scenarios side by side (`lane_groups`), so that a
+        // Chunks of one to four lane groups, at least eight chunks per thread where the batch
+        // allows: each thread takes the next chunk when it finishes one, and inside a chunk a
+        // lane that finishes takes the chunk's next scenario. Alike scenarios side by side (`lane_groups`), so that a
         // lane group shares its law and reference, and the groups dealt out to the chunks in
         // turn, so that each chunk holds a like share of the costlier laws. The outcomes go back
         // to the caller's order below.
@@ -382,7 +381,7 @@ pub fn rollouts_into_arrays<'py>(
         // 64 mixed scenarios ran ≈ 2 % slower).
         let chunk = match n_threads {
             1 => b.max(1),
-            n => (b / (4 * n)).clamp(lanes, 4 * lanes) / lanes * lanes,
+            n => (b / (8 * n)).clamp(lanes, 4 * lanes) / lanes * lanes,
         };
         let by_law = rafsmc::batch::lane_groups(&sims, lanes);
         let groups: Vec<&[usize]> = by_law.chunks(lanes).collect();
