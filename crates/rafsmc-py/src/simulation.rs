@@ -274,6 +274,23 @@ struct Slot<'a> {
 /// The field order of [`Slot::fields`] and of the returned dict.
 const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"];
 
+/// A run's work in rough units of ≈ 11 ns of the lane loop (measured per law: the plant's RK4
+/// ≈ 4 a substep, a law 2, a 7 × 7 table 3 more, a general fuzzy system, called lane by lane,
+/// ≈ 12), times its steps. Only the order of the chunks depends on it.
+fn cost(sim: &Simulation) -> u64 {
+    let law = match rafsmc_core::sim::lanes::law_form(sim) {
+        0 | 2 => 2,
+        1 => 5,
+        form => {
+            let (gain, slope) = ((form - 3) / 3, (form - 3) % 3);
+            let tables = u64::from(gain == 1 || slope == 1);
+            let general = u64::from(gain == 2) + u64::from(slope == 2);
+            2 + 3 * tables + 12 * general
+        }
+    };
+    sim.n_steps() as u64 * (4 * sim.config().substeps as u64 + law)
+}
+
 /// `f(0)`, …, `f(n - 1)` in order, computed by the caller and the `helpers`' threads, each taking
 /// the next index when it finishes one (a scope in place: the caller does not wait while there is
 /// work, and a pool of `threads - 1` makes `threads`).
@@ -386,9 +403,17 @@ pub fn rollouts_into_arrays<'py>(
         let by_law = rafsmc::batch::lane_groups(&sims, lanes);
         let groups: Vec<&[usize]> = by_law.chunks(lanes).collect();
         let n_chunks = b.div_ceil(chunk).max(1);
-        let order: Vec<usize> = (0..n_chunks)
-            .flat_map(|c| groups.iter().skip(c).step_by(n_chunks).flat_map(|g| g.iter().copied()))
+        let mut chunks: Vec<Vec<usize>> = (0..n_chunks)
+            .map(|c| groups.iter().skip(c).step_by(n_chunks).flat_map(|g| g.iter().copied()).collect())
             .collect();
+        // Longest first on several threads, so that the last chunks taken are short and the
+        // threads finish together (in lane-groups order the fuzzy laws came last: 64 tracking
+        // runs of 1 s lost ≈ 5 % to the wait for the last one).
+        if n_threads > 1 {
+            chunks.sort_by_key(|c| std::cmp::Reverse(c.iter().map(|&i| cost(&sims[i])).sum::<u64>()));
+        }
+        let sizes: Vec<usize> = chunks.iter().map(Vec::len).collect();
+        let order: Vec<usize> = chunks.concat();
         let mut pairs: Vec<_> = sims.iter_mut().zip(slots.iter_mut()).map(Some).collect();
         let (mut sims, mut slots): (Vec<_>, Vec<_>) = order.iter().filter_map(|&i| pairs[i].take()).unzip();
         let run_chunk = |(sims, slots): (&mut [&mut Simulation], &mut [&mut Slot<'_>])| {
@@ -422,8 +447,14 @@ pub fn rollouts_into_arrays<'py>(
             });
             sims.iter().zip(written).map(|(sim, n)| (sim.outcome(), sim.metrics(), n)).collect::<Vec<_>>()
         };
-        let parts: Vec<_> =
-            sims.chunks_mut(chunk).zip(slots.chunks_mut(chunk)).map(|part| Mutex::new(Some(part))).collect();
+        let mut parts = Vec::with_capacity(sizes.len());
+        let (mut sims_left, mut slots_left) = (&mut sims[..], &mut slots[..]);
+        for n in sizes {
+            let (these, rest) = std::mem::take(&mut sims_left).split_at_mut(n);
+            let (those, others) = std::mem::take(&mut slots_left).split_at_mut(n);
+            parts.push(Mutex::new(Some((these, those))));
+            (sims_left, slots_left) = (rest, others);
+        }
         let sorted: Vec<_> = py.detach(|| {
             on_threads(helpers, parts.len(), |i| {
                 let part = parts[i].lock().unwrap_or_else(PoisonError::into_inner).take();
