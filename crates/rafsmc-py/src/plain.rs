@@ -6,8 +6,8 @@
 //! [`NotPlain`], carrying no message: the caller then reads the object again with pythonize,
 //! whose accepted inputs and error messages stay the API. Why not pythonize alone: it asks every
 //! dict for `__dataclass_fields__`, and on Python < 3.13 each miss forms and drops an
-//! `AttributeError`; with the walk through the dicts that was about 30 µs of a scenario's 55 µs,
-//! and half the fixed cost of a 64-scenario `rollouts` call.
+//! `AttributeError`: 38 % of the reading in `perf`, which was half the fixed cost of a
+//! 64-scenario `rollouts` call; a scenario read in 48 µs through pythonize, 25 µs through this.
 //!
 //! Where the two readers could differ on success, this one refuses: a struct must be a dict
 //! (pythonize does not take a list for one), and a sequence must be read to its end (pythonize

@@ -4,6 +4,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use rafsmc_core::sim::lanes::work_estimate;
 use rafsmc_core::sim::RunResult;
 use rafsmc_core::{Outcome, Scenario, Simulation};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -274,23 +275,6 @@ struct Slot<'a> {
 /// The field order of [`Slot::fields`] and of the returned dict.
 const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"];
 
-/// A run's work in rough units of ≈ 11 ns of the lane loop (measured per law: the plant's RK4
-/// ≈ 4 a substep, a law 2, a 7 × 7 table 3 more, a general fuzzy system, called lane by lane,
-/// ≈ 12), times its steps. Only the order of the chunks depends on it.
-fn cost(sim: &Simulation) -> u64 {
-    let law = match rafsmc_core::sim::lanes::law_form(sim) {
-        0 | 2 => 2,
-        1 => 5,
-        form => {
-            let (gain, slope) = ((form - 3) / 3, (form - 3) % 3);
-            let tables = u64::from(gain == 1 || slope == 1);
-            let general = u64::from(gain == 2) + u64::from(slope == 2);
-            2 + 3 * tables + 12 * general
-        }
-    };
-    sim.n_steps() as u64 * (4 * sim.config().substeps as u64 + law)
-}
-
 /// `f(0)`, …, `f(n - 1)` in order, computed by the caller and the `helpers`' threads, each taking
 /// the next index when it finishes one (a scope in place: the caller does not wait while there is
 /// work, and a pool of `threads - 1` makes `threads`).
@@ -353,7 +337,6 @@ pub fn rollouts_into_arrays<'py>(
     let t_arr = PyArray2::<f64>::zeros(py, [b, t_max], false);
     let arrays: Vec<Bound<'py, PyArray3<f64>>> =
         (0..10).map(|_| PyArray3::<f64>::zeros(py, [b, t_max, 3], false)).collect();
-    // The caller works too, with `threads - 1` helpers: one thread is the caller alone.
     let n_threads = match threads {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
@@ -389,10 +372,10 @@ pub fn rollouts_into_arrays<'py>(
         }
         // Chunks of one to four lane groups, at least eight chunks per thread where the batch
         // allows: each thread takes the next chunk when it finishes one, and inside a chunk a
-        // lane that finishes takes the chunk's next scenario. Alike scenarios side by side (`lane_groups`), so that a
-        // lane group shares its law and reference, and the groups dealt out to the chunks in
-        // turn, so that each chunk holds a like share of the costlier laws. The outcomes go back
-        // to the caller's order below.
+        // lane that finishes takes the chunk's next scenario. Alike scenarios side by side
+        // (`lane_groups`), so that a lane group shares its law and reference, and the groups
+        // dealt out to the chunks in turn, so that each chunk holds a like share of the costlier
+        // laws. The outcomes go back to the caller's order below.
         let lanes = rafsmc::batch::Isa::detect().lanes();
         // One thread takes the batch as one chunk: chunks only balance workers (cut in four,
         // 64 mixed scenarios ran ≈ 2 % slower).
@@ -410,12 +393,17 @@ pub fn rollouts_into_arrays<'py>(
         // threads finish together (in lane-groups order the fuzzy laws came last: 64 tracking
         // runs of 1 s lost ≈ 5 % to the wait for the last one).
         if n_threads > 1 {
-            chunks.sort_by_key(|c| std::cmp::Reverse(c.iter().map(|&i| cost(&sims[i])).sum::<u64>()));
+            chunks
+                .sort_by_key(|c| std::cmp::Reverse(c.iter().map(|&i| work_estimate(&sims[i])).sum::<u64>()));
         }
-        let sizes: Vec<usize> = chunks.iter().map(Vec::len).collect();
-        let order: Vec<usize> = chunks.concat();
         let mut pairs: Vec<_> = sims.iter_mut().zip(slots.iter_mut()).map(Some).collect();
-        let (mut sims, mut slots): (Vec<_>, Vec<_>) = order.iter().filter_map(|&i| pairs[i].take()).unzip();
+        let parts: Vec<_> = chunks
+            .iter()
+            .map(|c| {
+                let part: (Vec<_>, Vec<_>) = c.iter().filter_map(|&i| pairs[i].take()).unzip();
+                Mutex::new(Some(part))
+            })
+            .collect();
         let run_chunk = |(sims, slots): (&mut [&mut Simulation], &mut [&mut Slot<'_>])| {
             for slot in slots.iter_mut() {
                 slot.t.fill(f64::NAN);
@@ -447,22 +435,13 @@ pub fn rollouts_into_arrays<'py>(
             });
             sims.iter().zip(written).map(|(sim, n)| (sim.outcome(), sim.metrics(), n)).collect::<Vec<_>>()
         };
-        let mut parts = Vec::with_capacity(sizes.len());
-        let (mut sims_left, mut slots_left) = (&mut sims[..], &mut slots[..]);
-        for n in sizes {
-            let (these, rest) = std::mem::take(&mut sims_left).split_at_mut(n);
-            let (those, others) = std::mem::take(&mut slots_left).split_at_mut(n);
-            parts.push(Mutex::new(Some((these, those))));
-            (sims_left, slots_left) = (rest, others);
-        }
-        let sorted: Vec<_> = py.detach(|| {
+        let ran: Vec<_> = py.detach(|| {
             on_threads(helpers, parts.len(), |i| {
                 let part = parts[i].lock().unwrap_or_else(PoisonError::into_inner).take();
-                part.map(run_chunk).unwrap_or_default()
+                part.map(|(mut sims, mut slots)| run_chunk((&mut sims, &mut slots))).unwrap_or_default()
             })
         });
-        let sorted = sorted.into_iter().flatten();
-        let mut outcomes: Vec<_> = sorted.into_iter().zip(order).collect();
+        let mut outcomes: Vec<_> = ran.into_iter().flatten().zip(chunks.concat()).collect();
         outcomes.sort_unstable_by_key(|(_, i)| *i);
         outcomes.into_iter().map(|(o, _)| o).collect::<Vec<_>>()
     };

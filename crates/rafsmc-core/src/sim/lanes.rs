@@ -633,6 +633,32 @@ pub fn law_form(sim: &Simulation) -> u8 {
     }
 }
 
+/// A run's work on the lane loop, in rough units of ≈ 11 ns per scenario-step, times its steps:
+/// the plant's RK4 ≈ 4 a substep, a law 2, a 7 × 7 table 3 more, each general fuzzy system
+/// (called lane by lane) ≈ 12 (per-law timings of the lane loop). For ordering work across
+/// threads, longest first; nothing computed depends on it.
+///
+/// ```
+/// use rafsmc_core::{Scenario, sim::lanes::work_estimate};
+/// let work = |id: &str| Ok::<_, rafsmc_core::Error>(work_estimate(&Scenario::paper("tracking", id)?.build()?));
+/// assert_eq!(work("smc")?, 200_000 * (4 + 2)); // 4 s at dt = 20 µs, one substep
+/// assert_eq!(work("rafsmc-k")?, 200_000 * (4 + 2 + 3));
+/// # Ok::<(), rafsmc_core::Error>(())
+/// ```
+pub fn work_estimate(sim: &Simulation) -> u64 {
+    let law = match &sim.controller {
+        AnyController::Smc(_) | AnyController::Ctc(_) => 2,
+        AnyController::Fsmc(_) => 5,
+        AnyController::Rasmc(c) => {
+            let (gain, slope) = (c.form() / 3, c.form() % 3);
+            let tables = u64::from(gain == 1 || slope == 1);
+            let general = u64::from(gain == 2) + u64::from(slope == 2);
+            2 + 3 * tables + 12 * general
+        }
+    };
+    sim.n_steps() as u64 * (4 * sim.config().substeps as u64 + law)
+}
+
 /// The law alone, RASMC's forms together: [`law_form`] without the kinds of RASMC's gain and
 /// slope. `rafsmc::batch::lane_groups` puts scenarios of one kind together: a resident
 /// group of one kind computes one law's term, not each present law's.
