@@ -22,7 +22,7 @@
 //! ```
 use std::borrow::{Borrow, BorrowMut};
 
-use rafsmc_core::sim::lanes::{law_form, law_kind, run_lanes, Drive, LaneGroup};
+use rafsmc_core::sim::lanes::{law_form, law_kind, run_lanes_until, Drive, LaneGroup};
 use rafsmc_core::{Error, Sample, Simulation};
 
 /// The code path a batch ran on.
@@ -106,7 +106,7 @@ fn best_isa() -> Isa {
 
 /// Runs every simulation to its end on the [best lane path](Isa::detect) (a lone simulation on
 /// the scalar loop), as
-/// [`Simulation::run_observed`] would one by one (see [`run_lanes`] for `observe`); returns the
+/// [`Simulation::run_observed`] would one by one (see [`run_lanes`](rafsmc_core::sim::lanes::run_lanes) for `observe`); returns the
 /// path taken.
 pub fn run_batch<S: BorrowMut<Simulation>>(sims: &mut [S], observe: impl FnMut(usize, &Sample)) -> Isa {
     // One simulation fills one lane only: the scalar loop is faster for it.
@@ -125,26 +125,91 @@ pub fn run_batch_on<S: BorrowMut<Simulation>>(
     sims: &mut [S],
     mut observe: impl FnMut(usize, &Sample),
 ) {
+    // As `run_lanes`: a run that is already over reports its final sample.
+    for (i, sim) in sims.iter_mut().enumerate() {
+        let sim = sim.borrow_mut();
+        if sim.is_done() {
+            if let Some(s) = sim.final_sample() {
+                observe(i, &s);
+            }
+        }
+    }
+    run_batch_until_on(isa, sims, usize::MAX, observe)
+}
+
+/// [`run_batch`] up to a step: every simulation that is not done advances to step index `stop`
+/// or to its end, whichever comes first, and waits there for a later call (on any thread); one
+/// that ends reports its final sample, one done at entry is skipped
+/// ([`run_lanes_until`]). Calls with growing `stop`s, the last `usize::MAX`, observe the samples
+/// and leave the bits of one [`run_batch`] call (after a first `run_batch` of no runs over, as
+/// for fresh simulations). This is how `rollouts` cuts a batch into spans that threads share.
+///
+/// ```
+/// use rafsmc::batch::{run_batch, run_batch_until};
+/// use rafsmc::core::Scenario;
+/// let mut s = Scenario::paper("pick-and-place", "fsmc")?;
+/// s.sim.duration = 0.01; // [s], 500 steps
+/// let mut a = vec![s.build()?; 6];
+/// let mut b = a.clone();
+/// run_batch(&mut a, |_, _| {});
+/// run_batch_until(&mut b, 200, |_, _| {});
+/// assert!(b.iter().all(|sim| sim.step_index() == 200 && !sim.is_done()));
+/// run_batch_until(&mut b, usize::MAX, |_, _| {});
+/// assert!(a.iter().zip(&b).all(|(x, y)| x.state() == y.state() && x.metrics() == y.metrics()));
+/// # Ok::<(), rafsmc::core::Error>(())
+/// ```
+pub fn run_batch_until<S: BorrowMut<Simulation>>(
+    sims: &mut [S],
+    stop: usize,
+    observe: impl FnMut(usize, &Sample),
+) -> Isa {
+    let isa = if sims.len() == 1 { Isa::Scalar } else { Isa::detect() };
+    run_batch_until_on(isa, sims, stop, observe);
+    isa
+}
+
+/// [`run_batch_until`] on a given path (as [`run_batch_on`]).
+pub fn run_batch_until_on<S: BorrowMut<Simulation>>(
+    isa: Isa,
+    sims: &mut [S],
+    stop: usize,
+    mut observe: impl FnMut(usize, &Sample),
+) {
     if isa == Isa::Scalar {
         for (i, sim) in sims.iter_mut().enumerate() {
-            sim.borrow_mut().run_observed(|s| observe(i, s));
+            let sim = sim.borrow_mut();
+            if sim.is_done() {
+                continue;
+            }
+            // `run_observed`'s loop, paused at `stop`.
+            let every = sim.config().log_every as usize;
+            while sim.step_index() < stop {
+                match sim.step() {
+                    Ok(s) if s.k.is_multiple_of(every) => observe(i, &s),
+                    Ok(_) => {}
+                    Err(_) => break,
+                }
+            }
+            if let Some(s) = sim.final_sample() {
+                observe(i, &s);
+            }
         }
         return;
     }
     let order = lane_groups(sims, isa.lanes());
     let mut all: Vec<Option<&mut Simulation>> = sims.iter_mut().map(|s| Some(s.borrow_mut())).collect();
     let mut lanes: Vec<&mut Simulation> = order.iter().filter_map(|&i| all[i].take()).collect();
-    run_lanes_on(isa, &mut lanes, |p, s| observe(order[p], s));
+    run_lanes_on(isa, &mut lanes, stop, |p, s| observe(order[p], s));
 }
 
-fn run_lanes_on(isa: Isa, sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
+fn run_lanes_on(isa: Isa, sims: &mut [&mut Simulation], stop: usize, observe: impl FnMut(usize, &Sample)) {
     #[cfg(target_arch = "x86_64")]
     match isa {
-        Isa::Avx512 if isa.available() => return x86::avx512(sims, observe),
-        Isa::Avx2 if isa.available() => return x86::avx2(sims, observe),
+        Isa::Avx512 if isa.available() => return x86::avx512(sims, stop, observe),
+        Isa::Avx2 if isa.available() => return x86::avx2(sims, stop, observe),
         _ => {}
     }
-    run_lanes::<4>(sims, observe)
+    run_lanes_until::<4>(sims, stop, observe)
 }
 
 /// The order in which a batch's simulations fill the lanes: by [`law_form`] (lane groups of one
@@ -192,7 +257,7 @@ fn lane_keys<S: Borrow<Simulation>>(sims: &[S]) -> Vec<(u8, usize, usize)> {
 
 /// [`lane_order`] arranged for groups of `lanes`: each class's (law form and reference) whole
 /// groups first, so that they fill lane groups of their own (which may then run resident, see
-/// [`run_lanes`]); then the rest of each class, by kind of law (the RASMC forms together), then
+/// [`run_lanes`](rafsmc_core::sim::lanes::run_lanes)); then the rest of each class, by kind of law (the RASMC forms together), then
 /// reference and form, so that what is left shares groups of few kinds of law (a resident group
 /// computes each law present for all its lanes). Only speed
 /// depends on it.
@@ -313,21 +378,21 @@ mod x86 {
     use super::*;
 
     #[target_feature(enable = "avx2")]
-    fn avx2_body(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
-        run_lanes::<4>(sims, observe)
+    fn avx2_body(sims: &mut [&mut Simulation], stop: usize, observe: impl FnMut(usize, &Sample)) {
+        run_lanes_until::<4>(sims, stop, observe)
     }
 
     #[target_feature(enable = "avx512f")]
-    fn avx512_body(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
-        run_lanes::<8>(sims, observe)
+    fn avx512_body(sims: &mut [&mut Simulation], stop: usize, observe: impl FnMut(usize, &Sample)) {
+        run_lanes_until::<8>(sims, stop, observe)
     }
 
-    pub(super) fn avx2(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
+    pub(super) fn avx2(sims: &mut [&mut Simulation], stop: usize, observe: impl FnMut(usize, &Sample)) {
         debug_assert!(std::arch::is_x86_feature_detected!("avx2"));
         // SAFETY: the only caller, `run_batch_on`, takes this path only after
         // `is_x86_feature_detected!("avx2")` (via `best_isa`) returned true on this CPU, which is
         // the one precondition of calling a `#[target_feature(enable = "avx2")]` function.
-        unsafe { avx2_body(sims, observe) }
+        unsafe { avx2_body(sims, stop, observe) }
     }
 
     #[target_feature(enable = "avx2")]
@@ -364,9 +429,9 @@ mod x86 {
         unsafe { avx2_frame_body(f) }
     }
 
-    pub(super) fn avx512(sims: &mut [&mut Simulation], observe: impl FnMut(usize, &Sample)) {
+    pub(super) fn avx512(sims: &mut [&mut Simulation], stop: usize, observe: impl FnMut(usize, &Sample)) {
         debug_assert!(std::arch::is_x86_feature_detected!("avx512f"));
         // SAFETY: as for `avx2`, with `is_x86_feature_detected!("avx512f")`.
-        unsafe { avx512_body(sims, observe) }
+        unsafe { avx512_body(sims, stop, observe) }
     }
 }

@@ -597,3 +597,108 @@ fn lockstep_groups_without_metrics_give_the_scalar_bits() {
         }
     }
 }
+
+/// Increasing stops inside `0..=n` (a repeat, 0 and `n` itself now and then), for cutting runs of
+/// up to `n` steps into spans.
+fn random_stops(rng: &mut SmallRng, n: usize) -> Vec<usize> {
+    let mut stops: Vec<usize> = (0..rng.random_range(1..=5)).map(|_| rng.random_range(0..=n)).collect();
+    match rng.random_range(0..4) {
+        0 => stops.push(0),
+        1 => stops.push(n),
+        2 => stops.push(stops[0]),
+        _ => {}
+    }
+    stops.sort_unstable();
+    stops
+}
+
+/// [`lanes`] in spans: `run_lanes_until` at each stop, then to the end; after each call every run
+/// not done waits at the stop.
+fn lanes_in_spans<const L: usize>(scenarios: &[Scenario], stops: &[usize], metrics: bool) -> Vec<String> {
+    use rafsmc::core::sim::lanes::run_lanes_until;
+    let mut sims: Vec<Simulation> = scenarios.iter().map(|s| s.build().unwrap()).collect();
+    sims.iter_mut().for_each(|s| s.set_metrics(metrics));
+    let mut samples = vec![Vec::new(); sims.len()];
+    for &stop in stops.iter().chain(&[usize::MAX]) {
+        run_lanes_until::<L>(&mut sims, stop, |i, smp| samples[i].push(*smp));
+        for sim in &sims {
+            assert!(sim.is_done() || sim.step_index() == stop, "stop {stop}: at {}", sim.step_index());
+        }
+    }
+    assert!(sims.iter().all(Simulation::is_done));
+    sims.iter().zip(&samples).map(|(sim, smp)| record(sim, smp)).collect()
+}
+
+fn scalar_with_metrics(scenarios: &[Scenario], metrics: bool) -> Vec<String> {
+    if metrics {
+        return scalar(scenarios);
+    }
+    scenarios
+        .iter()
+        .map(|s| {
+            let mut sim = s.build().unwrap();
+            sim.set_metrics(false);
+            let mut samples = Vec::new();
+            sim.run_observed(|smp| samples.push(*smp));
+            record(&sim, &samples)
+        })
+        .collect()
+}
+
+#[test]
+fn runs_cut_into_spans_give_the_scalar_bits() {
+    // Paused lanes hand their state, estimator, FSMC memory, metrics and logging phase back to
+    // their simulations, and take them up again in any lane: random mixed batches (the general
+    // step, lanes refilled mid-span) and lockstep groups of every law (resident), with diverging
+    // lanes, supervisors and systems of their own, metrics on and off, cut at random steps.
+    let mut rng = SmallRng::seed_from_u64(1729);
+    let longest = |b: &[Scenario]| b.iter().map(|s| s.sim.n_steps()).max().unwrap_or(0);
+    let mut diverged = 0;
+    for size in [1usize, 3, 4, 5, 9, 16, 31] {
+        let batch: Vec<Scenario> = (0..size).map(|_| random_scenario(&mut rng)).collect();
+        let want = scalar(&batch);
+        diverged += want.iter().filter(|r| r.starts_with("Diverged")).count();
+        let stops = random_stops(&mut rng, longest(&batch));
+        assert_eq!(lanes_in_spans::<4>(&batch, &stops, true), want, "L = 4, batch of {size}, {stops:?}");
+        assert_eq!(lanes_in_spans::<8>(&batch, &stops, true), want, "L = 8, batch of {size}, {stops:?}");
+        assert_eq!(lanes_in_spans::<1>(&batch, &stops, true), want, "L = 1, batch of {size}, {stops:?}");
+    }
+    let ids = ["smc", "fsmc", "rasmc", "rafsmc-k", "rafsmc-lambda", "rafsmc-k-lambda", "ctc"];
+    for (n, id) in ids.iter().cycle().take(21).enumerate() {
+        let size = [4, 8, 5][n % 3];
+        let mut batch = lockstep_batch(&mut rng, id, size, n % 3 == 0);
+        if n % 4 == 1 {
+            let template = random_supervised(&mut rng);
+            for s in batch.iter_mut().filter(|s| s.controller.id() == template.controller.id()) {
+                s.controller = template.controller.clone();
+            }
+        }
+        let metrics = n % 5 != 2;
+        let want = scalar_with_metrics(&batch, metrics);
+        diverged += want.iter().filter(|r| r.starts_with("Diverged")).count();
+        let stops = random_stops(&mut rng, longest(&batch));
+        let got = lanes_in_spans::<4>(&batch, &stops, metrics);
+        assert_eq!(got, want, "{id}, L = 4, batch of {size}, {stops:?}, metrics {metrics}");
+        assert_eq!(lanes_in_spans::<8>(&batch, &stops, metrics), want, "{id}, L = 8, {stops:?}");
+    }
+    assert!(diverged >= 5, "{diverged} runs diverged");
+}
+
+#[test]
+fn every_instruction_set_path_runs_in_spans_with_the_scalar_bits() {
+    use rafsmc::batch::{run_batch_until_on, Isa};
+    let mut rng = SmallRng::seed_from_u64(1105);
+    let batch: Vec<Scenario> = (0..24).map(|_| random_scenario(&mut rng)).collect();
+    let want = scalar(&batch);
+    let n = batch.iter().map(|s| s.sim.n_steps()).max().unwrap_or(0);
+    for isa in [Isa::Scalar, Isa::Portable, Isa::Avx2, Isa::Avx512] {
+        let mut sims: Vec<Simulation> = batch.iter().map(|s| s.build().unwrap()).collect();
+        let mut samples = vec![Vec::new(); sims.len()];
+        for stop in [n / 7, n / 3, n / 3, n - 1, usize::MAX] {
+            run_batch_until_on(isa, &mut sims, stop, |i, smp| samples[i].push(*smp));
+            assert!(sims.iter().all(|s| s.is_done() || s.step_index() == stop), "{isa:?}, stop {stop}");
+        }
+        let got: Vec<String> = sims.iter().zip(&samples).map(|(sim, smp)| record(sim, smp)).collect();
+        assert_eq!(got, want, "{isa:?}");
+    }
+}

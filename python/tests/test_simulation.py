@@ -241,6 +241,35 @@ def test_bad_scenarios_name_the_field(mutate, exc, needle):
     assert "scenarios[1]" in str(e.value) and needle in str(e.value)
 
 
+def _overflowing_start(joint):
+    """A scenario that reads and validates but fails when built: its reference's start overflows,
+    in `initial.q[0]` (joint 0) or `initial.qd[1]` (joint 1)."""
+    s = rafsmc_rs.paper_scenario("tracking", "smc")
+    s["sim"]["duration"] = 0.002
+    term = {"amplitude": [1e308, 0.0, 0.0], "omega": [1.0, 1.0, 1.0], "phase": [np.pi / 2, 0.0, 0.0]}
+    if joint == 1:
+        term = {"amplitude": [0.0, 1e300, 0.0], "omega": [1.0, 1e10, 1.0], "phase": [0.0, 0.0, 0.0]}
+    s["reference"] = {"kind": "sinusoids", "offset": [1e308 * (joint == 0), 0.0, 0.0], "terms": [term]}
+    return s
+
+
+def test_rollouts_reports_the_first_scenario_that_fails_to_build_on_any_thread_count():
+    # The simulations are built on the threads, each thread a share of the batch: the error is
+    # still the first failing scenario's, named by its index.
+    good = rafsmc_rs.paper_scenario("tracking", "rasmc")
+    good["sim"]["duration"] = 0.002
+    for first, second, needle in ((0, 1, "initial.q[0]"), (1, 0, "initial.qd[1]")):
+        batch = [good] * 40
+        batch[29], batch[35] = _overflowing_start(second), _overflowing_start(first)
+        batch[7] = _overflowing_start(first)
+        for threads in (1, 2, 3):
+            with pytest.raises(ValueError) as e:
+                rafsmc_rs.rollouts(batch, threads=threads)
+            assert str(e.value).startswith(f"scenarios[7]: invalid {needle}"), (threads, str(e.value))
+    with pytest.raises(ValueError, match=r"^scenarios\[1\]: invalid initial.qd\[1\] = inf"):
+        rafsmc_rs.rollouts([good, _overflowing_start(1)], threads=2)
+
+
 def test_bad_step_inputs():
     sim = rafsmc_rs.Simulation(short(rafsmc_rs.paper_scenario("tracking", "smc"), 0.01))
     sim.reset()

@@ -272,6 +272,68 @@ struct Slot<'a> {
     fields: [&'a mut [f64]; 10],
 }
 
+/// A chunk of a `rollouts` batch: its simulations, their output rows and rows written so far,
+/// run span by span ([`Part::run_until`]).
+struct Part<'s, 'a> {
+    sims: Vec<&'s mut Simulation>,
+    slots: Vec<&'s mut Slot<'a>>,
+    written: Vec<usize>,
+    /// The longest run's steps.
+    steps: usize,
+    /// Whether the rows have been NaN-filled (by the first span to run).
+    started: bool,
+}
+
+impl Part<'_, '_> {
+    /// Advances the chunk to step `stop` (`rafsmc::batch::run_batch_until`), writing each logged
+    /// sample into its row; the first call NaN-fills the rows (each thread its own, so the
+    /// padding is not a serial pass) and writes the final samples of runs already over.
+    fn run_until(&mut self, stop: usize) {
+        let first = !self.started;
+        self.started = true;
+        let Part { sims, slots, written, .. } = self;
+        if first {
+            for slot in slots.iter_mut() {
+                slot.t.fill(f64::NAN);
+                for f in slot.fields.iter_mut() {
+                    f.fill(f64::NAN);
+                }
+            }
+        }
+        let mut write = |i: usize, smp: &rafsmc_core::Sample| {
+            let (slot, row) = (&mut *slots[i], written[i]);
+            written[i] += 1;
+            slot.t[row] = smp.t;
+            let c = &smp.control;
+            let values = [
+                &smp.state.q,
+                &smp.state.qd,
+                &smp.reference.q,
+                &smp.reference.qd,
+                &smp.e,
+                &c.s,
+                &c.u,
+                &c.k,
+                &c.lam,
+                &c.d_est,
+            ];
+            for (dst, v) in slot.fields.iter_mut().zip(values) {
+                dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
+            }
+        };
+        if first {
+            for (i, sim) in sims.iter_mut().enumerate() {
+                if sim.is_done() {
+                    if let Some(smp) = sim.final_sample() {
+                        write(i, &smp);
+                    }
+                }
+            }
+        }
+        rafsmc::batch::run_batch_until(sims, stop, write);
+    }
+}
+
 /// The field order of [`Slot::fields`] and of the returned dict.
 const FIELDS: [&str; 10] = ["q", "qd", "q_ref", "qd_ref", "e", "s", "u", "k", "lam", "d_est"];
 
@@ -346,12 +408,38 @@ pub fn rollouts_into_arrays<'py>(
         n => Some(thread_pool(n - 1).map_err(pyo3::exceptions::PyValueError::new_err)?),
     };
     let helpers = helpers.as_deref();
-    // Built in order, straight into the vector: the first failing scenario's error. (Built on
-    // the threads, through a vector of results, the batch's fixed cost grew by ≈ 2 ms.)
-    let mut sims = Vec::with_capacity(b);
-    for s in scenarios {
-        sims.push(s.build().map_err(BindingError::from)?);
+    // Built on the threads (≈ 12 µs a scenario, most of a call's fixed cost), each share of
+    // consecutive scenarios straight into a vector of its own: no vector of results, no second
+    // copy of the ≈ 24 KB simulations (through one, the fixed cost grew by ≈ 2 ms). The first
+    // failing scenario's error, as one by one would give.
+    let share = match n_threads {
+        1 => b.max(1),
+        n => b.div_ceil(4 * n).max(1),
+    };
+    let built = py.detach(|| {
+        on_threads(helpers, b.div_ceil(share), |j| {
+            let mut v = Vec::with_capacity(share);
+            for (i, s) in scenarios.iter().enumerate().skip(j * share).take(share) {
+                v.push(s.build().map_err(|e| (i, e))?);
+            }
+            Ok::<_, (usize, rafsmc_core::Error)>(v)
+        })
+    });
+    let mut shares = Vec::with_capacity(built.len());
+    let mut first_error: Option<(usize, rafsmc_core::Error)> = None;
+    for r in built {
+        match r {
+            Ok(v) => shares.push(v),
+            Err(e) if first_error.as_ref().is_none_or(|f| e.0 < f.0) => first_error = Some(e),
+            Err(_) => {}
+        }
     }
+    if let Some((i, e)) = first_error {
+        // Named as the reading names its errors (`rollouts`).
+        let err = PyErr::from(BindingError::from(e));
+        return Err(pyo3::exceptions::PyValueError::new_err(format!("scenarios[{i}]: {}", err.value(py))));
+    }
+    let sims: Vec<&mut Simulation> = shares.iter_mut().flatten().collect();
     let outcomes = {
         let mut t_rw = t_arr.readwrite();
         let mut rws: Vec<_> = arrays.iter().map(|a| a.readwrite()).collect();
@@ -371,11 +459,10 @@ pub fn rollouts_into_arrays<'py>(
             slots.push(Slot { t, fields });
         }
         // Chunks of one to four lane groups, at least eight chunks per thread where the batch
-        // allows: each thread takes the next chunk when it finishes one, and inside a chunk a
-        // lane that finishes takes the chunk's next scenario. Alike scenarios side by side
-        // (`lane_groups`), so that a lane group shares its law and reference, and the groups
-        // dealt out to the chunks in turn, so that each chunk holds a like share of the costlier
-        // laws. The outcomes go back to the caller's order below.
+        // allows: inside a chunk a lane that finishes takes the chunk's next scenario. Alike
+        // scenarios side by side (`lane_groups`), so that a lane group shares its law and
+        // reference, and the groups dealt out to the chunks in turn, so that each chunk holds a
+        // like share of the costlier laws. The outcomes go back to the caller's order below.
         let lanes = rafsmc::batch::Isa::detect().lanes();
         // One thread takes the batch as one chunk: chunks only balance workers (cut in four,
         // 64 mixed scenarios ran ≈ 2 % slower).
@@ -389,59 +476,57 @@ pub fn rollouts_into_arrays<'py>(
         let mut chunks: Vec<Vec<usize>> = (0..n_chunks)
             .map(|c| groups.iter().skip(c).step_by(n_chunks).flat_map(|g| g.iter().copied()).collect())
             .collect();
-        // Longest first on several threads, so that the last chunks taken are short and the
-        // threads finish together (in lane-groups order the fuzzy laws came last: 64 tracking
-        // runs of 1 s lost ≈ 5 % to the wait for the last one).
+        // Longest first on several threads, so that the last chunks taken are short (in
+        // lane-groups order the fuzzy laws came last: 64 tracking runs of 1 s lost ≈ 5 % to the
+        // wait for the last one).
         if n_threads > 1 {
-            chunks
-                .sort_by_key(|c| std::cmp::Reverse(c.iter().map(|&i| work_estimate(&sims[i])).sum::<u64>()));
+            chunks.sort_by_key(|c| std::cmp::Reverse(c.iter().map(|&i| work_estimate(sims[i])).sum::<u64>()));
         }
-        let mut pairs: Vec<_> = sims.iter_mut().zip(slots.iter_mut()).map(Some).collect();
-        let parts: Vec<_> = chunks
+        // On several threads each chunk also runs in spans of its steps, about 64 spans a thread
+        // in all, taken span by span across the chunks (`run_batch_until`: a paused run keeps its
+        // bits). The threads then finish within a span of each other, however far the estimate
+        // above is off or a core is slowed: whole chunks (one lane group each for 64 runs) left
+        // one thread alone for a chunk's last few milliseconds.
+        let spans = match n_threads {
+            1 => 1,
+            n => (64 * n).div_ceil(n_chunks).clamp(1, 16),
+        };
+        let mut pairs: Vec<_> = sims.into_iter().zip(slots.iter_mut()).map(Some).collect();
+        let parts: Vec<Mutex<Part<'_, '_>>> = chunks
             .iter()
             .map(|c| {
-                let part: (Vec<_>, Vec<_>) = c.iter().filter_map(|&i| pairs[i].take()).unzip();
-                Mutex::new(Some(part))
+                let (sims, slots): (Vec<_>, Vec<_>) = c.iter().filter_map(|&i| pairs[i].take()).unzip();
+                let steps = sims.iter().map(|s| s.n_steps()).max().unwrap_or(0);
+                let written = vec![0; sims.len()];
+                Mutex::new(Part { sims, slots, written, steps, started: false })
             })
             .collect();
-        let run_chunk = |(sims, slots): (&mut [&mut Simulation], &mut [&mut Slot<'_>])| {
-            for slot in slots.iter_mut() {
-                slot.t.fill(f64::NAN);
-                for f in slot.fields.iter_mut() {
-                    f.fill(f64::NAN);
-                }
-            }
-            let mut written = vec![0usize; sims.len()];
-            rafsmc::batch::run_batch(sims, |i, smp| {
-                let (slot, row) = (&mut *slots[i], written[i]);
-                written[i] += 1;
-                slot.t[row] = smp.t;
-                let c = &smp.control;
-                let values = [
-                    &smp.state.q,
-                    &smp.state.qd,
-                    &smp.reference.q,
-                    &smp.reference.qd,
-                    &smp.e,
-                    &c.s,
-                    &c.u,
-                    &c.k,
-                    &c.lam,
-                    &c.d_est,
-                ];
-                for (dst, v) in slot.fields.iter_mut().zip(values) {
-                    dst[3 * row..3 * row + 3].copy_from_slice(v.as_slice());
-                }
-            });
-            sims.iter().zip(written).map(|(sim, n)| (sim.outcome(), sim.metrics(), n)).collect::<Vec<_>>()
-        };
-        let ran: Vec<_> = py.detach(|| {
-            on_threads(helpers, parts.len(), |i| {
-                let part = parts[i].lock().unwrap_or_else(PoisonError::into_inner).take();
-                part.map(|(mut sims, mut slots)| run_chunk((&mut sims, &mut slots))).unwrap_or_default()
+        // Job `j` is span `j / n_chunks` of chunk `j % n_chunks`: every chunk's first span, then
+        // every chunk's second, … A span taken while its chunk's previous one still runs waits
+        // for the chunk's lock; one taken out of turn finds its steps done (spans run "up to").
+        py.detach(|| {
+            on_threads(helpers, n_chunks * spans, |j| {
+                let (c, span) = (j % n_chunks, j / n_chunks);
+                let mut part = parts[c].lock().unwrap_or_else(PoisonError::into_inner);
+                let stop = match span + 1 {
+                    n if n == spans => usize::MAX,
+                    n => (part.steps * n).div_ceil(spans),
+                };
+                part.run_until(stop);
             })
         });
-        let mut outcomes: Vec<_> = ran.into_iter().flatten().zip(chunks.concat()).collect();
+        let mut outcomes: Vec<_> = parts
+            .into_iter()
+            .flat_map(|p| {
+                let p = p.into_inner().unwrap_or_else(PoisonError::into_inner);
+                p.sims
+                    .iter()
+                    .zip(p.written)
+                    .map(|(sim, n)| (sim.outcome(), sim.metrics(), n))
+                    .collect::<Vec<_>>()
+            })
+            .zip(chunks.concat())
+            .collect();
         outcomes.sort_unstable_by_key(|(_, i)| *i);
         outcomes.into_iter().map(|(o, _)| o).collect::<Vec<_>>()
     };

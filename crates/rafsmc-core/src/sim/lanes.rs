@@ -579,12 +579,64 @@ fn finish(c: &mut AnyController, st: &SurfaceTerms, p: &Prelude) -> ControlOutpu
 #[inline(always)]
 pub fn run_lanes<const L: usize>(
     sims: &mut [impl BorrowMut<Simulation>],
+    observe: impl FnMut(usize, &Sample),
+) {
+    run_span::<L>(sims, usize::MAX, true, observe)
+}
+
+/// [`run_lanes`] up to a step: advances every simulation that is not done to step index `stop`
+/// or to its end, whichever comes first, and leaves it there, to be taken on by a later call
+/// (on any thread, in any lane). A run cut into spans — `stop` = `s₁ < s₂ < … ` and a last
+/// call with `usize::MAX` — observes the samples and ends with the bits of [`run_lanes`]: a
+/// paused lane's state, estimator, filter memory and metrics go back into its [`Simulation`],
+/// which holds all a run carries from one step to the next. A simulation that ends in a call
+/// reports its final sample there; one already done at entry is skipped without it (a caller
+/// that hands over finished runs observes [`Simulation::final_sample`] itself).
+///
+/// ```
+/// use rafsmc_core::{Scenario, sim::lanes::{run_lanes, run_lanes_until}};
+/// let mut a = Vec::new();
+/// for id in ["smc", "fsmc", "rafsmc-k-lambda", "ctc", "rafsmc-k"] {
+///     let mut s = Scenario::paper("tracking", id)?;
+///     s.sim.duration = 0.01; // 500 steps
+///     a.push(s.build()?);
+/// }
+/// let mut b = a.clone();
+/// let (mut na, mut nb) = ([0; 5], [0; 5]);
+/// run_lanes::<4>(&mut a, |i, _| na[i] += 1);
+/// for stop in [120, 250, 499, usize::MAX] {
+///     run_lanes_until::<4>(&mut b, stop, |i, _| nb[i] += 1);
+///     assert!(b.iter().all(|s| s.step_index() == stop.min(500)));
+/// }
+/// assert_eq!(na, nb);
+/// for (x, y) in a.iter().zip(&b) {
+///     assert_eq!(x.metrics(), y.metrics());
+///     assert_eq!(x.state(), y.state());
+/// }
+/// # Ok::<(), rafsmc_core::Error>(())
+/// ```
+#[inline(always)]
+pub fn run_lanes_until<const L: usize>(
+    sims: &mut [impl BorrowMut<Simulation>],
+    stop: usize,
+    observe: impl FnMut(usize, &Sample),
+) {
+    run_span::<L>(sims, stop, false, observe)
+}
+
+/// [`run_lanes`] (`done_final`: simulations done at entry report their final sample) and
+/// [`run_lanes_until`] (they are skipped).
+#[inline(always)]
+fn run_span<const L: usize>(
+    sims: &mut [impl BorrowMut<Simulation>],
+    stop: usize,
+    done_final: bool,
     mut observe: impl FnMut(usize, &Sample),
 ) {
     let mut group = Group::<L>::new();
     let mut next = 0;
     for l in 0..L {
-        group.fill(l, sims, &mut next, &mut observe);
+        group.fill(l, sims, &mut next, stop, done_final, &mut observe);
     }
     // Whether the group may run resident, found again whenever a lane takes a new scenario.
     let (mut check, mut resident) = (true, false);
@@ -594,16 +646,20 @@ pub fn run_lanes<const L: usize>(
             check = false;
         }
         if resident {
-            resident::run(&mut group, sims, &mut observe);
+            resident::run(&mut group, sims, stop, &mut observe);
         } else {
             group.step::<false, _>(sims, |_| Drive::Controller, false, &mut observe);
         }
         for l in 0..L {
             if let Some(i) = group.slot[l] {
-                if sims[i].borrow().is_done() {
-                    finalize(i, sims[i].borrow_mut(), &mut observe);
+                let sim: &mut Simulation = sims[i].borrow_mut();
+                let done = sim.is_done();
+                if done || sim.k >= stop {
+                    if done {
+                        finalize(i, sim, &mut observe);
+                    }
                     group.slot[l] = None;
-                    group.fill(l, sims, &mut next, &mut observe);
+                    group.fill(l, sims, &mut next, stop, done_final, &mut observe);
                     check = true;
                 }
             }
@@ -845,12 +901,15 @@ impl<const L: usize> Group<L> {
         }
     }
 
-    /// Puts the next simulation that still has steps into lane `l` (or leaves it empty).
+    /// Puts the next simulation that still has steps before `stop` into lane `l` (or leaves it
+    /// empty); one done on the way reports its final sample when `done_final`.
     fn fill<S: BorrowMut<Simulation>>(
         &mut self,
         l: usize,
         sims: &mut [S],
         next: &mut usize,
+        stop: usize,
+        done_final: bool,
         observe: &mut impl FnMut(usize, &Sample),
     ) {
         self.slot[l] = None;
@@ -859,7 +918,12 @@ impl<const L: usize> Group<L> {
             *next += 1;
             let sim: &mut Simulation = sims[i].borrow_mut();
             if sim.is_done() {
-                finalize(i, sim, observe);
+                if done_final {
+                    finalize(i, sim, observe);
+                }
+                continue;
+            }
+            if sim.k >= stop {
                 continue;
             }
             self.slot[l] = Some(i);

@@ -1,7 +1,7 @@
-//! The resident lane loop: a full group of `L` scenarios in lockstep runs to its end with
-//! everything per step in the lanes — state, sines, the laws, their 7 × 7 tables, the metrics —
-//! and its [`Simulation`]s touched only to sample, to call a general fuzzy system, and when a
-//! lane ends.
+//! The resident lane loop: a full group of `L` scenarios in lockstep runs to its end (or to a
+//! given step) with everything per step in the lanes — state, sines, the laws, their 7 × 7
+//! tables, the metrics — and its [`Simulation`]s touched only to sample, to call a general fuzzy
+//! system, and when a lane ends or pauses.
 //!
 //! [`run_lanes`](super::run_lanes) takes this path for a group whose lanes share the control
 //! period, the number of steps, one substep and the disturbance waves, and whose metrics are all
@@ -239,19 +239,21 @@ fn within<const L: usize>(v: &V<L>, lim: Lanes<L>) -> Mask<L> {
     v[0].abs().le(lim).and(v[1].abs().le(lim)).and(v[2].abs().le(lim))
 }
 
-/// Runs the group (see [`eligible`]) until every lane has ended, as `Group::step` would step by
-/// step; each ended lane's simulation is left as the scalar loop leaves it.
+/// Runs the group (see [`eligible`]) until every lane has ended or reached step `stop`, as
+/// `Group::step` would step by step; each lane's simulation is left as the scalar loop leaves it
+/// there (ended, or paused at `stop` with all it carries to the next step).
 #[inline(always)]
 pub(super) fn run<const L: usize, S: core::borrow::BorrowMut<Simulation>>(
     g: &mut Group<L>,
     sims: &mut [S],
+    stop: usize,
     observe: &mut impl FnMut(usize, &Sample),
 ) {
     // One reference for all (a Monte-Carlo batch): sampled once a step, a separate instance.
     if (1..L).all(|l| g.same_ref[l] == Some(0)) {
-        run_with::<L, true, S>(g, sims, observe)
+        run_with::<L, true, S>(g, sims, stop, observe)
     } else {
-        run_with::<L, false, S>(g, sims, observe)
+        run_with::<L, false, S>(g, sims, stop, observe)
     }
 }
 
@@ -259,6 +261,7 @@ pub(super) fn run<const L: usize, S: core::borrow::BorrowMut<Simulation>>(
 fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simulation>>(
     g: &mut Group<L>,
     sims: &mut [S],
+    stop: usize,
     observe: &mut impl FnMut(usize, &Sample),
 ) {
     let slot: [usize; L] = core::array::from_fn(|l| g.slot[l].unwrap_or(0));
@@ -380,7 +383,8 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
     // A lane that has ended: its simulation has taken its values (`store`).
     let mut ended = [false; L];
     let mut k = k0;
-    while k < n && !ended.iter().all(|&e| e) {
+    let last = n.min(stop);
+    while k < last && !ended.iter().all(|&e| e) {
         let t = k as f64 * dt;
         let (rq, rqd, rqdd) = (lanes3(&r, |r| &r.q), lanes3(&r, |r| &r.qd), lanes3(&r, |r| &r.qdd));
         let e = x.q - rq;
@@ -586,6 +590,19 @@ fn run_with<const L: usize, const ONE_REF: bool, S: core::borrow::BorrowMut<Simu
             }
         }
     }
+    // Paused at `stop`: the running lanes' values go back into their simulations, as at an end
+    // (the outcome stays `Running`). After at least one step only: FSMC's last surface is then
+    // set in every lane.
+    if k > k0 && k < n {
+        for l in 0..L {
+            if ended[l] {
+                continue;
+            }
+            let sim: &mut Simulation = sims[slot[l]].borrow_mut();
+            let xl = State { q: get3(&x.q, l), qd: get3(&x.qd, l) };
+            store(sim, l, &metrics, &d_est, fsmc_lanes.then_some(&s_prev), k, &xl, &trig, &r[at(l)]);
+        }
+    }
 }
 
 /// Marks the `stopped` lanes ended and puts benign values (zero state) in them, which nothing reads.
@@ -609,7 +626,7 @@ fn end_lanes<const L: usize>(
     }
 }
 
-/// An ended lane's values into its simulation: what the scalar step leaves.
+/// An ended (or paused) lane's values into its simulation: what the scalar step leaves.
 #[allow(clippy::too_many_arguments)]
 fn store<const L: usize>(
     sim: &mut Simulation,
