@@ -486,10 +486,13 @@ pub fn rollouts_into_arrays<'py>(
         // in all, taken span by span across the chunks (`run_batch_until`: a paused run keeps its
         // bits). The threads then finish within a span of each other, however far the estimate
         // above is off or a core is slowed: whole chunks (one lane group each for 64 runs) left
-        // one thread alone for a chunk's last few milliseconds.
+        // one thread alone for a chunk's last few milliseconds. A span costs ≈ 4 µs to take up,
+        // so none is shorter than `MIN_SPAN` steps (≈ 1 ms of a lane group).
+        const MIN_SPAN: usize = 1000;
+        let longest = sims.iter().map(|s| s.n_steps()).max().unwrap_or(0);
         let spans = match n_threads {
             1 => 1,
-            n => (64 * n).div_ceil(n_chunks).clamp(1, 16),
+            n => (64 * n).div_ceil(n_chunks).min(longest / MIN_SPAN).clamp(1, 16),
         };
         let mut pairs: Vec<_> = sims.into_iter().zip(slots.iter_mut()).map(Some).collect();
         let parts: Vec<Mutex<Part<'_, '_>>> = chunks
