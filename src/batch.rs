@@ -105,9 +105,8 @@ fn best_isa() -> Isa {
 }
 
 /// Runs every simulation to its end on the [best lane path](Isa::detect) (a lone simulation on
-/// the scalar loop), as
-/// [`Simulation::run_observed`] would one by one (see [`run_lanes`](rafsmc_core::sim::lanes::run_lanes) for `observe`); returns the
-/// path taken.
+/// the scalar loop), as [`Simulation::run_observed`] would one by one (see
+/// [`run_lanes`](rafsmc_core::sim::lanes::run_lanes) for `observe`); returns the path taken.
 pub fn run_batch<S: BorrowMut<Simulation>>(sims: &mut [S], observe: impl FnMut(usize, &Sample)) -> Isa {
     // One simulation fills one lane only: the scalar loop is faster for it.
     let isa = if sims.len() == 1 { Isa::Scalar } else { Isa::detect() };
@@ -257,9 +256,9 @@ fn lane_keys<S: Borrow<Simulation>>(sims: &[S]) -> Vec<(u8, usize, usize)> {
 
 /// [`lane_order`] arranged for groups of `lanes`: each class's (law form and reference) whole
 /// groups first, so that they fill lane groups of their own (which may then run resident, see
-/// [`run_lanes`](rafsmc_core::sim::lanes::run_lanes)); then the rest of each class, by kind of law (the RASMC forms together), then
-/// reference and form, so that what is left shares groups of few kinds of law (a resident group
-/// computes each law present for all its lanes). Only speed
+/// [`run_lanes`](rafsmc_core::sim::lanes::run_lanes)); then the rest of each class, by kind of
+/// law (the RASMC forms together), then reference and form, so that what is left shares groups
+/// of few kinds of law (a resident group computes each law present for all its lanes). Only speed
 /// depends on it.
 ///
 /// ```
