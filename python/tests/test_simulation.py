@@ -157,6 +157,8 @@ def test_rollouts_of_mixed_batches_equal_separate_runs_at_any_size_and_thread_co
                 assert np.isnan(batch["t"][row, n:]).all()
                 for f in FIELDS_3:
                     np.testing.assert_array_equal(batch[f][row, :n], getattr(run, f))
+                    # The arrays start uninitialised: every padded element must have been written.
+                    assert np.isnan(batch[f][row, n:]).all(), f
                 for m in ("iae", "ise", "rms_u", "chattering", "max_abs_e"):
                     np.testing.assert_array_equal(batch["metrics"][m][row], run.metrics[m])
 
@@ -268,6 +270,68 @@ def test_rollouts_reports_the_first_scenario_that_fails_to_build_on_any_thread_c
             assert str(e.value).startswith(f"scenarios[7]: invalid {needle}"), (threads, str(e.value))
     with pytest.raises(ValueError, match=r"^scenarios\[1\]: invalid initial.qd\[1\] = inf"):
         rafsmc_rs.rollouts([good, _overflowing_start(1)], threads=2)
+
+
+def test_rollouts_reports_a_bad_reading_before_any_build_error_on_any_thread_count():
+    # The helpers build while the caller reads: a scenario that cannot be read still wins over an
+    # earlier one that reads but cannot be built, and the helpers stop without hanging.
+    good = rafsmc_rs.paper_scenario("tracking", "rasmc")
+    good["sim"]["duration"] = 0.002
+    unreadable = rafsmc_rs.paper_scenario("tracking", "rasmc")
+    unreadable["sim"]["dt"] = -1e-3
+    for at in (1, 25, 39):
+        batch = [good] * 40
+        batch[0] = _overflowing_start(0)
+        batch[at] = unreadable
+        for threads in (1, 2, 3):
+            with pytest.raises(ValueError) as e:
+                rafsmc_rs.rollouts(batch, threads=threads)
+            assert str(e.value).startswith(f"scenarios[{at}]: ") and "sim.dt" in str(e.value), (threads, str(e.value))
+    assert rafsmc_rs.rollouts([good] * 9, threads=2)["n_samples"].tolist() == [3] * 9
+
+
+NESTED_CHILD = """
+import collections.abc, sys, numpy as np, rafsmc_rs
+
+class Sim(collections.abc.Mapping):
+    # A mapping read through Python code: each read of it runs a whole batch of its own.
+    def __init__(self, d):
+        self.d, self.calls = d, 0
+    def __getitem__(self, k):
+        if k == "dt":
+            self.calls += 1
+            inner = [rafsmc_rs.paper_scenario("tracking", "smc") for _ in range(3)]
+            for s in inner:
+                s["sim"]["duration"] = 0.002
+            assert rafsmc_rs.rollouts(inner, threads=2)["n_samples"].tolist() == [3, 3, 3]
+        return self.d[k]
+    def __iter__(self):
+        return iter(self.d)
+    def __len__(self):
+        return len(self.d)
+
+batch, sims = [], []
+for i in range(12):
+    s = rafsmc_rs.paper_scenario("tracking", "rasmc")
+    s["sim"]["duration"] = 0.002
+    if i % 4 == 3:
+        s["sim"] = Sim(s["sim"])
+        sims.append(s["sim"])
+    batch.append(s)
+out = rafsmc_rs.rollouts(batch, threads=2)
+print(out["n_samples"].tolist(), sum(m.calls >= 1 for m in sims))
+"""
+
+
+def test_rollouts_called_while_a_batch_is_read_runs_and_returns():
+    # Reading a scenario may run Python code, and that code may call `rollouts`: the inner call
+    # must not wait for helpers that wait for the outer reading (a deadlock, caught by the timeout).
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", NESTED_CHILD], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["[3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3]", "3"]
 
 
 def test_bad_step_inputs():

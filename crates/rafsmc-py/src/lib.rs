@@ -49,26 +49,27 @@ fn rollouts<'py>(
     let list = scenarios
         .cast::<PyList>()
         .map_err(|_| pyo3::exceptions::PyTypeError::new_err("scenarios must be a list of dicts"))?;
-    let mut parsed = Vec::with_capacity(list.len());
-    for (i, item) in list.iter().enumerate() {
-        parsed.push(
-            convert::scenario(&item)
-                .map_err(|e| PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(py))))?,
-        );
-    }
-    let threads = match threads {
-        None => None,
-        Some(t) if t.is_none() => None,
-        Some(t) => Some(t.extract::<i64>().map_err(|_| {
-            pyo3::exceptions::PyTypeError::new_err(format!("threads must be an int or None, got {t}"))
-        })?),
-    };
     let n_threads = match threads {
-        None => 0,
-        Some(t) if t >= 1 => t as usize,
-        Some(t) => return Err(PyValueError::new_err(format!("threads = {t}: must be >= 1 or None"))),
+        None => Ok(0),
+        Some(t) if t.is_none() => Ok(0),
+        Some(t) => match t.extract::<i64>() {
+            Ok(t) if t >= 1 => Ok(t as usize),
+            Ok(t) => Err(PyValueError::new_err(format!("threads = {t}: must be >= 1 or None"))),
+            Err(_) => Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "threads must be an int or None, got {t}"
+            ))),
+        },
     };
-    simulation::rollouts_into_arrays(py, &parsed, n_threads)
+    match n_threads {
+        Ok(n) => simulation::rollouts_into_arrays(py, list, n),
+        // A bad scenario is reported before a bad `threads`, as the scenarios are read first.
+        Err(e) => {
+            for (i, item) in list.iter().enumerate() {
+                simulation::read_scenario(py, i, &item)?;
+            }
+            Err(e)
+        }
+    }
 }
 
 /// The scenario in a TOML or JSON file (`.json` by extension, TOML otherwise) as a dict, with every

@@ -94,8 +94,9 @@ impl<'de> de::Deserializer<'de> for Plain<'_, '_> {
             visitor.visit_map(&mut map)
         } else if obj.cast_exact::<PyList>().is_ok() || obj.cast_exact::<PyTuple>().is_ok() {
             self.visit_items(obj, visitor)
-        } else if obj.cast_exact::<PyString>().is_ok() {
-            visitor.visit_str(&text(obj)?)
+        } else if let Ok(s) = obj.cast_exact::<PyString>() {
+            // Borrowed: keys are most of the strings read, and none needs an owned copy.
+            visitor.visit_str(&s.to_cow().map_err(|_| NotPlain)?)
         } else if obj.cast_exact::<PyBool>().is_ok() {
             visitor.visit_bool(obj.is_truthy().map_err(|_| NotPlain)?)
         } else if obj.cast_exact::<PyInt>().is_ok() {
@@ -179,7 +180,12 @@ impl<'de> de::SeqAccess<'de> for &mut Items<'_, '_, '_, '_> {
         if self.next == self.n {
             return Ok(None);
         }
-        let item = self.items.get_item(self.next).map_err(|_| NotPlain)?;
+        // Lists and tuples by their own indexing: the generic `get_item` forms an int per element.
+        let item = match self.items.cast_exact::<PyList>() {
+            Ok(list) => list.get_item(self.next),
+            Err(_) => self.items.cast_exact::<PyTuple>().map_err(|_| NotPlain)?.get_item(self.next),
+        }
+        .map_err(|_| NotPlain)?;
         self.next += 1;
         seed.deserialize(self.parent.child(&item)?).map(Some)
     }

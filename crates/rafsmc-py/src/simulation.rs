@@ -3,12 +3,12 @@ use nalgebra::Vector3;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, ToPyArray};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 use rafsmc_core::sim::lanes::work_estimate;
 use rafsmc_core::sim::RunResult;
 use rafsmc_core::{Outcome, Scenario, Simulation};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, PoisonError};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock, PoisonError};
 
 use crate::convert::{scenario, to_py, vec3};
 use crate::error::BindingError;
@@ -280,26 +280,19 @@ struct Part<'s, 'a> {
     written: Vec<usize>,
     /// The longest run's steps.
     steps: usize,
-    /// Whether the rows have been NaN-filled (by the first span to run).
+    /// Whether a span has run (the first writes the final samples of runs over at entry).
     started: bool,
 }
 
 impl Part<'_, '_> {
     /// Advances the chunk to step `stop` (`rafsmc::batch::run_batch_until`), writing each logged
-    /// sample into its row; the first call NaN-fills the rows (each thread its own, so the
-    /// padding is not a serial pass) and writes the final samples of runs already over.
+    /// sample into its row; the first call writes the final samples of runs already over, the
+    /// last (`stop` = `usize::MAX`) NaN-pads each row past its run's end (each thread its own rows,
+    /// so the padding is not a serial pass).
     fn run_until(&mut self, stop: usize) {
         let first = !self.started;
         self.started = true;
         let Part { sims, slots, written, .. } = self;
-        if first {
-            for slot in slots.iter_mut() {
-                slot.t.fill(f64::NAN);
-                for f in slot.fields.iter_mut() {
-                    f.fill(f64::NAN);
-                }
-            }
-        }
         let mut write = |i: usize, smp: &rafsmc_core::Sample| {
             let (slot, row) = (&mut *slots[i], written[i]);
             written[i] += 1;
@@ -331,6 +324,15 @@ impl Part<'_, '_> {
             }
         }
         rafsmc::batch::run_batch_until(sims, stop, write);
+        if stop == usize::MAX {
+            // Every run is over: NaN past each one's last sample (a diverged or shorter run).
+            for (slot, &n) in slots.iter_mut().zip(written.iter()) {
+                slot.t[n..].fill(f64::NAN);
+                for f in slot.fields.iter_mut() {
+                    f[3 * n..].fill(f64::NAN);
+                }
+            }
+        }
     }
 }
 
@@ -380,26 +382,146 @@ pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::Thread
     Ok(pool)
 }
 
-/// Runs `scenarios` on `threads` (0 = one per CPU) with the GIL released, each writing its logged
-/// samples straight into its rows of preallocated numpy arrays (B, T, 3); rows past a diverged
-/// run's end stay NaN. Peak memory is the output arrays plus the simulations (≈ 24 KB each). The
-/// runs go through the lane-batched loop (`rafsmc::batch`), several scenarios per core at once;
-/// bit-identical to one-at-a-time runs whatever the thread count or batch. The caller computes
-/// too, beside `threads - 1` helpers ([`on_threads`]): one thread is the caller alone.
+/// Scenario `i` of a `rollouts` batch, read from Python; an error is named `scenarios[i]: …`.
+pub(crate) fn read_scenario(py: Python<'_>, i: usize, item: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    scenario(item)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(py))))
+}
+
+/// The output arrays of a `rollouts` call: `t` (B, T) and the ten fields of [`FIELDS`] (B, T, 3).
+struct Outputs {
+    t: Py<PyArray2<f64>>,
+    fields: Vec<Py<PyArray3<f64>>>,
+    /// T: the longest run's samples.
+    t_max: usize,
+}
+
+impl Outputs {
+    /// `numpy.empty`, not `zeros`: the runs write every element (their samples, then NaN past
+    /// each run's end, [`Part::run_until`]) before Python sees the arrays, and zeroing them was a
+    /// serial pass on the caller (≈ 0.4 ms for 64 runs of 0.25 s, a hundredth of the call on two
+    /// threads).
+    fn new(py: Python<'_>, b: usize, t_max: usize) -> PyResult<Self> {
+        let empty = py.import("numpy")?.getattr("empty")?;
+        let t = empty.call1(((b, t_max),))?.cast_into::<PyArray2<f64>>()?.unbind();
+        let fields = (0..FIELDS.len())
+            .map(|_| Ok(empty.call1(((b, t_max, 3),))?.cast_into::<PyArray3<f64>>()?.unbind()))
+            .collect::<PyResult<_>>()?;
+        Ok(Outputs { t, fields, t_max })
+    }
+}
+
+thread_local! {
+    /// Set while this thread reads a batch with helpers waiting on it ([`read_and_build`]): a
+    /// `rollouts` called meanwhile (by Python code the reading runs, e.g. a finaliser) runs on
+    /// this thread alone, since its helpers' jobs would queue behind the waiting ones.
+    static READING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Clears [`READING`] however the reading ends.
+struct Reading;
+
+impl Drop for Reading {
+    fn drop(&mut self) {
+        READING.set(false);
+    }
+}
+
+/// One build per scenario of a batch, in its order.
+type Builds = Vec<OnceLock<Result<Simulation, rafsmc_core::Error>>>;
+
+/// Reads every scenario of `list` on the caller, which holds the GIL, while the helpers build each
+/// one as soon as it is read; then allocates the outputs and builds what is left beside them.
+/// Reading (≈ 17 µs a scenario) needs the GIL and stays on one thread; building (≈ 12 µs) hides
+/// under it, where it used to follow it: ≈ 0.6 ms of a 64-run call on two threads. The first
+/// unreadable scenario's error is returned, the helpers stopped. The caller waits for the helpers
+/// with the GIL released: a helper waits for the reading, and the reading may wait for the GIL.
+fn read_and_build(
+    py: Python<'_>,
+    helpers: Option<&rayon::ThreadPool>,
+    list: &Bound<'_, PyList>,
+) -> PyResult<(Builds, Outputs)> {
+    let b = list.len();
+    let scenarios: Vec<OnceLock<Scenario>> = (0..b).map(|_| OnceLock::new()).collect();
+    let builds: Builds = (0..b).map(|_| OnceLock::new()).collect();
+    let (next, failed) = (AtomicUsize::new(0), AtomicBool::new(false));
+    // Takes the next scenario, waits until it is read, builds it; until none is left or the
+    // reading failed.
+    let build = || loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        if i >= b {
+            return;
+        }
+        let mut waits = 0u32;
+        let s = loop {
+            if let Some(s) = scenarios[i].get() {
+                break s;
+            }
+            if failed.load(Ordering::Acquire) {
+                return;
+            }
+            // Yield while the reading keeps pace; sleep if it stalls (the GIL held elsewhere).
+            waits += 1;
+            if waits < 256 {
+                std::thread::yield_now();
+            } else {
+                std::thread::sleep(std::time::Duration::from_micros(50));
+            }
+        };
+        let _ = builds[i].set(s.build());
+    };
+    let read = |py: Python<'_>, list: &Bound<'_, PyList>| -> PyResult<Outputs> {
+        let mut t_max = 0;
+        for (i, item) in list.iter().enumerate() {
+            let s = read_scenario(py, i, &item)?;
+            // Every `log_every`-th sample, plus the final one at t = duration.
+            t_max = t_max.max(s.sim.n_steps().div_ceil(s.sim.log_every as usize) + 1);
+            let _ = scenarios[i].set(s);
+        }
+        Outputs::new(py, b, t_max)
+    };
+    let Some(pool) = helpers else {
+        let out = read(py, list)?;
+        py.detach(build);
+        return Ok((builds, out));
+    };
+    let list = list.clone().unbind();
+    let out = py.detach(|| {
+        pool.in_place_scope(|scope| {
+            for _ in 0..pool.current_num_threads() {
+                scope.spawn(|_| build());
+            }
+            let out = Python::attach(|py| {
+                READING.set(true);
+                let _reading = Reading;
+                read(py, list.bind(py))
+            });
+            match out {
+                Ok(_) => build(),
+                Err(_) => failed.store(true, Ordering::Release),
+            }
+            out
+        })
+    })?;
+    Ok((builds, out))
+}
+
+/// Runs the scenarios of `list` on `threads` (0 = one per CPU) with the GIL released, each
+/// writing its logged samples straight into its rows of numpy arrays (B, T, 3); rows past a
+/// diverged run's end are NaN. Peak memory is the output arrays plus the simulations (≈ 24 KB
+/// each). The runs go through the lane-batched loop (`rafsmc::batch`), several scenarios per core
+/// at once; bit-identical to one-at-a-time runs whatever the thread count or batch. The caller
+/// computes too, beside `threads - 1` helpers ([`on_threads`]): one thread is the caller alone.
+/// The first bad scenario's error, as one by one would give: reading before building.
 pub fn rollouts_into_arrays<'py>(
     py: Python<'py>,
-    scenarios: &[Scenario],
+    list: &Bound<'py, PyList>,
     threads: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     use numpy::PyArrayMethods;
-    let b = scenarios.len();
-    // Every `log_every`-th sample, plus the final one at t = duration.
-    let per_run = |s: &Scenario| s.sim.n_steps().div_ceil(s.sim.log_every as usize) + 1;
-    let t_max = scenarios.iter().map(per_run).max().unwrap_or(0);
-    let t_arr = PyArray2::<f64>::zeros(py, [b, t_max], false);
-    let arrays: Vec<Bound<'py, PyArray3<f64>>> =
-        (0..10).map(|_| PyArray3::<f64>::zeros(py, [b, t_max, 3], false)).collect();
+    let b = list.len();
     let n_threads = match threads {
+        _ if READING.get() => 1,
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
     };
@@ -408,42 +530,27 @@ pub fn rollouts_into_arrays<'py>(
         n => Some(thread_pool(n - 1).map_err(pyo3::exceptions::PyValueError::new_err)?),
     };
     let helpers = helpers.as_deref();
-    // Built on the threads (≈ 12 µs a scenario, most of a call's fixed cost), each share of
-    // consecutive scenarios straight into a vector of its own: no vector of results, no second
-    // copy of the ≈ 24 KB simulations (through one, the fixed cost grew by ≈ 2 ms). The first
-    // failing scenario's error, as one by one would give.
-    let share = match n_threads {
-        1 => b.max(1),
-        n => b.div_ceil(4 * n).max(1),
-    };
-    let built = py.detach(|| {
-        on_threads(helpers, b.div_ceil(share), |j| {
-            let mut v = Vec::with_capacity(share);
-            for (i, s) in scenarios.iter().enumerate().skip(j * share).take(share) {
-                v.push(s.build().map_err(|e| (i, e))?);
-            }
-            Ok::<_, (usize, rafsmc_core::Error)>(v)
-        })
+    let (mut builds, out) = read_and_build(py, helpers, list)?;
+    let first_error = builds.iter().enumerate().find_map(|(i, r)| match r.get() {
+        Some(Err(e)) => Some((i, e.clone())),
+        _ => None,
     });
-    let mut shares = Vec::with_capacity(built.len());
-    let mut first_error: Option<(usize, rafsmc_core::Error)> = None;
-    for r in built {
-        match r {
-            Ok(v) => shares.push(v),
-            Err(e) if first_error.as_ref().is_none_or(|f| e.0 < f.0) => first_error = Some(e),
-            Err(_) => {}
-        }
-    }
     if let Some((i, e)) = first_error {
-        // Named as the reading names its errors (`rollouts`).
+        // Named as the reading names its errors (`read_scenario`).
         let err = PyErr::from(BindingError::from(e));
         return Err(pyo3::exceptions::PyValueError::new_err(format!("scenarios[{i}]: {}", err.value(py))));
     }
-    let sims: Vec<&mut Simulation> = shares.iter_mut().flatten().collect();
+    let sims: Vec<&mut Simulation> = builds.iter_mut().filter_map(|r| r.get_mut()?.as_mut().ok()).collect();
+    if sims.len() != b {
+        return Err(pyo3::exceptions::PyRuntimeError::new_err("rollouts: a scenario was read but not built"));
+    }
+    let t_max = out.t_max;
+    let t_arr = out.t.bind(py);
+    let arrays: Vec<&Bound<'py, PyArray3<f64>>> = out.fields.iter().map(|a| a.bind(py)).collect();
     let outcomes = {
         let mut t_rw = t_arr.readwrite();
         let mut rws: Vec<_> = arrays.iter().map(|a| a.readwrite()).collect();
-        // Each worker NaN-fills its own rows (below), so the padding is not a serial pass.
+        // Each worker NaN-pads its own rows after its runs (`Part::run_until`), not a serial pass.
         let t_all =
             t_rw.as_slice_mut().map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
         let mut field_chunks: Vec<std::slice::ChunksMut<'_, f64>> = Vec::with_capacity(10);
@@ -534,7 +641,7 @@ pub fn rollouts_into_arrays<'py>(
         outcomes.into_iter().map(|(o, _)| o).collect::<Vec<_>>()
     };
     let d = PyDict::new(py);
-    d.set_item("t", &t_arr)?;
+    d.set_item("t", t_arr)?;
     for (name, a) in FIELDS.iter().zip(&arrays) {
         d.set_item(*name, a)?;
     }
