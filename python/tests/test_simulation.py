@@ -291,7 +291,7 @@ def test_rollouts_reports_a_bad_reading_before_any_build_error_on_any_thread_cou
 
 
 NESTED_CHILD = """
-import collections.abc, sys, numpy as np, rafsmc_rs
+import collections.abc, json, rafsmc_rs
 
 class Sim(collections.abc.Mapping):
     # A mapping read through Python code: each read of it runs a whole batch of its own.
@@ -319,7 +319,7 @@ for i in range(12):
         sims.append(s["sim"])
     batch.append(s)
 out = rafsmc_rs.rollouts(batch, threads=2)
-print(out["n_samples"].tolist(), sum(m.calls >= 1 for m in sims))
+print(json.dumps({"n_samples": out["n_samples"].tolist(), "nested": sum(m.calls >= 1 for m in sims)}))
 """
 
 
@@ -331,7 +331,8 @@ def test_rollouts_called_while_a_batch_is_read_runs_and_returns():
 
     done = subprocess.run([sys.executable, "-c", NESTED_CHILD], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["[3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3,", "3]", "3"]
+    # Every outer run whole, and each of the three `Sim` mappings ran a batch while being read.
+    assert json.loads(done.stdout) == {"n_samples": [3] * 12, "nested": 3}
 
 
 def test_bad_step_inputs():
