@@ -14,6 +14,14 @@ pub enum Error {
         /// The parser's message (names the field and, for TOML, the line).
         message: String,
     },
+    /// A scenario file (not a string) did not parse or validate: `source` says why, this names
+    /// the file.
+    InFile {
+        /// The file.
+        path: String,
+        /// What was wrong with it ([`Error::Parse`] or [`Error::Core`]).
+        source: Box<Error>,
+    },
     /// An MCAP log could not be written or read.
     Log {
         /// The file.
@@ -65,6 +73,7 @@ impl fmt::Display for Error {
         match self {
             Error::Core(e) => e.fmt(f),
             Error::Parse { format, message } => write!(f, "invalid {format} scenario: {message}"),
+            Error::InFile { path, source } => write!(f, "{path}: {source}"),
             Error::Log { path, message } => write!(f, "{path}: MCAP log: {message}"),
             Error::Figure { path, message } => write!(f, "{path}: figure: {message}"),
             Error::Live { addr, message } => write!(f, "live view on {addr}: {message}"),
@@ -81,6 +90,7 @@ impl std::error::Error for Error {
         match self {
             Error::Core(e) => Some(e),
             Error::Io { source, .. } => Some(source),
+            Error::InFile { source, .. } => Some(source.as_ref()),
             Error::Parse { .. }
             | Error::Log { .. }
             | Error::Figure { .. }

@@ -110,8 +110,7 @@ pub fn read_bytes(
 /// Reads a `.fll` or `.fis` file (format by extension).
 pub fn read_file(path: &Path, profile: Profile, resolution: Option<u32>) -> Result<Loaded, Error> {
     let format = Format::of(path)?;
-    let bytes =
-        std::fs::read(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    let bytes = crate::files::read_bounded(path, Some(crate::files::MAX_TEXT_FILE_BYTES))?;
     read_bytes(&bytes, format, &path.display().to_string(), profile, resolution)
 }
 

@@ -23,6 +23,7 @@ pub use rafsmc_core as core;
 pub mod batch;
 pub mod error;
 pub mod figures;
+pub mod files;
 pub mod fuzzy_file;
 pub mod interrupt;
 pub mod log;

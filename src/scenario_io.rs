@@ -78,8 +78,7 @@ pub fn read_fuzzy_files(s: &mut Scenario, base: &Path) -> Result<(), Error> {
         if let Some(file) = src.file.take() {
             let path = base.join(&file);
             let format = crate::fuzzy_file::Format::of(&path)?;
-            let bytes = std::fs::read(&path)
-                .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+            let bytes = crate::files::read_bounded(&path, Some(crate::files::MAX_TEXT_FILE_BYTES))?;
             let text = String::from_utf8(bytes).map_err(|e| Error::Fuzzy {
                 path: path.display().to_string(),
                 line: 0,
@@ -143,11 +142,18 @@ pub fn from_json_value(v: serde_json::Value) -> Result<Scenario, Error> {
 /// Reads a scenario file; `.json` is JSON, anything else TOML. Fuzzy-system files it names are
 /// read relative to its directory.
 pub fn read(path: &Path) -> Result<Scenario, Error> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    let text = crate::files::read_text(path)?;
+    read_text(&text, path).map_err(|e| match e {
+        // Errors that name their own file (this one, or a fuzzy file it names) stay as they are.
+        Error::Io { .. } | Error::Fuzzy { .. } => e,
+        other => Error::InFile { path: path.display().to_string(), source: Box::new(other) },
+    })
+}
+
+fn read_text(text: &str, path: &Path) -> Result<Scenario, Error> {
     let base = path.parent().unwrap_or(Path::new("."));
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-        let v: serde_json::Value = serde_json::from_str(&text)
+        let v: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| Error::Parse { format: "json", message: e.to_string() })?;
         from_doc_in(v, "json", base)
     } else {

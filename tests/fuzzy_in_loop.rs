@@ -221,3 +221,68 @@ fn a_table_by_numbers_is_the_papers_supervisor_and_names_its_fields() {
     let e = s.build().unwrap_err();
     assert!(e.to_string().contains("controller.gain_tuner"), "{e}");
 }
+
+#[test]
+fn files_a_scenario_names_are_read_only_if_regular_and_small() {
+    // Untrusted scenario files may name a device (never ends), a directory, or a huge file.
+    let dir = std::env::temp_dir().join(format!("rafsmc-fuzzy-bounds-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("sub.fll")).unwrap();
+    let huge = dir.join("huge.fll");
+    let f = std::fs::File::create(&huge).unwrap();
+    f.set_len(rafsmc::files::MAX_TEXT_FILE_BYTES + 1).unwrap(); // sparse: nothing is written
+    let _ = std::fs::remove_file(dir.join("zero.fll"));
+    std::os::unix::fs::symlink("/dev/zero", dir.join("zero.fll")).unwrap();
+    for (name, says) in [
+        ("zero.fll", "not a regular file"),
+        ("sub.fll", "a directory"),
+        ("huge.fll", "more than the limit of 16777216"),
+    ] {
+        let toml = format!(
+            "[controller]\nkind = \"rafsmc-k\"\ngain_tuner = {{ file = \"{name}\" }}\n[sim]\nduration = 0.01\n"
+        );
+        std::fs::write(dir.join("s.toml"), toml).unwrap();
+        let e = scenario_io::read(&dir.join("s.toml")).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains(says), "{name}: {e}");
+    }
+    // The scenario file itself, likewise.
+    let e = scenario_io::read(std::path::Path::new("/dev/zero")).unwrap_err().to_string();
+    assert!(e.contains("/dev/zero") && e.contains("not a regular file"), "{e}");
+    let e = rafsmc::log::read_log(std::path::Path::new("/dev/zero")).unwrap_err().to_string();
+    assert!(e.contains("not a regular file"), "{e}");
+    // A scenario file's parse and validation errors name it.
+    std::fs::write(dir.join("bad.toml"), "[sim]\ndt = -1\n").unwrap();
+    let e = scenario_io::read(&dir.join("bad.toml")).unwrap_err().to_string();
+    assert!(e.contains("bad.toml") && e.contains("dt"), "{e}");
+}
+
+#[test]
+fn a_sample_table_larger_than_its_bound_is_refused_before_it_is_allocated() {
+    // Resolution 10^6 (the largest allowed) on 16 terms: 17 million samples, over 2^24.
+    let terms: String = (0..16).map(|i| format!("  term: t{i} Triangle {i} {} {}\n", i + 1, i + 2)).collect();
+    let text = |r: u32| {
+        format!(
+            "Engine: big\nInputVariable: x\n  range: 0 1\n  term: a Ramp 0 1\nOutputVariable: y\n  range: 0 18\n  \
+             aggregation: Maximum\n  defuzzifier: Centroid {r}\n{terms}RuleBlock: b\n  conjunction: Minimum\n  \
+             implication: Minimum\n  rule: if x is a then y is t3\n"
+        )
+    };
+    let e = rafsmc::fuzzy_file::read_text(
+        &text(1_000_000),
+        rafsmc::fuzzy_file::Format::Fll,
+        "big.fll",
+        Profile::Fuzzylite,
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("16777216"), "{e}");
+    // A tenth of it loads.
+    assert!(rafsmc::fuzzy_file::read_text(
+        &text(100_000),
+        rafsmc::fuzzy_file::Format::Fll,
+        "ok.fll",
+        Profile::Fuzzylite,
+        None
+    )
+    .is_ok());
+}

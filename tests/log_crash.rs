@@ -266,3 +266,127 @@ fn an_interrupted_reproduce_finishes_the_logs_in_flight() {
     }
     assert!(stopped < logs.len(), "the first run finished whole");
 }
+
+// ---- Damage: every length in a log is untrusted (issue: a damaged log killed the process) ----
+
+/// A 0.3 s log of the paper's best law in chunks of 0.05 s, and the (offset, opcode, body range)
+/// of its top-level records.
+fn small_log(name: &str) -> (PathBuf, Vec<u8>, Vec<(usize, u8, std::ops::Range<usize>)>) {
+    let mut sc = Scenario::paper("tracking", "rafsmc-k-lambda").unwrap();
+    sc.sim.duration = 0.3;
+    let path = tmp(name);
+    let opts = RecordOptions { log: Some(path.clone()), chunk_seconds: 0.05, ..Default::default() };
+    log::run_recorded(&sc, &opts).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut records = Vec::new();
+    let mut at = mcap::MAGIC.len();
+    while at + 9 <= bytes.len() {
+        let n = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        records.push((at, bytes[at], at + 9..at + 9 + n));
+        at += 9 + n;
+        if bytes[at - 9 - n] == 0x02 {
+            break;
+        }
+    }
+    (path, bytes, records)
+}
+
+fn chunks(records: &[(usize, u8, std::ops::Range<usize>)]) -> Vec<(usize, std::ops::Range<usize>)> {
+    records.iter().filter(|r| r.1 == 0x06).map(|(at, _, body)| (*at, body.clone())).collect()
+}
+
+/// `rafsmc replay FILE` under a 1 GiB address-space cap (prlimit): its exit code and stderr. An
+/// allocation of a declared size would abort it (SIGABRT, no exit code).
+fn replay_capped(path: &Path) -> (Option<i32>, String) {
+    let out = Command::new("prlimit")
+        .arg(format!("--as={}", 1u64 << 30))
+        .arg("--")
+        .arg(BIN)
+        .arg("replay")
+        .arg(path)
+        .output()
+        .expect("prlimit (util-linux) runs");
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn a_chunk_that_declares_a_huge_size_is_refused_at_its_offset_and_the_chunks_before_it_read() {
+    let (_, bytes, records) = small_log("declares.mcap");
+    let chunks = chunks(&records);
+    assert!(chunks.len() >= 6, "{} chunks", chunks.len());
+    let (at, body) = chunks[3].clone();
+    for size in [1u64 << 40, log::MAX_CHUNK_BYTES + 1, u64::MAX] {
+        let mut b = bytes.clone();
+        b[body.start + 16..body.start + 24].copy_from_slice(&size.to_le_bytes());
+        let run = log::read_log_bytes(&b, "declares.mcap").unwrap();
+        let rec = run.recovery.expect("read as damaged");
+        assert!(rec.reason.contains(&format!("damaged chunk at byte {at}")), "{}", rec.reason);
+        // Schemas, then geometry and events, then the first 0.05 s: its 51 samples.
+        assert_eq!(rec.chunks, 3, "the three chunks before it are kept");
+        assert_eq!(run.trajectory.len(), 51);
+        let p = tmp(&format!("declares-{size}.mcap"));
+        std::fs::write(&p, &b).unwrap();
+        let (code, err) = replay_capped(&p);
+        assert_eq!(code, Some(0), "{err}");
+        assert!(err.contains("truncated log") && err.contains(&format!("byte {at}")), "{err}");
+    }
+    // A chunk's own record length set past the end, and to its maximum.
+    for len in [(bytes.len() - at) as u64, u64::MAX, u32::MAX as u64] {
+        let mut b = bytes.clone();
+        b[at + 1..at + 9].copy_from_slice(&len.to_le_bytes());
+        let rec = log::read_log_bytes(&b, "len.mcap").unwrap().recovery.expect("damaged");
+        assert!(rec.reason.contains(&format!("byte {at}")), "{}", rec.reason);
+        assert_eq!(rec.chunks, 3);
+    }
+}
+
+#[test]
+fn a_string_length_inside_a_chunk_is_checked_before_anything_is_reserved() {
+    // The first chunk holds the schemas and channels. Its first schema's name length is set to
+    // 0xFFFF_FFFF and the chunk compressed again with matching sizes and CRC, so only the record
+    // parser can see the damage: mcap's own parser reserves the declared 4 GiB for the string.
+    let (_, bytes, records) = small_log("inner.mcap");
+    let (at, body) = chunks(&records)[0].clone();
+    let b = &bytes[body.clone()];
+    let clen = u32::from_le_bytes(b[28..32].try_into().unwrap()) as usize;
+    assert_eq!(&b[32..32 + clen], b"zstd");
+    let data_at = 32 + clen + 8;
+    let csize = u64::from_le_bytes(b[32 + clen..data_at].try_into().unwrap()) as usize;
+    let mut plain = zstd::decode_all(&b[data_at..data_at + csize]).unwrap();
+    assert_eq!(plain[0], 0x03, "a schema record first");
+    plain[9 + 2..9 + 6].copy_from_slice(&u32::MAX.to_le_bytes());
+    let packed = zstd::encode_all(&plain[..], 1).unwrap();
+    let mut nb = b[..32 + clen].to_vec();
+    nb[16..24].copy_from_slice(&(plain.len() as u64).to_le_bytes());
+    nb[24..28].copy_from_slice(&crc32fast::hash(&plain).to_le_bytes());
+    nb.extend_from_slice(&(packed.len() as u64).to_le_bytes());
+    nb.extend_from_slice(&packed);
+    nb.extend_from_slice(&b[data_at + csize..]);
+    let mut damaged = bytes[..at].to_vec();
+    damaged.push(0x06);
+    damaged.extend_from_slice(&(nb.len() as u64).to_le_bytes());
+    damaged.extend_from_slice(&nb);
+    damaged.extend_from_slice(&bytes[body.end..]);
+    let err = log::read_log_bytes(&damaged, "inner.mcap").unwrap_err().to_string();
+    // The scenario metadata comes after the first chunk: nothing before the damage to read.
+    assert!(err.contains("inner.mcap") && err.contains(&format!("damaged chunk at byte {at}")), "{err}");
+    assert!(err.contains("the schema name of 4294967295 bytes"), "{err}");
+    let p = tmp("inner.mcap");
+    std::fs::write(&p, &damaged).unwrap();
+    let (code, stderr) = replay_capped(&p);
+    assert_eq!(code, Some(2), "an error, not an abort: {stderr}");
+    assert!(stderr.contains(&format!("byte {at}")), "{stderr}");
+}
+
+#[test]
+fn a_log_decompresses_to_far_less_than_the_expansion_bound() {
+    // MAX_EXPANSION bounds what a file may decompress to per byte of it; a real log must sit well
+    // inside it (measured 4–6×, constant values compress more).
+    let (_, bytes, records) = small_log("ratio.mcap");
+    let declared: u64 = chunks(&records)
+        .iter()
+        .map(|(_, body)| u64::from_le_bytes(bytes[body.start + 16..body.start + 24].try_into().unwrap()))
+        .sum();
+    let ratio = declared as f64 / bytes.len() as f64;
+    assert!(ratio > 1.5 && ratio < log::MAX_EXPANSION as f64 / 4.0, "ratio {ratio}");
+}

@@ -34,6 +34,9 @@ def read_log(path: str) -> "Run":
 def recover_log(input: str, output: str) -> dict[str, Any]:
     """Writes a valid MCAP file from a truncated log; returns messages, samples, t_last, problem."""
 
+def _check_nesting(obj: object, what: str) -> None:
+    """ValueError naming the field when `obj` nests containers deeper than 128 levels."""
+
 class Arm:
     def __init__(self, params: Optional[dict[str, Any]] = None) -> None: ...
     def params(self) -> dict[str, Any]: ...

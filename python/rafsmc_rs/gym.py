@@ -38,7 +38,7 @@ try:
 except ImportError as exc:  # pragma: no cover - exercised without the extra
     raise ImportError("rafsmc_rs.gym needs gymnasium: pip install 'rafsmc_rs[gym]'") from exc
 
-from ._rafsmc_rs import EnvCore, paper_scenario
+from ._rafsmc_rs import EnvCore, _check_nesting, paper_scenario
 
 __all__ = ["ArmEnv", "ArmVectorEnv", "ENV_IDS", "register_envs", "task_scenario", "SB3VecEnv"]
 
@@ -92,6 +92,7 @@ def _apply_options(base: dict, options: Optional[dict]) -> Optional[dict]:
         return None
     if not isinstance(options, dict):
         raise TypeError(f"options must be a dict, got {type(options).__name__}")
+    _check_nesting(options, "options")  # before the recursive merge and copies
     s = copy.deepcopy(base)
     changed = False
     for k, v in options.items():
@@ -117,6 +118,8 @@ class _Config:
         if task not in ("tracking", "pick-and-place", "reach"):
             raise ValueError(f"task must be 'tracking', 'pick-and-place' or 'reach', got {task!r}")
         self.task = task
+        if scenario is not None:
+            _check_nesting(scenario, "scenario")
         self.scenario = copy.deepcopy(scenario) if scenario is not None else task_scenario(task, controller)
         dt = float(self.scenario["sim"]["dt"])
         if not (isinstance(action_period, (int, float)) and np.isfinite(action_period) and action_period > 0):

@@ -31,7 +31,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ._rafsmc_rs import rollouts
+from ._rafsmc_rs import _check_nesting, rollouts
 
 __all__ = [
     "Choice",
@@ -242,6 +242,7 @@ def _thaw(x: Any) -> Any:
 
 
 def _prepare(base: Mapping[str, Any], paths: Iterable[str]) -> dict[str, Any]:
+    _check_nesting(base, "scenario")  # before the recursive copy: ValueError, not RecursionError
     s = _thaw(base)
     if any(_parse(p)[0] == "plant" for p in paths) and s.get("plant") is None:
         s["plant"] = _thaw(s["arm"])  # the true plant starts as the nominal arm

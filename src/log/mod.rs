@@ -21,15 +21,16 @@ mod reader;
 mod record;
 mod recover;
 mod replay;
-mod scan;
+pub(crate) mod scan;
 mod schemas;
 mod writer;
 
 pub use encode::Interruption;
-pub use reader::{read_log, LoggedRun, Recovery};
+pub use reader::{read_log, read_log_bytes, LoggedRun, Recovery};
 pub use record::{run_logged, run_recorded, RecordOptions, Recorded};
 pub use recover::{recover, RecoverReport};
 pub use replay::{replay, Mismatch, ReplayReport};
+pub use scan::{MAX_CHUNK_BYTES, MAX_EXPANSION};
 pub use writer::{McapLogger, DEFAULT_CHUNK_SECONDS};
 
 /// Fixed epoch offset of `log_time` `[ns]`: 2020-01-01T00:00:00Z, so no message sits at time 0.

@@ -89,15 +89,33 @@ fn vec3(v: &Value, field: &str, path: &str) -> Result<[f64; 3], Error> {
 /// whose scenario metadata is lost, is an error.
 pub fn read_log(path: &Path) -> Result<LoggedRun, Error> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: name.clone(), source })?;
-    let found = scan(&bytes).map_err(|e| bad(&name, e))?;
+    let bytes = crate::files::read_bounded(path, None)?;
+    read_log_bytes(&bytes, &name)
+}
+
+/// [`read_log`] of a log held in memory; `name` names it in errors. Every length and size in
+/// `bytes` is untrusted: damage is reported with its byte offset (or recovered around, keeping
+/// the whole chunks before it), never allocated for; reading costs at most
+/// [`MAX_EXPANSION`](super::MAX_EXPANSION) times `bytes.len()` plus one chunk of memory.
+///
+/// ```
+/// let err = rafsmc::log::read_log_bytes(b"not a log", "mail.mcap").unwrap_err();
+/// assert!(err.to_string().contains("mail.mcap"));
+/// ```
+pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<LoggedRun, Error> {
+    let name = name.to_string();
+    let found = scan(bytes).map_err(|e| bad(&name, e))?;
     let (mut scenario, mut version, mut recovered_from) = (None, String::new(), None);
-    for m in &found.metadata {
+    for (m, at) in found.metadata.iter().zip(&found.metadata_at) {
         match m.name.as_str() {
             "rafsmc.scenario" => {
-                let json =
-                    m.metadata.get("json").ok_or_else(|| bad(&name, "rafsmc.scenario has no `json`"))?;
-                scenario = Some(scenario_io::from_json(json)?);
+                let json = m
+                    .metadata
+                    .get("json")
+                    .ok_or_else(|| bad(&name, format!("rafsmc.scenario at byte {at} has no `json`")))?;
+                let read = scenario_io::from_json(json)
+                    .map_err(|e| bad(&name, format!("rafsmc.scenario metadata at byte {at}: {e}")))?;
+                scenario = Some(read);
             }
             "rafsmc.version" => version = m.metadata.get("version").cloned().unwrap_or_default(),
             "rafsmc.recovered" if m.metadata.get("complete").map(String::as_str) == Some("false") => {

@@ -30,7 +30,7 @@ pub struct RecoverReport {
 pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, Error> {
     let in_name = input.display().to_string();
     let out_name = output.display().to_string();
-    let bytes = std::fs::read(input).map_err(|source| Error::Io { path: in_name.clone(), source })?;
+    let bytes = crate::files::read_bounded(input, None)?;
     let found = scan(&bytes).map_err(|message| Error::Log { path: in_name.clone(), message })?;
     let err = |e: mcap::McapError| Error::Log { path: out_name.clone(), message: e.to_string() };
     let file = File::create(output).map_err(|source| Error::Io { path: out_name.clone(), source })?;

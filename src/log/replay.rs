@@ -63,6 +63,24 @@ pub fn replay(path: &Path) -> Result<ReplayReport, Error> {
     let mut sim = logged.scenario.build()?;
     let every = sim.config().log_every as usize;
     let whole = sim.n_steps().div_ceil(every) + 1;
+    if !logged.is_partial() && logged.trajectory.len() != whole {
+        // Told before re-simulating: a damaged duration or rate in the stored scenario must not
+        // make a replay run for hours to report what the sample count already says.
+        let mismatch = Mismatch {
+            topic: topics::STATE,
+            t: 0.0,
+            field: "sample count".into(),
+            logged: logged.trajectory.len() as f64,
+            replayed: whole as f64,
+        };
+        return Ok(ReplayReport {
+            samples: logged.trajectory.len(),
+            transforms: logged.transforms.len(),
+            mismatch: Some(mismatch),
+            prefix_of: None,
+            recovery: None,
+        });
+    }
     let fresh = if logged.is_partial() {
         // Only as far as the log goes: a prefix of a long run costs what the prefix costs.
         let n = logged.trajectory.len();

@@ -44,16 +44,25 @@ pub fn scenario(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if !obj.is_instance_of::<PyDict>() {
         return Err(PyTypeError::new_err(format!("scenario must be a dict, got {}", type_name(obj))));
     }
-    let mut s: Scenario = depythonize_at(obj, "scenario").map_err(|e| {
-        // A tagged section (controller, reference, initial) loses the field path inside serde;
-        // the JSON reader re-reads it key by key to name the field.
-        match pythonize::depythonize::<serde_json::Value>(obj).map(rafsmc::scenario_io::from_json_value) {
-            Ok(Err(rafsmc::Error::Parse { message, .. })) => {
-                PyValueError::new_err(format!("invalid scenario.{message}"))
-            }
-            _ => e,
+    let mut s: Scenario = match crate::plain::from_plain(obj) {
+        Ok(s) => s,
+        Err(_) => {
+            // Bounded before pythonize, which recurses once per level (see `crate::nesting`).
+            crate::nesting::check(obj, "scenario")?;
+            general::<Scenario>(obj, "scenario").map_err(|e| {
+                // A tagged section (controller, reference, initial) loses the field path inside
+                // serde; the JSON reader re-reads it key by key to name the field.
+                match pythonize::depythonize::<serde_json::Value>(obj)
+                    .map(rafsmc::scenario_io::from_json_value)
+                {
+                    Ok(Err(rafsmc::Error::Parse { message, .. })) => {
+                        PyValueError::new_err(format!("invalid scenario.{message}"))
+                    }
+                    _ => e,
+                }
+            })?
         }
-    })?;
+    };
     rafsmc::scenario_io::read_fuzzy_files(&mut s, std::path::Path::new("."))
         .map_err(crate::error::BindingError::from)?;
     s.validate().map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -61,11 +70,18 @@ pub fn scenario(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 }
 
 /// Deserialises `obj`, naming the path of the offending key in the error (`scenario.sim.dt: …`).
-/// Plain data is read by [`crate::plain`]; anything else, and anything invalid, by pythonize.
+/// Plain data is read by [`crate::plain`]; anything else, and anything invalid, by pythonize,
+/// after [`crate::nesting::check`] (nothing nested deeper than 128 levels reaches it).
 pub fn depythonize_at<T: serde::de::DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     if let Ok(value) = crate::plain::from_plain(obj) {
         return Ok(value);
     }
+    crate::nesting::check(obj, what)?;
+    general(obj, what)
+}
+
+/// pythonize's reading of an object whose nesting has been checked.
+fn general<T: serde::de::DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     let mut de = pythonize::Depythonizer::from_object(obj);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();

@@ -14,6 +14,7 @@ mod env;
 mod env_workers;
 mod error;
 mod fuzzy;
+mod nesting;
 mod plain;
 mod simulation;
 
@@ -128,6 +129,7 @@ fn _rafsmc_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rollouts, m)?)?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
     m.add_function(wrap_pyfunction!(recover_log, m)?)?;
+    m.add_function(wrap_pyfunction!(nesting::check_nesting, m)?)?;
     m.add_class::<arm::PyArm>()?;
     m.add_class::<fuzzy::PyFuzzySystem>()?;
     m.add_class::<simulation::PySimulation>()?;

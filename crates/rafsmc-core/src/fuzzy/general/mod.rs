@@ -103,6 +103,11 @@ pub const MAX_POINTS: usize = 512;
 pub const MAX_COEFFICIENTS: usize = 512;
 /// Largest resolution of an integral defuzzifier.
 pub const MAX_RESOLUTION: u32 = 1_000_000;
+/// Most values the sample table of a system may hold (128 MiB of `f64`), over all its outputs:
+/// `resolution × (terms + 1)` each plus their running sums. A file's numbers decide the table's
+/// size, so it is bounded here, in validation, before anything is allocated (a resolution of a
+/// million on four outputs of 32 terms would otherwise ask for 1 GiB).
+pub const MAX_SAMPLES: usize = 1 << 24;
 /// fuzzylite's default resolution of the integral defuzzifiers (C++ 7, pyfuzzylite 8).
 pub const FUZZYLITE_RESOLUTION: u32 = 1000;
 /// MATLAB's default number of output sample points.
@@ -1231,6 +1236,15 @@ impl FuzzyEngine {
                     }
                 }
             }
+        }
+        // The sample table is allocated from these numbers: bounded before anyone allocates it.
+        let samples = self.samples_len();
+        if samples > MAX_SAMPLES {
+            return Err(Error::invalid(
+                "fuzzy.output.defuzzifier.resolution",
+                samples as f64,
+                "resolution × (terms + 1) over all outputs: the sample table may hold at most 16777216 values (128 MiB)",
+            ));
         }
         for (bi, b) in self.blocks.iter().enumerate() {
             for r in self.rules_of(bi) {
