@@ -278,16 +278,7 @@ fn small_log(name: &str) -> (PathBuf, Vec<u8>, Vec<(usize, u8, std::ops::Range<u
     let opts = RecordOptions { log: Some(path.clone()), chunk_seconds: 0.05, ..Default::default() };
     log::run_recorded(&sc, &opts).unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    let mut records = Vec::new();
-    let mut at = mcap::MAGIC.len();
-    while at + 9 <= bytes.len() {
-        let n = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
-        records.push((at, bytes[at], at + 9..at + 9 + n));
-        at += 9 + n;
-        if bytes[at - 9 - n] == 0x02 {
-            break;
-        }
-    }
+    let records = small_records(&bytes);
     (path, bytes, records)
 }
 
@@ -340,21 +331,19 @@ fn a_chunk_that_declares_a_huge_size_is_refused_at_its_offset_and_the_chunks_bef
     }
 }
 
-#[test]
-fn a_string_length_inside_a_chunk_is_checked_before_anything_is_reserved() {
-    // The first chunk holds the schemas and channels. Its first schema's name length is set to
-    // 0xFFFF_FFFF and the chunk compressed again with matching sizes and CRC, so only the record
-    // parser can see the damage: mcap's own parser reserves the declared 4 GiB for the string.
-    let (_, bytes, records) = small_log("inner.mcap");
-    let (at, body) = chunks(&records)[0].clone();
+/// `bytes` with the records of chunk `k` changed by `edit` (decompressed, edited, compressed
+/// again, with the chunk's sizes and CRC made to match, so only the record parser can see the
+/// damage), and that chunk's offset.
+fn repack(bytes: &[u8], k: usize, edit: impl FnOnce(&mut Vec<u8>)) -> (Vec<u8>, usize) {
+    let (_, body) = chunks(&small_records(bytes))[k].clone();
+    let at = body.start - 9;
     let b = &bytes[body.clone()];
     let clen = u32::from_le_bytes(b[28..32].try_into().unwrap()) as usize;
     assert_eq!(&b[32..32 + clen], b"zstd");
     let data_at = 32 + clen + 8;
     let csize = u64::from_le_bytes(b[32 + clen..data_at].try_into().unwrap()) as usize;
     let mut plain = zstd::decode_all(&b[data_at..data_at + csize]).unwrap();
-    assert_eq!(plain[0], 0x03, "a schema record first");
-    plain[9 + 2..9 + 6].copy_from_slice(&u32::MAX.to_le_bytes());
+    edit(&mut plain);
     let packed = zstd::encode_all(&plain[..], 1).unwrap();
     let mut nb = b[..32 + clen].to_vec();
     nb[16..24].copy_from_slice(&(plain.len() as u64).to_le_bytes());
@@ -367,6 +356,30 @@ fn a_string_length_inside_a_chunk_is_checked_before_anything_is_reserved() {
     damaged.extend_from_slice(&(nb.len() as u64).to_le_bytes());
     damaged.extend_from_slice(&nb);
     damaged.extend_from_slice(&bytes[body.end..]);
+    (damaged, at)
+}
+
+/// (offset, opcode, body range) of each top-level record (the end magic is too short for one).
+fn small_records(bytes: &[u8]) -> Vec<(usize, u8, std::ops::Range<usize>)> {
+    let mut records = Vec::new();
+    let mut at = mcap::MAGIC.len();
+    while at + 9 <= bytes.len() {
+        let n = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        records.push((at, bytes[at], at + 9..at + 9 + n));
+        at += 9 + n;
+    }
+    records
+}
+
+#[test]
+fn a_string_length_inside_a_chunk_is_checked_before_anything_is_reserved() {
+    // The first chunk holds the schemas and channels. Its first schema's name length is set to
+    // 0xFFFF_FFFF: mcap's own parser reserves the declared 4 GiB for the string.
+    let (_, bytes, _) = small_log("inner.mcap");
+    let (damaged, at) = repack(&bytes, 0, |plain| {
+        assert_eq!(plain[0], 0x03, "a schema record first");
+        plain[9 + 2..9 + 6].copy_from_slice(&u32::MAX.to_le_bytes());
+    });
     let err = log::read_log_bytes(&damaged, "inner.mcap").unwrap_err().to_string();
     // The scenario metadata comes after the first chunk: nothing before the damage to read.
     assert!(err.contains("inner.mcap") && err.contains(&format!("damaged chunk at byte {at}")), "{err}");
@@ -376,6 +389,26 @@ fn a_string_length_inside_a_chunk_is_checked_before_anything_is_reserved() {
     let (code, stderr) = replay_capped(&p);
     assert_eq!(code, Some(2), "an error, not an abort: {stderr}");
     assert!(stderr.contains(&format!("byte {at}")), "{stderr}");
+}
+
+#[test]
+fn a_message_that_does_not_read_ends_the_run_before_its_chunk() {
+    // A data chunk whose first /arm/state message is not JSON, behind a matching CRC.
+    let (_, bytes, _) = small_log("message.mcap");
+    let (damaged, at) = repack(&bytes, 3, |plain| {
+        let i = plain.windows(5).position(|w| w == b"\"q\":[").expect("a state message");
+        plain[i + 4] = b'#';
+    });
+    let run = log::read_log_bytes(&damaged, "message.mcap").unwrap();
+    let rec = run.recovery.expect("read as damaged");
+    assert!(rec.reason.contains(&format!("a damaged message in the record at byte {at}")), "{}", rec.reason);
+    assert_eq!((rec.chunks, run.trajectory.len(), run.log_times.len()), (3, 51, 51));
+    assert_eq!(run.transforms.len(), 51, "the damaged chunk's transforms are dropped too");
+    assert!(run.metrics.is_none());
+    let p = tmp("message.mcap");
+    std::fs::write(&p, &damaged).unwrap();
+    let r = log::replay(&p).unwrap();
+    assert_eq!((r.mismatch, r.samples), (None, 51), "the prefix replays bit for bit");
 }
 
 #[test]

@@ -8,7 +8,7 @@ use rafsmc_core::{Metrics, Outcome, Scenario};
 use serde_json::Value;
 
 use super::encode::Interruption;
-use super::scan::scan;
+use super::scan::{scan, Scan};
 use super::topics;
 use crate::{scenario_io, Error};
 
@@ -84,6 +84,59 @@ fn vec3(v: &Value, field: &str, path: &str) -> Result<[f64; 3], Error> {
     Ok(out)
 }
 
+/// Reads the first `upto` messages of `found` into `run`; the index and error of the first that
+/// does not read.
+fn fill(run: &mut LoggedRun, found: &Scan, upto: usize, name: &str) -> Result<(), (usize, Error)> {
+    for (i, (header, data)) in found.messages[..upto].iter().enumerate() {
+        let topic = found.topic(header.channel_id).unwrap_or("");
+        if topic == topics::TF {
+            run.transforms.push((header.log_time, data.clone()));
+            continue;
+        }
+        read_message(run, topic, header.log_time, data, name).map_err(|e| (i, e))?;
+    }
+    Ok(())
+}
+
+/// Adds one `/arm/state` or `/arm/metrics` message to `run` (others are ignored).
+fn read_message(
+    run: &mut LoggedRun,
+    topic: &str,
+    log_time: u64,
+    data: &[u8],
+    name: &str,
+) -> Result<(), Error> {
+    if topic != topics::STATE && topic != topics::METRICS {
+        return Ok(());
+    }
+    let v: Value = serde_json::from_slice(data).map_err(|e| bad(name, format!("{topic}: {e}")))?;
+    if topic == topics::STATE {
+        let tr = &mut run.trajectory;
+        tr.t.push(v["t"].as_f64().ok_or_else(|| bad(name, "/arm/state.t missing"))?);
+        tr.q.push(vec3(&v, "q", name)?);
+        tr.qd.push(vec3(&v, "qd", name)?);
+        tr.q_ref.push(vec3(&v, "q_ref", name)?);
+        tr.qd_ref.push(vec3(&v, "qd_ref", name)?);
+        tr.e.push(vec3(&v, "e", name)?);
+        tr.s.push(vec3(&v, "s", name)?);
+        tr.u.push(vec3(&v, "u", name)?);
+        tr.k.push(vec3(&v, "k", name)?);
+        tr.lam.push(vec3(&v, "lam", name)?);
+        tr.d_est.push(vec3(&v, "d_est", name)?);
+        run.log_times.push(log_time);
+    } else {
+        run.outcome = serde_json::from_value(v["outcome"].clone()).ok();
+        if let Some(i) = v.get("interrupted") {
+            run.interrupted = Some(Interruption {
+                signal: i["signal"].as_str().unwrap_or("a signal").to_string(),
+                t: i["t"].as_f64().unwrap_or(f64::NAN),
+            });
+        }
+        run.metrics = Some(serde_json::from_value(v).map_err(|e| bad(name, format!("/arm/metrics: {e}")))?);
+    }
+    Ok(())
+}
+
 /// Reads a log file written by this library. A log cut short (killed process, full disk) is read
 /// up to its last whole chunk, with [`LoggedRun::recovery`] set; a file that is not MCAP, or
 /// whose scenario metadata is lost, is an error.
@@ -143,52 +196,32 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<LoggedRun, Error> {
         interrupted: None,
         recovery: None,
     };
-    for (header, data) in &found.messages {
-        let topic = found.topic(header.channel_id).unwrap_or("");
-        if topic == topics::TF {
-            run.transforms.push((header.log_time, data.clone()));
-            continue;
-        }
-        if topic != topics::STATE && topic != topics::METRICS {
-            continue;
-        }
-        let v: Value = serde_json::from_slice(data).map_err(|e| bad(&name, format!("{topic}: {e}")))?;
-        match topic {
-            topics::STATE => {
-                let tr = &mut run.trajectory;
-                tr.t.push(v["t"].as_f64().ok_or_else(|| bad(&name, "/arm/state.t missing"))?);
-                tr.q.push(vec3(&v, "q", &name)?);
-                tr.qd.push(vec3(&v, "qd", &name)?);
-                tr.q_ref.push(vec3(&v, "q_ref", &name)?);
-                tr.qd_ref.push(vec3(&v, "qd_ref", &name)?);
-                tr.e.push(vec3(&v, "e", &name)?);
-                tr.s.push(vec3(&v, "s", &name)?);
-                tr.u.push(vec3(&v, "u", &name)?);
-                tr.k.push(vec3(&v, "k", &name)?);
-                tr.lam.push(vec3(&v, "lam", &name)?);
-                tr.d_est.push(vec3(&v, "d_est", &name)?);
-                run.log_times.push(header.log_time);
-            }
-            _ => {
-                run.outcome = serde_json::from_value(v["outcome"].clone()).ok();
-                if let Some(i) = v.get("interrupted") {
-                    run.interrupted = Some(Interruption {
-                        signal: i["signal"].as_str().unwrap_or("a signal").to_string(),
-                        t: i["t"].as_f64().unwrap_or(f64::NAN),
-                    });
-                }
-                run.metrics =
-                    Some(serde_json::from_value(v).map_err(|e| bad(&name, format!("/arm/metrics: {e}")))?);
-            }
-        }
+    let (mut problem, mut chunks) = (found.problem.clone(), found.chunks);
+    if let Err((i, e)) = fill(&mut run, &found, found.messages.len(), &name) {
+        // A message that passed its chunk's CRC but does not read (a damaged writer, or a file
+        // made to look whole): the run ends before the record that holds it, as at a cut.
+        let at = found.message_at[i];
+        let cut = found.message_at.iter().position(|&a| a == at).unwrap_or(i);
+        run.trajectory = Trajectory::default();
+        run.log_times.clear();
+        run.transforms.clear();
+        (run.metrics, run.outcome, run.interrupted) = (None, None, None);
+        // The messages before it read the first time, so they read again.
+        fill(&mut run, &found, cut, &name).map_err(|(_, e)| e)?;
+        let why = match e {
+            Error::Log { message, .. } => message,
+            other => other.to_string(),
+        };
+        problem = Some(format!("a damaged message in the record at byte {at}: {why}"));
+        chunks = found.chunk_at.iter().filter(|&&c| c < at).count();
     }
-    if let Some(reason) = found.problem.or(recovered_from) {
+    if let Some(reason) = problem.or(recovered_from) {
         let t = &run.trajectory.t;
         run.recovery = Some(Recovery {
             t_first: t.first().copied().unwrap_or(f64::NAN),
             t_last: t.last().copied().unwrap_or(f64::NAN),
             samples: t.len(),
-            chunks: found.chunks,
+            chunks,
             reason,
         });
     }

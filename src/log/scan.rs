@@ -53,8 +53,12 @@ pub(crate) struct Scan {
     pub metadata_at: Vec<usize>,
     /// Messages in file order, each with its header.
     pub messages: Vec<(records::MessageHeader, Vec<u8>)>,
+    /// The byte offset of the record that holds each of `messages` (its chunk, or itself).
+    pub message_at: Vec<usize>,
     /// Number of whole chunks read.
     pub chunks: usize,
+    /// The byte offset of each of them.
+    pub chunk_at: Vec<usize>,
     /// The file ends with its footer and magic, and nothing was damaged.
     pub complete: bool,
     /// Why the scan stopped early (`None` for a complete file), with the byte offset of the
@@ -298,8 +302,10 @@ pub(crate) fn scan(bytes: &[u8]) -> Result<Scan, String> {
             Some(Record::Chunk { header, data }) => match decode_chunk(&header, &data, budget - decoded) {
                 Ok(inner) => {
                     decoded += header.uncompressed_size;
-                    inner.into_iter().for_each(|r| keep(&mut out, r));
+                    let start = at - RECORD_HEAD - body.len();
+                    inner.into_iter().for_each(|r| keep(&mut out, r, start));
                     out.chunks += 1;
+                    out.chunk_at.push(start);
                 }
                 Err(e) => {
                     let start = at - RECORD_HEAD - body.len();
@@ -315,7 +321,7 @@ pub(crate) fn scan(bytes: &[u8]) -> Result<Scan, String> {
                 out.metadata_at.push(at - RECORD_HEAD - body.len());
                 out.metadata.push(m);
             }
-            Some(other) => keep(&mut out, other),
+            Some(other) => keep(&mut out, other, at - RECORD_HEAD - body.len()),
             None => {}
         }
     }
@@ -334,7 +340,7 @@ pub(crate) fn scan(bytes: &[u8]) -> Result<Scan, String> {
     Ok(out)
 }
 
-fn keep(out: &mut Scan, record: Record<'_>) {
+fn keep(out: &mut Scan, record: Record<'_>, at: usize) {
     match record {
         Record::Schema { header, data } => {
             out.schemas.insert(
@@ -345,7 +351,10 @@ fn keep(out: &mut Scan, record: Record<'_>) {
         Record::Channel(c) => {
             out.channels.insert(c.id, c);
         }
-        Record::Message { header, data } => out.messages.push((header, data.into_owned())),
+        Record::Message { header, data } => {
+            out.messages.push((header, data.into_owned()));
+            out.message_at.push(at);
+        }
         _ => {}
     }
 }
