@@ -5,7 +5,7 @@
 //! whose `sim.duration` was a list nested 20 000 deep killed the process with SIGSEGV. The plain
 //! reader ([`crate::plain`]) stops at its own 32 levels, so only what falls through to pythonize
 //! is walked here first, without recursion, and anything nested deeper than [`MAX_NESTING`]
-//! levels is a `ValueError` naming the field. 128 is what the CLI's TOML and JSON readers allow; a
+//! levels is a `ValueError` naming the field. 128 is serde_json's limit for the CLI's JSON files; a
 //! scenario needs 6.
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -89,7 +89,7 @@ fn path(nodes: &[Node<'_>], mut i: usize, what: &str) -> String {
                 Ok(s) => format!(".{}", s.to_cow().map(|c| c.into_owned()).unwrap_or_else(|_| "?".into())),
                 Err(_) => "[<key>]".into(),
             },
-            Step::Root => unreachable!(),
+            Step::Root => String::new(),
         });
         i = nodes[i].parent;
     }
