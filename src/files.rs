@@ -25,30 +25,27 @@ pub fn read_bounded(path: &Path, limit: Option<u64>) -> Result<Vec<u8>, Error> {
             if meta.is_dir() { "a directory" } else { "not a regular file (a device, FIFO or socket)" };
         return Err(io(path, std::io::Error::new(std::io::ErrorKind::InvalidInput, kind)));
     }
-    let file = std::fs::File::open(path).map_err(|e| io(path, e))?;
-    let Some(limit) = limit else {
-        let mut bytes = Vec::with_capacity(meta.len().min(1 << 30) as usize);
-        file.take(u64::MAX).read_to_end(&mut bytes).map_err(|e| io(path, e))?;
-        return Ok(bytes);
+    let limit = limit.unwrap_or(u64::MAX);
+    let over = || {
+        let message = format!("more than the limit of {limit} bytes for this kind of file");
+        io(path, std::io::Error::new(std::io::ErrorKind::InvalidData, message))
     };
     if meta.len() > limit {
-        let message = format!("{} bytes, more than the limit of {limit} for this kind of file", meta.len());
-        return Err(io(path, std::io::Error::new(std::io::ErrorKind::InvalidData, message)));
+        return Err(over());
     }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    // `take`: a file that grows while it is read still stops at the limit.
-    file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| io(path, e))?;
+    let file = std::fs::File::open(path).map_err(|e| io(path, e))?;
+    let mut bytes = Vec::with_capacity(meta.len().min(1 << 30) as usize);
+    // `take`: a file that grows while it is read still stops just past the limit.
+    file.take(limit.saturating_add(1)).read_to_end(&mut bytes).map_err(|e| io(path, e))?;
     if bytes.len() as u64 > limit {
-        let message = format!("more than the limit of {limit} bytes for this kind of file");
-        return Err(io(path, std::io::Error::new(std::io::ErrorKind::InvalidData, message)));
+        return Err(over());
     }
     Ok(bytes)
 }
 
-/// [`read_bounded`] as UTF-8 text, within [`MAX_TEXT_FILE_BYTES`].
-pub fn read_text(path: &Path) -> Result<String, Error> {
-    let bytes = read_bounded(path, Some(MAX_TEXT_FILE_BYTES))?;
-    String::from_utf8(bytes).map_err(|e| {
+/// [`read_bounded`] as UTF-8 text.
+pub fn read_text(path: &Path, limit: Option<u64>) -> Result<String, Error> {
+    String::from_utf8(read_bounded(path, limit)?).map_err(|e| {
         io(path, std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text: {e}")))
     })
 }

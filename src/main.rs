@@ -275,11 +275,7 @@ fn fuzzy(cmd: FuzzyCommand) -> Result<ExitCode, Error> {
 /// Rows of `ni` numbers from a CSV file; a first line that does not parse is a header.
 fn read_rows(path: &Path, ni: usize) -> Result<Vec<f64>, Error> {
     // A CSV of inputs may be large (a million rows is 30 MB): any size, but a regular file.
-    let bytes = rafsmc::files::read_bounded(path, None)?;
-    let text = String::from_utf8(bytes).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        source: std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text: {e}")),
-    })?;
+    let text = rafsmc::files::read_text(path, None)?;
     let mut x = Vec::new();
     for (k, line) in text.lines().enumerate() {
         if line.trim().is_empty() {

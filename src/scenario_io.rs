@@ -142,7 +142,7 @@ pub fn from_json_value(v: serde_json::Value) -> Result<Scenario, Error> {
 /// Reads a scenario file; `.json` is JSON, anything else TOML. Fuzzy-system files it names are
 /// read relative to its directory.
 pub fn read(path: &Path) -> Result<Scenario, Error> {
-    let text = crate::files::read_text(path)?;
+    let text = crate::files::read_text(path, Some(crate::files::MAX_TEXT_FILE_BYTES))?;
     read_text(&text, path).map_err(|e| match e {
         // Errors that name their own file (this one, or a fuzzy file it names) stay as they are.
         Error::Io { .. } | Error::Fuzzy { .. } => e,

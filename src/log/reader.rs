@@ -196,7 +196,7 @@ pub fn read_log_bytes(bytes: &[u8], name: &str) -> Result<LoggedRun, Error> {
         interrupted: None,
         recovery: None,
     };
-    let (mut problem, mut chunks) = (found.problem.clone(), found.chunks);
+    let (mut problem, mut chunks) = (found.problem.clone(), found.chunk_at.len());
     if let Err((i, e)) = fill(&mut run, &found, found.messages.len(), &name) {
         // A message that passed its chunk's CRC but does not read (a damaged writer, or a file
         // made to look whole): the run ends before the record that holds it, as at a cut.

@@ -63,23 +63,22 @@ pub fn replay(path: &Path) -> Result<ReplayReport, Error> {
     let mut sim = logged.scenario.build()?;
     let every = sim.config().log_every as usize;
     let whole = sim.n_steps().div_ceil(every) + 1;
+    let mut report = ReplayReport {
+        samples: logged.trajectory.len(),
+        transforms: logged.transforms.len(),
+        mismatch: None,
+        prefix_of: logged.is_partial().then_some(whole),
+        recovery: logged.recovery.clone(),
+    };
+    let mismatch = |topic, t, field: String, logged: f64, replayed: f64| {
+        Some(Mismatch { topic, t, field, logged, replayed })
+    };
     if !logged.is_partial() && logged.trajectory.len() != whole {
         // Told before re-simulating: a damaged duration or rate in the stored scenario must not
         // make a replay run for hours to report what the sample count already says.
-        let mismatch = Mismatch {
-            topic: topics::STATE,
-            t: 0.0,
-            field: "sample count".into(),
-            logged: logged.trajectory.len() as f64,
-            replayed: whole as f64,
-        };
-        return Ok(ReplayReport {
-            samples: logged.trajectory.len(),
-            transforms: logged.transforms.len(),
-            mismatch: Some(mismatch),
-            prefix_of: None,
-            recovery: None,
-        });
+        report.mismatch =
+            mismatch(topics::STATE, 0.0, "sample count".into(), report.samples as f64, whole as f64);
+        return Ok(report);
     }
     let fresh = if logged.is_partial() {
         // Only as far as the log goes: a prefix of a long run costs what the prefix costs.
@@ -100,16 +99,6 @@ pub fn replay(path: &Path) -> Result<ReplayReport, Error> {
         tr
     } else {
         sim.run().trajectory
-    };
-    let mut report = ReplayReport {
-        samples: logged.trajectory.len(),
-        transforms: logged.transforms.len(),
-        mismatch: None,
-        prefix_of: logged.is_partial().then_some(whole),
-        recovery: logged.recovery.clone(),
-    };
-    let mismatch = |topic, t, field: String, logged: f64, replayed: f64| {
-        Some(Mismatch { topic, t, field, logged, replayed })
     };
     let (a, b) = (&logged.trajectory, &fresh);
     if (logged.is_partial() && a.len() > b.len()) || (!logged.is_partial() && a.len() != b.len()) {

@@ -55,9 +55,7 @@ pub(crate) struct Scan {
     pub messages: Vec<(records::MessageHeader, Vec<u8>)>,
     /// The byte offset of the record that holds each of `messages` (its chunk, or itself).
     pub message_at: Vec<usize>,
-    /// Number of whole chunks read.
-    pub chunks: usize,
-    /// The byte offset of each of them.
+    /// The byte offset of each whole chunk read.
     pub chunk_at: Vec<usize>,
     /// The file ends with its footer and magic, and nothing was damaged.
     pub complete: bool,
@@ -115,10 +113,14 @@ impl Fields<'_> {
         Ok(())
     }
 
-    fn u32(&mut self, what: &str) -> Result<u32, String> {
+    fn bytes<const N: usize>(&mut self, what: &str) -> Result<[u8; N], String> {
         let start = self.at;
-        self.skip(4, what)?;
-        Ok(u32::from_le_bytes(self.body[start..start + 4].try_into().expect("4 bytes")))
+        self.skip(N as u64, what)?;
+        Ok(self.body[start..start + N].try_into().expect("N bytes"))
+    }
+
+    fn u32(&mut self, what: &str) -> Result<u32, String> {
+        self.bytes(what).map(u32::from_le_bytes)
     }
 
     fn string(&mut self, what: &str) -> Result<(), String> {
@@ -174,9 +176,7 @@ fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
         op::CHUNK => {
             f.skip(28, "the chunk header")?;
             f.string("the compression name")?;
-            let start = f.at;
-            f.skip(8, "the compressed size")?;
-            let n = u64::from_le_bytes(body[start..start + 8].try_into().expect("8 bytes"));
+            let n = f.bytes("the compressed size").map(u64::from_le_bytes)?;
             f.skip(n, "the compressed data")
         }
         op::FOOTER => f.skip(20, "the footer"),
@@ -275,10 +275,11 @@ pub(crate) fn scan(bytes: &[u8]) -> Result<Scan, String> {
     let mut decoded = 0u64;
     let mut at = mcap::MAGIC.len();
     while at < bytes.len() {
+        let start = at;
         let (opcode, body) = match next_record(bytes, at) {
             Ok(r) => r,
             Err(e) => {
-                out.problem = Some(format!("{e}, after {} whole chunks", out.chunks));
+                out.problem = Some(format!("{e}, after {} whole chunks", out.chunk_at.len()));
                 break;
             }
         };
@@ -302,13 +303,10 @@ pub(crate) fn scan(bytes: &[u8]) -> Result<Scan, String> {
             Some(Record::Chunk { header, data }) => match decode_chunk(&header, &data, budget - decoded) {
                 Ok(inner) => {
                     decoded += header.uncompressed_size;
-                    let start = at - RECORD_HEAD - body.len();
                     inner.into_iter().for_each(|r| keep(&mut out, r, start));
-                    out.chunks += 1;
                     out.chunk_at.push(start);
                 }
                 Err(e) => {
-                    let start = at - RECORD_HEAD - body.len();
                     out.problem = Some(format!("damaged chunk at byte {start}: {e}"));
                     break;
                 }
@@ -318,10 +316,10 @@ pub(crate) fn scan(bytes: &[u8]) -> Result<Scan, String> {
                 break;
             }
             Some(Record::Metadata(m)) => {
-                out.metadata_at.push(at - RECORD_HEAD - body.len());
+                out.metadata_at.push(start);
                 out.metadata.push(m);
             }
-            Some(other) => keep(&mut out, other, at - RECORD_HEAD - body.len()),
+            Some(other) => keep(&mut out, other, start),
             None => {}
         }
     }
@@ -330,7 +328,7 @@ pub(crate) fn scan(bytes: &[u8]) -> Result<Scan, String> {
             out.problem = Some(format!(
                 "the file ends at byte {} before its footer, after {} whole chunks",
                 bytes.len(),
-                out.chunks
+                out.chunk_at.len()
             ));
         } else if &bytes[at..] != mcap::MAGIC {
             out.problem = Some(format!("no end magic after the footer (byte {at})"));
