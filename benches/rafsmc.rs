@@ -294,9 +294,163 @@ fn log(c: &mut Criterion) {
     let _ = std::fs::remove_file(&path);
 }
 
+/// `example-robot-data`'s robots directory (`RAFSMC_ROBOTS`, else where `scripts/python-env`
+/// installs the wheel into `.venv`), if present.
+fn robots_dir() -> Option<std::path::PathBuf> {
+    if let Ok(d) = std::env::var("RAFSMC_ROBOTS") {
+        return Some(d.into());
+    }
+    let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/lib");
+    std::fs::read_dir(lib).ok()?.flatten().find_map(|e| {
+        let d = e.path().join("site-packages/cmeel.prefix/share/example-robot-data/robots");
+        d.is_dir().then_some(d)
+    })
+}
+
+/// A scalar that counts its arithmetic: the flops of one call of a chain algorithm.
+#[derive(Clone, Copy)]
+struct Counted(f64);
+static FLOPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+fn tick() {
+    FLOPS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+}
+macro_rules! counted_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl std::ops::$tr for Counted {
+            type Output = Counted;
+            fn $f(self, b: Counted) -> Counted {
+                tick();
+                Counted(self.0 $op b.0)
+            }
+        }
+    };
+}
+counted_op!(Add, add, +);
+counted_op!(Sub, sub, -);
+counted_op!(Mul, mul, *);
+counted_op!(Div, div, /);
+impl std::ops::Neg for Counted {
+    type Output = Counted;
+    fn neg(self) -> Counted {
+        Counted(-self.0)
+    }
+}
+impl rafsmc::core::model::chain::spatial::Num for Counted {
+    fn of(x: f64) -> Self {
+        Counted(x)
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.0.sin_cos();
+        (Counted(s), Counted(c))
+    }
+    fn sqrt(self) -> Self {
+        tick();
+        Counted(self.0.sqrt())
+    }
+}
+
+fn chain_arm<const N: usize>(
+    c: &mut Criterion,
+    name: &str,
+    config: &rafsmc::core::model::chain::ChainConfig<N>,
+    flops: &mut Vec<String>,
+) {
+    use rafsmc::core::model::chain::algorithms as alg;
+    use rafsmc::core::model::chain::{Chain, ChainData};
+    let chain = Chain::<N>::new(config).unwrap();
+    let mut data = ChainData::<N>::new();
+    let q: [f64; N] = std::array::from_fn(|i| 0.3 - 0.2 * i as f64);
+    let qd: [f64; N] = std::array::from_fn(|i| 0.5 + 0.1 * i as f64);
+    let x: [f64; N] = std::array::from_fn(|i| 1.0 - 0.3 * i as f64);
+    let mut g = c.benchmark_group(format!("chain/{name}"));
+    g.bench_function("rnea", |b| {
+        b.iter(|| alg::rnea(&chain, &mut data, black_box(&q), black_box(&qd), black_box(&x)))
+    });
+    g.bench_function("bias", |b| {
+        b.iter(|| alg::rnea(&chain, &mut data, black_box(&q), black_box(&qd), &[0.0; N]))
+    });
+    g.bench_function("crba", |b| b.iter(|| alg::crba(&chain, &mut data, black_box(&q))));
+    g.bench_function("aba", |b| {
+        b.iter(|| alg::aba(&chain, &mut data, black_box(&q), black_box(&qd), black_box(&x)))
+    });
+    g.bench_function("crba_cholesky", |b| {
+        b.iter(|| alg::forward_dynamics_crba(&chain, &mut data, black_box(&q), black_box(&qd), black_box(&x)))
+    });
+    g.bench_function("forward_dynamics", |b| {
+        b.iter(|| alg::forward_dynamics(&chain, &mut data, black_box(&q), black_box(&qd), black_box(&x)))
+    });
+    g.bench_function("coriolis", |b| {
+        b.iter(|| alg::coriolis(&chain, &mut data, black_box(&q), black_box(&qd)))
+    });
+    g.finish();
+    // Flops of one call of each, counted.
+    let counted = Chain::<N, Counted>::new(config).unwrap();
+    let mut cd = ChainData::<N, Counted>::new();
+    let (cq, cqd, cx) = (q.map(Counted), qd.map(Counted), x.map(Counted));
+    let count = |f: &mut dyn FnMut()| {
+        FLOPS.store(0, std::sync::atomic::Ordering::Relaxed);
+        f();
+        FLOPS.load(std::sync::atomic::Ordering::Relaxed)
+    };
+    let rnea = count(&mut || {
+        black_box(alg::rnea(&counted, &mut cd, &cq, &cqd, &cx));
+    });
+    let crba = count(&mut || {
+        black_box(alg::crba(&counted, &mut cd, &cq));
+    });
+    let aba = count(&mut || {
+        black_box(alg::aba(&counted, &mut cd, &cq, &cqd, &cx));
+    });
+    let chol = count(&mut || {
+        black_box(alg::forward_dynamics_crba(&counted, &mut cd, &cq, &cqd, &cx));
+    });
+    flops.push(format!("\"{name}\": {{\"n\": {N}, \"rnea\": {rnea}, \"crba\": {crba}, \"aba\": {aba}, \"crba_cholesky\": {chol}}}"));
+}
+
+/// The serial chain on the paper's arm (its URDF, against the closed form) and on UR5 and Panda
+/// from `example-robot-data` when installed; writes the counted flops to
+/// `target/criterion/chain/flops.json` for `compare_peers.py`.
+fn chain(c: &mut Criterion) {
+    use rafsmc::arm::Arm as UrdfArm;
+    use rafsmc::urdf::UrdfOptions;
+    let mut flops = Vec::new();
+    let paper = rafsmc::core::ArmParams::paper().chain_config().unwrap();
+    chain_arm::<3>(c, "paper", &paper, &mut flops);
+    match robots_dir() {
+        None => eprintln!("chain: example-robot-data not found (set RAFSMC_ROBOTS): UR5 and Panda skipped"),
+        Some(dir) => {
+            let load = |path: &str, tip: Option<&str>| {
+                let opts = UrdfOptions { tip: tip.map(String::from), ..Default::default() };
+                UrdfArm::from_urdf_with(dir.join(path), &opts).unwrap()
+            };
+            let ur5 = load("ur_description/urdf/ur5_robot.urdf", None);
+            let cfg = |a: &UrdfArm| (a.joint_configs().to_vec(), a.urdf().tool, a.gravity_vector());
+            let (j, tool, gravity) = cfg(&ur5);
+            let ur5c = rafsmc::core::model::chain::ChainConfig::<6> {
+                joints: std::array::from_fn(|i| j[i]),
+                tool,
+                gravity,
+            };
+            chain_arm::<6>(c, "ur5", &ur5c, &mut flops);
+            let panda = load("panda_description/urdf/panda.urdf", Some("panda_hand"));
+            let (j, tool, gravity) = cfg(&panda);
+            let pc = rafsmc::core::model::chain::ChainConfig::<7> {
+                joints: std::array::from_fn(|i| j[i]),
+                tool,
+                gravity,
+            };
+            chain_arm::<7>(c, "panda", &pc, &mut flops);
+        }
+    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/criterion/chain");
+    let _ = std::fs::create_dir_all(&dir);
+    let _ = std::fs::write(dir.join("flops.json"), format!("{{{}}}\n", flops.join(", ")));
+}
+
 criterion_group!(
     benches,
     model,
+    chain,
     fuzzy,
     fuzzy_general,
     control,

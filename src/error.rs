@@ -59,6 +59,18 @@ pub enum Error {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// A URDF file (or text) that does not read or describes an arm rafsmc cannot model: where
+    /// (1-based line and column, 0 when the whole file is meant) and what, naming the link or joint.
+    Urdf {
+        /// The file (or `<text>` for a string).
+        path: String,
+        /// Line, from 1 (0: the whole file).
+        line: u32,
+        /// Column, from 1 (0: the whole line).
+        column: u32,
+        /// What is wrong, naming the link or joint.
+        message: String,
+    },
     /// Reading or writing a file failed.
     Io {
         /// The path.
@@ -81,6 +93,8 @@ impl fmt::Display for Error {
             Error::Io { path, source } => write!(f, "{path}: {source}"),
             Error::Fuzzy { path, line: 0, message, .. } => write!(f, "{path}: {message}"),
             Error::Fuzzy { path, line, column, message } => write!(f, "{path}:{line}:{column}: {message}"),
+            Error::Urdf { path, line: 0, message, .. } => write!(f, "{path}: {message}"),
+            Error::Urdf { path, line, column, message } => write!(f, "{path}:{line}:{column}: {message}"),
         }
     }
 }
@@ -96,7 +110,8 @@ impl std::error::Error for Error {
             | Error::Figure { .. }
             | Error::Live { .. }
             | Error::Interrupted { .. }
-            | Error::Fuzzy { .. } => None,
+            | Error::Fuzzy { .. }
+            | Error::Urdf { .. } => None,
         }
     }
 }

@@ -20,6 +20,7 @@
 //! ```
 pub use rafsmc_core as core;
 
+pub mod arm;
 pub mod batch;
 pub mod error;
 pub mod figures;
@@ -31,6 +32,7 @@ pub mod paper;
 pub mod readings;
 pub mod reproduce;
 pub mod scenario_io;
+pub mod urdf;
 
 pub use error::Error;
 pub use interrupt::Interrupt;

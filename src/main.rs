@@ -72,6 +72,15 @@ enum Command {
         #[command(subcommand)]
         command: FuzzyCommand,
     },
+    /// Read a URDF arm: print its chain (joints, kinds, axes, masses, limits) and its mass matrix
+    /// at q = 0, or what is wrong with the file.
+    Arm {
+        /// The URDF file (expand xacro files first).
+        file: PathBuf,
+        /// The link where the chain ends (default: where the moving joints end).
+        #[arg(long)]
+        tip: Option<String>,
+    },
     /// Re-run the Scenario stored in an MCAP log and check every logged sample is reproduced bit for bit.
     Replay {
         /// The log.
@@ -502,6 +511,14 @@ fn run(cli: Cli, stop: &rafsmc::Interrupt) -> Result<ExitCode, Error> {
             }
         }
         Command::Fuzzy { command } => fuzzy(command),
+        Command::Arm { file, tip } => {
+            let arm = rafsmc::arm::Arm::from_urdf_with(
+                &file,
+                &rafsmc::urdf::UrdfOptions { tip, ..Default::default() },
+            )?;
+            print!("{arm}");
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Replay { file } => {
             let r = rafsmc::log::replay(&file)?;
             if let (Some(total), Some(rec)) = (r.prefix_of, &r.recovery) {

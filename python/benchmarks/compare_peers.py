@@ -12,7 +12,7 @@ Every figure is a median of repeated timings; ratios are taken between numbers o
 A peer is timed only after it has given our answer on the same input (see PEERS): a peer that is
 missing, older than the version this script was written against, or that computes something else
 stops the run with a message naming it (exit status 2) instead of printing a number. Options:
-`--only SECTION` (repeatable: memory, dynamics, fuzzy, fuzzy_files, lanes, mujoco, python, reproduce;
+`--only SECTION` (repeatable: memory, dynamics, fuzzy, fuzzy_files, lanes, mujoco, python, reproduce, urdf;
 a partial run rewrites its own rows of benches/RESULTS.md and keeps the others), `--skip-missing`
 (leave out peers that are not installed, with a row saying so), `--no-write` (print, do not rewrite
 benches/RESULTS.md).
@@ -39,6 +39,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse
 import dataclasses
 import importlib
+import importlib.metadata
 import json
 import pathlib
 import platform
@@ -182,6 +183,98 @@ def bench_forward_dynamics(rows):
         rows.append(("forward_dynamics: rafsmc native (criterion)", f"{ours_native:.1f} ns", "≤ 60 ns",
                      f"{pin_net * 1e9 / ours_native:.1f}× faster than aba (target ≥ 10×)"))
     rows.append(("forward_dynamics: |rafsmc − Pinocchio|", f"{agree:.1e} rad/s²", "", "same arm, same answer"))
+
+
+def robots_dir():
+    """example-robot-data's robots directory, or None."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    d = pathlib.Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
+    return d if d.is_dir() else None
+
+
+def bench_urdf_arms(rows, pairs=7):
+    """UR5 and Panda from URDF: Pinocchio's rnea / aba / crba / nonLinearEffects (each minus its
+    own call overhead on a one-joint model, the median of `pairs` rounds) against the chain's
+    criterion medians (`cargo bench --bench rafsmc -- chain`), after checking the same answers
+    (≤ 1e-10 relative); flops counted by the bench against the core's f64 FMA peak."""
+    pin = require("pinocchio")
+    robots = robots_dir()
+    if pin is None or robots is None:
+        rows.append(("URDF arms", "Pinocchio or example-robot-data not installed (skipped)", "", ""))
+        return
+    one = pin.Model()
+    jid = one.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j")
+    one.appendBodyToJoint(jid, pin.Inertia(1.0, np.array([0.1, 0.0, 0.0]), np.diag([0.01, 0.01, 0.01])), pin.SE3.Identity())
+    d1, z1 = one.createData(), np.array([0.3])
+    calls = {
+        "rnea": lambda m, d, q, v, a: pin.rnea(m, d, q, v, a),
+        "aba": lambda m, d, q, v, a: pin.aba(m, d, q, v, a),
+        "crba": lambda m, d, q, v, a: pin.crba(m, d, q),
+        "nonLinearEffects": lambda m, d, q, v, a: pin.nonLinearEffects(m, d, q, v),
+    }
+    # (ours in the criterion group, Pinocchio's call, the issue's target): our forward dynamics is
+    # whichever path `ABA_FROM_JOINTS` picks at this N; our ABA is reported beside it.
+    pairs_timed = [("rnea", "rnea", "≥ 2×"), ("forward_dynamics", "aba", "≥ 2×"), ("aba", "aba", ""),
+                   ("crba", "crba", ""), ("bias", "nonLinearEffects", "")]
+    flops_path = ROOT / "target" / "criterion" / "chain" / "flops.json"
+    flops = json.loads(flops_path.read_text()) if flops_path.exists() else {}
+    peak, width, mhz = core_peak_gflops()
+    n = 5000
+    for name, rel_path, tip, lock in [
+        ("ur5", "ur_description/urdf/ur5_robot.urdf", None, ()),
+        ("panda", "panda_description/urdf/panda.urdf", "panda_hand", ("panda_finger_joint1", "panda_finger_joint2")),
+    ]:
+        path = robots / rel_path
+        model = pin.buildModelFromUrdf(str(path))
+        if lock:
+            model = pin.buildReducedModel(model, [model.getJointId(j) for j in lock], pin.neutral(model))
+        data = model.createData()
+        arm = rafsmc_rs.Arm.from_urdf(str(path), tip=tip)
+        dof = arm.dof
+        q = np.linspace(0.3, -0.2 * (dof - 1) + 0.3, dof)
+        v = np.linspace(0.5, 0.5 + 0.1 * (dof - 1), dof)
+        a = np.linspace(1.0, 1.0 - 0.3 * (dof - 1), dof)
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        checks = [(arm.inverse_dynamics(q, v, a), pin.rnea(model, data, q, v, a)), (arm.forward_dynamics(q, v, a), pin.aba(model, data, q, v, a)),
+                  (arm.mass_matrix(q), m), (arm.bias(q, v), pin.nonLinearEffects(model, data, q, v))]
+        worst = max(float(np.abs(x - y).max() / max(1.0, np.abs(y).max())) for x, y in checks)
+        agree_or_fail("pinocchio", worst, 1e-10, f"{name} rnea/aba/crba/nonLinearEffects")
+        pin_ns = {}
+        for fn, call in calls.items():
+            nets = []
+            for _ in range(pairs):
+                t_arm, _, _ = median_time(lambda: [call(model, data, q, v, a) for _ in range(n)])
+                t_one, _, _ = median_time(lambda: [call(one, d1, z1, z1, z1) for _ in range(n)])
+                nets.append(max((t_arm - t_one) / n, 1e-12))
+            pin_ns[fn] = float(np.median(nets)) * 1e9
+        for ours_fn, fn, target in pairs_timed:
+            ours = criterion_ns(f"chain_{name}", ours_fn)
+            note = f"Pinocchio {pin_ns[fn]:.0f} ns (call overhead on a 1-joint model removed)"
+            if ours:
+                rows.append((f"{name} ({dof} joints) {ours_fn}: rafsmc native (criterion) vs Pinocchio {fn}",
+                             f"{ours:.0f} ns", target, f"{pin_ns[fn] / ours:.2f}× faster; {note}"))
+            else:
+                rows.append((f"{name} ({dof} joints) {fn}: Pinocchio", f"{pin_ns[fn]:.0f} ns", "", "run `cargo bench -- chain` for ours"))
+        fd = criterion_ns(f"chain_{name}", "crba_cholesky")
+        if fd:
+            rows.append((f"{name} forward dynamics by CRBA + Cholesky (criterion)", f"{fd:.0f} ns", "", "the other forward-dynamics path"))
+        if name in flops:
+            for alg in ("rnea", "crba", "aba"):
+                t = criterion_ns(f"chain_{name}", alg)
+                if t:
+                    gf = flops[name][alg] / t
+                    rows.append((f"  {name} {alg} against the core's f64 FMA peak", f"{gf:.2f} GFLOP/s", "",
+                                 f"{flops[name][alg]} flops (counted) / {t:.0f} ns; peak {peak:.0f} GFLOP/s "
+                                 f"(2 FMA × {width} f64 × 2 × {mhz:.0f} MHz) → {100 * gf / peak:.1f} %"))
+    closed = criterion_ns("model", "forward_dynamics")
+    chain = criterion_ns("chain_paper", "crba_cholesky")
+    if closed and chain:
+        rows.append(("paper's arm forward dynamics: closed form (Arm::paper) vs the chain from its URDF", f"{closed:.0f} ns vs {chain:.0f} ns",
+                     "", f"the specialised arm is {chain / closed:.1f}× faster"))
 
 
 def fuzzylite_fsmc(fl):
@@ -569,6 +662,7 @@ SECTIONS = {
     # pressure gets the child's pages reclaimed and understates its peak RSS).
     "memory": lambda rows: bench_memory(rows),
     "dynamics": lambda rows: bench_forward_dynamics(rows),
+    "urdf": lambda rows: bench_urdf_arms(rows),
     "fuzzy": lambda rows: bench_fuzzy(rows),
     "fuzzy_files": lambda rows: bench_fuzzy_files(rows),
     "mujoco": lambda rows: bench_mujoco(rows),

@@ -10,20 +10,30 @@ use serde::Serialize;
 
 /// Copies a length-3 float vector out of any array-like, rejecting other shapes and non-finite values.
 pub fn vec3(field: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vector3<f64>> {
+    let v = vecn(field, obj, 3)?;
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
+
+/// Copies a length-`n` float vector out of any array-like; errors name `field` and the expected
+/// shape, or the element that is not finite.
+pub fn vecn(field: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
     let arr = match obj.cast::<PyArrayDyn<f64>>() {
         Ok(a) => a.clone(),
         Err(_) => {
             let np = obj.py().import("numpy")?;
             let converted = np.call_method1("asarray", (obj, "float64")).map_err(|_| {
-                PyTypeError::new_err(format!("{field} must be an array of 3 floats, got {}", type_name(obj)))
+                PyTypeError::new_err(format!(
+                    "{field} must be an array of {n} floats, got {}",
+                    type_name(obj)
+                ))
             })?;
             converted
                 .cast_into::<PyArrayDyn<f64>>()
-                .map_err(|_| PyTypeError::new_err(format!("{field} must be an array of 3 floats")))?
+                .map_err(|_| PyTypeError::new_err(format!("{field} must be an array of {n} floats")))?
         }
     };
-    if arr.shape() != [3] {
-        return Err(PyValueError::new_err(format!("{field} must have shape (3,), got {:?}", arr.shape())));
+    if arr.shape() != [n] {
+        return Err(PyValueError::new_err(format!("{field} must have shape ({n},), got {:?}", arr.shape())));
     }
     let v = arr.to_vec().map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?;
     for (i, x) in v.iter().enumerate() {
@@ -31,7 +41,7 @@ pub fn vec3(field: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vector3<f64>> {
             return Err(PyValueError::new_err(format!("{field}[{i}] = {x}: must be finite")));
         }
     }
-    Ok(Vector3::new(v[0], v[1], v[2]))
+    Ok(v)
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {

@@ -20,6 +20,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::check;
 use crate::math;
+use crate::model::chain::{ChainConfig, JointConfig, JointKind, LinkInertial, Pose};
 use crate::model::trig::JointTrig;
 use crate::model::Dynamics;
 use crate::scalar::Real;
@@ -105,6 +106,48 @@ impl ArmParams {
             }
         }
         check::non_negative(f[7], self.gravity)
+    }
+}
+
+impl ArmParams {
+    /// The same arm as a general serial chain ([`crate::model::chain`]): three revolute joints
+    /// about `z`, link `k` carrying its own mass at `(l_k, 0, 0)` and its rotor (a point mass with
+    /// inertia `Im_k` about every axis) at its joint, gravity `−g0` along `y`. Exact for gear
+    /// ratios of 1, where each rotor turns with its link (SPEC A6); other ratios are
+    /// [`Error::Unsupported`]. The link inertias `Il_k` act about every axis through the centre of
+    /// mass (the planar dynamics read only `z`).
+    pub fn chain_config(&self) -> Result<ChainConfig<3>, Error> {
+        self.validate()?;
+        if self.gear_ratio.iter().any(|&k| k != 1.0) {
+            return Err(Error::Unsupported { format: "chain", what: "gear ratios other than 1" });
+        }
+        let diag = |x: f64| [[x, 0.0, 0.0], [0.0, x, 0.0], [0.0, 0.0, x]];
+        let joints = core::array::from_fn(|k| {
+            let link = LinkInertial {
+                mass: self.link_mass[k],
+                com: [self.com_distance[k], 0.0, 0.0],
+                inertia: diag(self.link_inertia[k]),
+            };
+            let rotor = LinkInertial {
+                mass: self.rotor_mass[k],
+                com: [0.0; 3],
+                inertia: diag(self.rotor_inertia[k]),
+            };
+            let origin = if k == 0 {
+                Pose::IDENTITY
+            } else {
+                Pose { pos: [self.link_length[k - 1], 0.0, 0.0], ..Pose::IDENTITY }
+            };
+            JointConfig {
+                kind: JointKind::Revolute,
+                axis: [0.0, 0.0, 1.0],
+                origin,
+                inertial: rotor.merged(&link, &Pose::IDENTITY),
+                armature: 0.0,
+            }
+        });
+        let tool = Pose { pos: [self.link_length[2], 0.0, 0.0], ..Pose::IDENTITY };
+        Ok(ChainConfig { joints, tool, gravity: [0.0, -self.gravity, 0.0] })
     }
 }
 

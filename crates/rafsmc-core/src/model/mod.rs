@@ -6,6 +6,7 @@ use crate::scalar::Real;
 use crate::Error;
 
 pub mod arm;
+pub mod chain;
 pub mod plant;
 pub mod trig;
 
