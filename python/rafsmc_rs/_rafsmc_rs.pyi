@@ -179,6 +179,7 @@ class EnvCore:
         reach: Optional[dict[str, Any]] = None,
         threads: int = 0,
         dtype: str = "float32",
+        max_episode_steps: Optional[int] = None,
     ) -> None: ...
     def bounds(self) -> tuple[F64, F64]: ...
     def reset(

@@ -21,6 +21,15 @@ w_a = 1e-3``. ``terminated`` when ``|q| > q_limit`` (2π rad), ``|qd| > qd_limit
 state turns non-finite; ``truncated`` at the end of the scenario's duration. ``info`` holds ``t``
 [s] and ``tracking_error`` (``|e|``, rad).
 
+The keyword arguments Gymnasium forwards work through both entry points:
+``gymnasium.make(id, max_episode_steps=k)`` wraps ``ArmEnv`` in ``TimeLimit``;
+``gymnasium.make_vec(id, num_envs, vectorization_mode="vector_entry_point", max_episode_steps=k)``
+gives ``ArmVectorEnv(max_episode_steps=k)``, which truncates each lane at ``k`` env steps since its
+reset with ``TimeLimit``'s semantics (``truncated`` is set at step ``k`` even when the lane also
+terminated then; the autoreset step does not count). ``disable_env_checker`` is accepted and
+ignored by ``ArmVectorEnv`` (Gymnasium checks single environments only); ``render_mode`` must be
+``None`` (log a run to MCAP for Foxglove).
+
 ``ArmVectorEnv`` steps the whole batch in Rust on a persistent thread pool with the GIL released,
 with next-step autoreset; lane ``i`` is seeded with ``seed + i``; ``options={"reset_mask": mask}``
 resets only those lanes. Results do not depend on the thread count.
@@ -138,8 +147,8 @@ class _Config:
             dtype=np.dtype(dtype).name,
         )
 
-    def core(self, n: int, threads: int) -> EnvCore:
-        return EnvCore([self.scenario] * n, threads=threads, **self.core_args)
+    def core(self, n: int, threads: int, max_episode_steps: Optional[int] = None) -> EnvCore:
+        return EnvCore([self.scenario] * n, threads=threads, max_episode_steps=max_episode_steps, **self.core_args)
 
 
 def _spaces(core: EnvCore, dtype):
@@ -203,7 +212,8 @@ class ArmVectorEnv(gymnasium.vector.VectorEnv):
                  action_period: float = 1e-3, controller: str = "rafsmc-k-lambda", tau_max=DEFAULT_TAU_MAX,
                  weights: Optional[dict] = None, q_limit: float = 2 * np.pi, qd_limit: float = 50.0,
                  dtype=np.float32, threads: Optional[int] = None, scenario: Optional[dict] = None,
-                 render_mode: Optional[str] = None):
+                 render_mode: Optional[str] = None, max_episode_steps: Optional[int] = None,
+                 disable_env_checker: Optional[bool] = None):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an int, got {type(num_envs).__name__}")
         if num_envs <= 0:
@@ -212,10 +222,18 @@ class ArmVectorEnv(gymnasium.vector.VectorEnv):
             raise ValueError(f"threads must be a positive int or None, got {threads!r}")
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported")
+        if max_episode_steps is not None:
+            if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)):
+                raise TypeError(f"max_episode_steps must be an int or None, got {type(max_episode_steps).__name__}")
+            if max_episode_steps < 1:
+                raise ValueError(f"max_episode_steps must be at least 1 or None, got {max_episode_steps}")
+        if disable_env_checker is not None and not isinstance(disable_env_checker, bool):
+            raise TypeError(f"disable_env_checker must be a bool or None, got {type(disable_env_checker).__name__}")
         self._cfg = _Config(task, action_mode, action_period, controller, tau_max, weights, q_limit, qd_limit,
                             dtype, scenario)
         self.num_envs = int(num_envs)
-        self._core = self._cfg.core(self.num_envs, threads=int(threads or 0))
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self._core = self._cfg.core(self.num_envs, threads=int(threads or 0), max_episode_steps=self.max_episode_steps)
         self.single_observation_space, self.single_action_space = _spaces(self._core, np.dtype(dtype))
         self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, self.num_envs)
         self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, self.num_envs)

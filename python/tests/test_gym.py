@@ -356,3 +356,46 @@ def test_training_example_runs_with_random_search():
     report = json.loads(out.stdout.strip().splitlines()[-1])
     assert report["method"] == "random-search" and report["evaluations"] == 4
     assert report["best_return"] >= report["zero_action_return"] - 1e-9
+
+
+@pytest.mark.filterwarnings("ignore:.*render_mode='human'")
+def test_gymnasium_keyword_arguments_through_both_entry_points():
+    """What `make` / `make_vec` forward: `max_episode_steps` (TimeLimit's truncation, in the vector
+    env too), `disable_env_checker`, `render_mode`, and the env's own keywords."""
+    env_id, k = "rafsmc/ArmTracking-v0", 5
+    # The vector entry point takes max_episode_steps: truncated at step k, autoreset at k + 1.
+    venv = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=k)
+    sync = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="sync", max_episode_steps=k)
+    assert isinstance(venv, rg.ArmVectorEnv) and venv.max_episode_steps == k
+    vo, _ = venv.reset(seed=4)
+    so, _ = sync.reset(seed=4)
+    np.testing.assert_array_equal(vo, so)
+    acts = np.random.default_rng(1).uniform(-1, 1, size=(3 * k + 2, 2, 3)).astype(np.float32)
+    flags = []
+    for step, a in enumerate(acts):
+        vo, vr, vte, vtr, _ = venv.step(a)
+        so, sr, ste, st, _ = sync.step(a)
+        # Bit for bit the single envs under Gymnasium's own TimeLimit and NEXT_STEP autoreset.
+        np.testing.assert_array_equal(vo, so, err_msg=f"step {step}")
+        np.testing.assert_array_equal(vr, sr)
+        np.testing.assert_array_equal(vte, ste)
+        np.testing.assert_array_equal(vtr, st)
+        flags.append(bool(vtr[0]))
+    # Steps 1..k, the autoreset step, steps 1..k again, ...: truncated at calls k, 2k + 1, 3k + 2.
+    assert [i + 1 for i, f in enumerate(flags) if f] == [k, 2 * k + 1, 3 * k + 2]
+    # make(): Gymnasium's TimeLimit around ArmEnv.
+    env = gymnasium.make(env_id, max_episode_steps=k, disable_env_checker=True, render_mode=None)
+    env.reset(seed=0)
+    assert [env.step(np.zeros(3, np.float32))[3] for _ in range(k)] == [False] * (k - 1) + [True]
+    # disable_env_checker and render_mode=None through the vector entry point; the env's own keywords.
+    v2 = gymnasium.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", disable_env_checker=True,
+                            render_mode=None, action_mode="residual", dtype=np.float64)
+    assert v2.single_observation_space.dtype == np.float64 and v2.max_episode_steps is None
+    for make in (lambda **kw: gymnasium.make(env_id, **kw),
+                 lambda **kw: gymnasium.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", **kw)):
+        with pytest.raises(ValueError, match="render_mode 'human' is not supported"):
+            make(render_mode="human")
+    with pytest.raises(ValueError, match="max_episode_steps must be at least 1 or None, got 0"):
+        rg.ArmVectorEnv(1, max_episode_steps=0)
+    with pytest.raises(TypeError, match="max_episode_steps must be an int or None, got str"):
+        rg.ArmVectorEnv(1, max_episode_steps="5")

@@ -14,7 +14,8 @@
 //! Observation (22 values): `sin q`, `cos q`, `q̇`, `e = q − q_ref`, `ė`, `q_ref`, `q̇_ref` (3 each),
 //! and the time left in the episode `[s]`. Reward: `−(w_e‖e‖² + w_ė‖ė‖² + w_a‖a‖²)` after the
 //! step, `a` the normalised action. A lane terminates when the state leaves `|q| ≤ q_limit`,
-//! `|q̇| ≤ qd_limit` or turns non-finite, and is truncated at the end of the scenario's duration.
+//! `|q̇| ≤ qd_limit` or turns non-finite, and is truncated at the end of the scenario's duration
+//! or, when `max_episode_steps` is given, at that many env steps (Gymnasium's `TimeLimit`).
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -62,6 +63,9 @@ struct Config {
     q_limit: f64,
     qd_limit: f64,
     reach: Option<Reach>,
+    /// Gymnasium's `max_episode_steps`: an episode is truncated at this many env steps, as its
+    /// `TimeLimit` wrapper does (whether or not it also terminated then).
+    max_steps: Option<u64>,
     f32_obs: bool,
     /// Upper bounds of the observation space (the lower ones are their negatives, 0 for time).
     high: [f64; OBS_DIM],
@@ -79,6 +83,8 @@ struct Lane {
     rng: SmallRng,
     /// Set after a terminated or truncated step: the next step resets instead (next-step autoreset).
     pending_reset: bool,
+    /// Env steps since the episode began (for `max_steps`).
+    steps: u64,
 }
 
 impl Borrow<Simulation> for Box<Lane> {
@@ -285,6 +291,7 @@ impl Config {
     fn reset_lane(&self, lane: &mut Lane) -> Result<(), String> {
         lane.sim = self.simulation(&lane.scenario, &mut lane.rng).map_err(|e| e.to_string())?;
         lane.pending_reset = false;
+        lane.steps = 0;
         Ok(())
     }
 
@@ -332,7 +339,9 @@ impl Config {
             + self.weights[1] * sq(&obs[12..15])
             + self.weights[2] * sq(a));
         let terminated = terminated.unwrap_or_else(|| self.out_of_bounds(&lane.sim));
-        let truncated = !terminated && lane.sim.is_done();
+        lane.steps += 1;
+        let truncated =
+            (!terminated && lane.sim.is_done()) || self.max_steps.is_some_and(|m| lane.steps >= m);
         if terminated || truncated {
             lane.pending_reset = true;
         }
@@ -626,9 +635,11 @@ impl PyEnvCore {
     /// `scenarios`: one dict per lane. `mode`: "torque" | "residual". `action_period`: control
     /// periods per env step. `tau_max` `[N·m]`, `weights` `(w_e, w_ė, w_a)`, `q_limit` `[rad]`,
     /// `qd_limit` `[rad/s]`, `reach`: `{"target": [[lo, hi]]*3, "initial": [[lo, hi]]*3}` or None,
-    /// `threads` (0 = one per CPU), `dtype`: "float32" | "float64".
+    /// `threads` (0 = one per CPU), `dtype`: "float32" | "float64", `max_episode_steps`: truncate
+    /// each episode at this many env steps (Gymnasium's `TimeLimit` semantics; None: at the
+    /// scenario's duration only).
     #[new]
-    #[pyo3(signature = (scenarios, mode, action_period, tau_max, weights, q_limit, qd_limit, reach = None, threads = 0, dtype = "float32"))]
+    #[pyo3(signature = (scenarios, mode, action_period, tau_max, weights, q_limit, qd_limit, reach = None, threads = 0, dtype = "float32", max_episode_steps = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         scenarios: &Bound<'_, PyList>,
@@ -641,6 +652,7 @@ impl PyEnvCore {
         reach: Option<&Bound<'_, PyAny>>,
         threads: usize,
         dtype: &str,
+        max_episode_steps: Option<u64>,
     ) -> PyResult<Self> {
         let mode = match mode {
             "torque" => Mode::Torque,
@@ -665,6 +677,9 @@ impl PyEnvCore {
         }
         if scenarios.is_empty() {
             return Err(PyValueError::new_err("num_envs must be at least 1, got 0"));
+        }
+        if max_episode_steps == Some(0) {
+            return Err(PyValueError::new_err("max_episode_steps must be at least 1 or None, got 0"));
         }
         for (name, v) in [("tau_max", tau_max), ("weights", weights)] {
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
@@ -691,6 +706,7 @@ impl PyEnvCore {
             q_limit,
             qd_limit,
             reach,
+            max_steps: max_episode_steps,
             f32_obs,
             high: [0.0; OBS_DIM],
             low: [0.0; OBS_DIM],
@@ -709,7 +725,7 @@ impl PyEnvCore {
             t_max = t_max.max(s.sim.duration * 1.001 + s.sim.dt);
             let mut rng = SmallRng::seed_from_u64(i as u64);
             let sim = cfg.simulation(&s, &mut rng).map_err(BindingError::from)?;
-            lanes.push(Lane { base: s.clone(), scenario: s, sim, rng, pending_reset: false });
+            lanes.push(Lane { base: s.clone(), scenario: s, sim, rng, pending_reset: false, steps: 0 });
         }
         cfg.high = cfg.bounds(ref_q * 1.01 + 1e-9, ref_qd * 1.01 + 1e-9, t_max);
         cfg.low = cfg.high.map(|v| -v);
@@ -816,6 +832,7 @@ impl PyEnvCore {
             }
             lane.sim = cfg.simulation(&lane.scenario, &mut lane.rng).map_err(BindingError::from)?;
             lane.pending_reset = false;
+            lane.steps = 0;
         }
         for c in &mut self.chunks {
             c.reload();
