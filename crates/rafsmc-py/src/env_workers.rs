@@ -60,6 +60,8 @@ pub struct Workers<L: Chunk, A: Send + Copy + 'static, O: Output> {
     generation: u64,
     /// The calling thread's chunk's outputs (kept, so that its buffers are reused).
     mine: O,
+    /// The process that started the workers: a child made by `fork` has none of its threads.
+    pid: u32,
 }
 
 impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
@@ -90,7 +92,16 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
             shared.push(s);
             handles.push(h);
         }
-        Ok(Workers { shared, handles, step, generation: 0, mine: O::default() })
+        Ok(Workers { shared, handles, step, generation: 0, mine: O::default(), pid: std::process::id() })
+    }
+
+    /// In a child made by `fork`: fresh workers for this process. The inherited ones are leaked,
+    /// not dropped (their threads do not exist here, so joining them would never return). Between
+    /// steps every chunk is with the caller, so nothing is lost with them.
+    fn respawn_after_fork(&mut self) -> Result<(), String> {
+        let fresh = Workers::new(self.shared.len(), Arc::clone(&self.step))?;
+        std::mem::forget(std::mem::replace(self, fresh));
+        Ok(())
     }
 
     /// Steps `chunks[c]` with its slice of `inputs` (the chunks' lengths in turn): chunks
@@ -104,6 +115,9 @@ impl<L: Chunk, A: Send + Copy + 'static, O: Output> Workers<L, A, O> {
         mut fin: O,
         busy: &mut [Duration],
     ) -> Result<O, String> {
+        if self.pid != std::process::id() {
+            self.respawn_after_fork()?;
+        }
         let helpers = self.shared.len();
         debug_assert_eq!(chunks.len(), helpers + 1);
         self.generation += 1;

@@ -155,9 +155,13 @@ const LINGER: std::time::Duration = std::time::Duration::from_millis(2);
 /// Keeps one worker of `pool` awake for [`LINGER`] (one at a time: a call while one lingers
 /// starts no other).
 fn linger(pool: &rayon::ThreadPool) {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    static LINGERING: AtomicBool = AtomicBool::new(false);
-    if LINGERING.compare_exchange(false, true, Ordering::AcqRel, Ordering::Relaxed).is_err() {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    // The pid of the process whose worker lingers, 0 for none: a child made by `fork` while its
+    // parent's worker lingered sees another pid, and lingers its own.
+    static LINGERING: AtomicU32 = AtomicU32::new(0);
+    let pid = std::process::id();
+    let now = LINGERING.load(Ordering::Acquire);
+    if now == pid || LINGERING.compare_exchange(now, pid, Ordering::AcqRel, Ordering::Relaxed).is_err() {
         return;
     }
     pool.spawn(|| {
@@ -167,7 +171,7 @@ fn linger(pool: &rayon::ThreadPool) {
                 std::hint::spin_loop();
             }
         }
-        LINGERING.store(false, Ordering::Release);
+        LINGERING.store(0, Ordering::Release);
     });
 }
 

@@ -369,16 +369,29 @@ fn on_threads<T: Send>(
 
 /// The rayon pool with `threads` workers (0: one per CPU), built on first use and kept: spawning
 /// threads on every `rollouts` call cost ~0.15 ms, a tenth of a short batch.
+///
+/// The cache belongs to the process that built it. A child made by `fork` (`multiprocessing`'s
+/// default start method on Linux before Python 3.14) inherits the pools but none of their
+/// threads, and a job given to one would wait forever: the child builds its own pools and leaks
+/// the inherited ones (dropping one would signal, and could block on, threads that do not exist).
 pub(crate) fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, String> {
     use std::sync::Arc;
-    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
-    let mut pools = POOLS.lock().map_err(|_| "the thread-pool cache is poisoned".to_string())?;
-    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+    type Pools = Vec<(usize, Arc<rayon::ThreadPool>)>;
+    static POOLS: Mutex<(u32, Pools)> = Mutex::new((0, Vec::new()));
+    // A lock held across `fork` by another thread would stay held in the child: the cache is
+    // locked only here, for a lookup or a build, never while a pool works.
+    let mut cache = POOLS.lock().map_err(|_| "the thread-pool cache is poisoned".to_string())?;
+    let pid = std::process::id();
+    if cache.0 != pid {
+        std::mem::forget(std::mem::take(&mut cache.1));
+        cache.0 = pid;
+    }
+    if let Some((_, p)) = cache.1.iter().find(|(n, _)| *n == threads) {
         return Ok(Arc::clone(p));
     }
     let pool =
         Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?);
-    pools.push((threads, Arc::clone(&pool)));
+    cache.1.push((threads, Arc::clone(&pool)));
     Ok(pool)
 }
 
