@@ -293,12 +293,12 @@ impl PyFuzzySystem {
     /// A system from its dict form (see `to_dict()`): the paper's table form, or
     /// `{"fll": text}` / `{"fis": text}` with an optional `"profile"`.
     #[staticmethod]
-    fn from_dict(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Self> {
-        if let Ok(d) = obj.cast::<PyDict>() {
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        if let Ok(dict) = d.cast::<PyDict>() {
             for (key, format) in [("fll", Format::Fll), ("fis", Format::Fis)] {
-                if let Some(text) = d.get_item(key)? {
+                if let Some(text) = dict.get_item(key)? {
                     let text: String = text.extract()?;
-                    let profile: String = match d.get_item("profile")? {
+                    let profile: String = match dict.get_item("profile")? {
                         Some(p) => p.extract()?,
                         None => "fuzzylite".into(),
                     };
@@ -314,7 +314,7 @@ impl PyFuzzySystem {
                 }
             }
         }
-        let fis: PaperSystem = crate::convert::depythonize_at(obj, "fuzzy")?;
+        let fis: PaperSystem = crate::convert::depythonize_at(d, "fuzzy")?;
         Ok(PyFuzzySystem::of(Inner::Paper(fis)))
     }
 

@@ -56,13 +56,17 @@ impl PySimulation {
     }
 }
 
+/// `Simulation.run`'s text signature says `chunk_seconds=1.0`: the build fails if the default moves.
+const _: () = assert!(rafsmc::log::DEFAULT_CHUNK_SECONDS == 1.0);
+
 #[pymethods]
 impl PySimulation {
+    /// `Simulation(scenario)`: a run of `scenario` (a dict, SPEC B2), built and reset.
     #[new]
-    fn new(scenario_dict: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let scenario = scenario(scenario_dict)?;
+    fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let py = scenario.py();
+        let scenario = crate::convert::scenario(scenario)?;
         if let Some(w) = scenario.stability_warning() {
-            let py = scenario_dict.py();
             let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
             PyErr::warn(py, &category, &std::ffi::CString::new(w.to_string()).unwrap_or_default(), 1)?;
         }
@@ -160,7 +164,10 @@ impl PySimulation {
     /// Foxglove; `read_log` reads it back), in chunks of `chunk_seconds` of simulated time. With
     /// `live="HOST:PORT"`, it is served to Foxglove over WebSocket while it runs, paced to `rate`
     /// simulated seconds per wall second (default 1.0 = real time with `live`).
-    #[pyo3(signature = (log = None, *, live = None, rate = None, chunk_seconds = rafsmc::log::DEFAULT_CHUNK_SECONDS))]
+    // The default written out for `inspect.signature` (an expression shows as `...`);
+    // the `const` assertion above `impl PySimulation` fails the build if the constant moves.
+    #[pyo3(signature = (log = None, *, live = None, rate = None, chunk_seconds = rafsmc::log::DEFAULT_CHUNK_SECONDS),
+           text_signature = "(self, log=None, *, live=None, rate=None, chunk_seconds=1.0)")]
     fn run(
         &mut self,
         py: Python<'_>,
