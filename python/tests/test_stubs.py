@@ -35,3 +35,19 @@ def test_runtime_signatures_are_the_documented_ones():
     for cls in (rafsmc_rs.Arm, rafsmc_rs.FuzzySystem, rafsmc_rs.Simulation, rafsmc_rs.Run):
         with pytest.raises(TypeError):
             type("Sub", (cls,), {})
+
+
+def test_readme_python_and_examples_type_check(tmp_path):
+    """mypy (with the stubs) on every ```python block of the README and on python/examples/."""
+    import re
+
+    pytest.importorskip("mypy", reason="mypy is not installed: pip install mypy")
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    assert len(blocks) >= 5, "the README's Python examples"
+    for i, block in enumerate(blocks):
+        (tmp_path / f"readme_block_{i:02d}.py").write_text(block)
+    out = subprocess.run([sys.executable, "-m", "mypy", "--ignore-missing-imports", "--check-untyped-defs",
+                          "--no-incremental", str(ROOT / "python" / "examples"), str(tmp_path)],
+                         capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-2000:]
+    assert out.stdout.startswith("Success: no issues found in ")
