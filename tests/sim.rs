@@ -251,3 +251,33 @@ fn a_simulation_without_metrics_moves_with_the_same_bits_and_reports_zeros() {
     assert!(!off.metrics_enabled());
     assert_eq!(off.metrics().rms_u, [0.0; 3]);
 }
+
+#[test]
+fn a_run_that_may_be_stopped_is_the_run_and_stops_when_asked() {
+    // What `Simulation.run()` from Python does to answer Ctrl-C: the same run, bit for bit, when
+    // nobody stops it; `None` at the first poll that says stop.
+    let mut sc = Scenario::paper("tracking", "rafsmc-k-lambda").unwrap();
+    sc.sim.duration = 0.2;
+    let whole = sc.build().unwrap().run();
+    let mut polls = 0usize;
+    let asked = sc
+        .build()
+        .unwrap()
+        .run_with_stop(|| {
+            polls += 1;
+            false
+        })
+        .unwrap();
+    assert_eq!(asked, whole);
+    let steps = sc.build().unwrap().n_steps();
+    assert_eq!(polls, steps / rafsmc::core::sim::STOP_POLL_STEPS);
+    let mut sim = sc.build().unwrap();
+    let mut calls = 0;
+    assert!(sim
+        .run_with_stop(|| {
+            calls += 1;
+            calls == 2
+        })
+        .is_none());
+    assert_eq!(sim.time(), (2 * rafsmc::core::sim::STOP_POLL_STEPS) as f64 * sc.sim.dt);
+}

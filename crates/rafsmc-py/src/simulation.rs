@@ -56,6 +56,10 @@ impl PySimulation {
     }
 }
 
+/// How often a long call released from the GIL takes it back to run Python's signal handlers
+/// (Ctrl-C raises `KeyboardInterrupt` within about this long).
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
 /// `Simulation.run`'s text signature says `chunk_seconds=1.0`: the build fails if the default moves.
 const _: () = assert!(rafsmc::log::DEFAULT_CHUNK_SECONDS == 1.0);
 
@@ -178,7 +182,25 @@ impl PySimulation {
     ) -> PyResult<PyRun> {
         let res = if log.is_none() && live.is_none() && rate.is_none() {
             let sim = &mut self.sim;
-            py.detach(|| sim.run())
+            // Ctrl-C: every few milliseconds of stepping, the GIL is taken back for Python's
+            // signal handlers; a KeyboardInterrupt they raise ends the run and is raised here.
+            let mut interrupted = None;
+            let mut last = std::time::Instant::now();
+            let res = py.detach(|| {
+                sim.run_with_stop(|| {
+                    if last.elapsed() < SIGNAL_POLL {
+                        return false;
+                    }
+                    last = std::time::Instant::now();
+                    interrupted = Python::attach(|py| py.check_signals().err());
+                    interrupted.is_some()
+                })
+            });
+            match (res, interrupted) {
+                (_, Some(err)) => return Err(err),
+                (Some(res), None) => res,
+                (None, None) => return Err(pyo3::exceptions::PyRuntimeError::new_err("run stopped")),
+            }
         } else {
             let opts = rafsmc::log::RecordOptions { log, chunk_seconds, rate, live, ..Default::default() };
             let scenario = &self.scenario;

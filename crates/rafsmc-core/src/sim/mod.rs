@@ -474,8 +474,40 @@ mod recorded {
             let outcome = self.run_observed(|s| trajectory.push(s));
             RunResult { trajectory, metrics: self.metrics(), outcome }
         }
+
+        /// [`run`](Self::run) that asks `stop()` every [`STOP_POLL_STEPS`] control periods and
+        /// gives up, returning `None`, when it says so (how the Python binding answers Ctrl-C
+        /// during a long run). A run that is not stopped is `run()`'s, bit for bit: the same
+        /// steps, the poll between them.
+        pub fn run_with_stop(&mut self, mut stop: impl FnMut() -> bool) -> Option<RunResult> {
+            self.reset();
+            let every = self.cfg.log_every as usize;
+            let n = self.n_steps.div_ceil(every) + 1;
+            let mut trajectory = Trajectory::with_capacity(n);
+            let mut since = 0usize;
+            while let Ok(s) = self.step() {
+                if s.k.is_multiple_of(every) {
+                    trajectory.push(&s);
+                }
+                since += 1;
+                if since == STOP_POLL_STEPS {
+                    since = 0;
+                    if stop() {
+                        return None;
+                    }
+                }
+            }
+            if let Some(s) = self.final_sample() {
+                trajectory.push(&s);
+            }
+            Some(RunResult { trajectory, metrics: self.metrics(), outcome: self.outcome })
+        }
     }
+
+    /// Control periods between two polls of [`Simulation::run_with_stop`]'s `stop` (≈ 0.5 ms of
+    /// work at ≈ 0.2 µs a step).
+    pub const STOP_POLL_STEPS: usize = 2048;
 }
 
 #[cfg(feature = "std")]
-pub use recorded::{RunResult, Trajectory};
+pub use recorded::{RunResult, Trajectory, STOP_POLL_STEPS};
