@@ -205,3 +205,23 @@ def test_shapes_and_repr():
     assert repr(arm) == "Arm.from_urdf(robot=\"spatial_test_arm\", dof=4, root=\"world\", tip=\"tool\")"
     assert arm.params() is None
     assert list(rafsmc_rs.Arm().params()["link_mass"]) == [10.0, 10.0, 10.0]
+
+
+@pytest.mark.parametrize("name", list(ARMS))
+def test_real_arms_keep_the_physical_identities(name):
+    """On the real arms too: M symmetric positive definite, Ṁ − 2C skew-symmetric (Ṁ by central
+    differences along q̇), forward dynamics inverts inverse dynamics."""
+    rel_path, tip, _ = ARMS[name]
+    arm = rafsmc_rs.Arm.from_urdf(str(robots_dir() / rel_path), tip=tip)
+    rng = np.random.default_rng(zlib.crc32(name.encode()) + 1)
+    n, h = arm.dof, 1e-6
+    for _ in range(20):
+        q, qd, qdd = rng.uniform(-np.pi, np.pi, n), rng.uniform(-2, 2, n), rng.uniform(-4, 4, n)
+        m = arm.mass_matrix(q)
+        assert np.array_equal(m, m.T)
+        assert np.linalg.eigvalsh(m).min() > 0
+        mdot = (arm.mass_matrix(q + h * qd) - arm.mass_matrix(q - h * qd)) / (2 * h)
+        s = mdot - 2 * arm.coriolis_matrix(q, qd)
+        assert np.abs(s + s.T).max() <= 1e-7 * max(1.0, np.abs(mdot).max())
+        tau = arm.inverse_dynamics(q, qd, qdd)
+        assert rel(arm.forward_dynamics(q, qd, tau), qdd) <= 1e-9
