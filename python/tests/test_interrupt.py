@@ -12,7 +12,10 @@ if sys.platform == "win32":  # pragma: no cover
     pytest.skip("SIGINT to a child process is POSIX", allow_module_level=True)
 
 SCRIPT = r"""
-import sys, time, rafsmc_rs
+import signal, sys, time, rafsmc_rs
+# Python's own Ctrl-C handler, whatever the parent left: a job started with `&` by a
+# non-interactive shell (CI runners do this) inherits SIGINT ignored, and Python keeps that.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 sc = rafsmc_rs.paper_scenario("tracking", "rafsmc-k-lambda")
 sc["sim"]["duration"] = 600.0          # about 10 s of work here
 sim = rafsmc_rs.Simulation(sc)
