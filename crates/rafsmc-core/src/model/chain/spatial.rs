@@ -316,36 +316,11 @@ impl<S: Num> Xform<S> {
     pub fn motion_to_child(&self, m: Motion<S>) -> Motion<S> {
         Motion { w: self.rot.tr_mul_v(m.w), v: self.rot.tr_mul_v(m.v.sub(self.pos.cross(m.w))) }
     }
-    /// A child-frame motion in parent coordinates: `ω = R ω'`, `v = R v' + p × ω`.
-    #[inline(always)]
-    pub fn motion_to_parent(&self, m: Motion<S>) -> Motion<S> {
-        let w = self.rot.mul_v(m.w);
-        Motion { w, v: self.rot.mul_v(m.v).add(self.pos.cross(w)) }
-    }
     /// A child-frame force in parent coordinates: `f = R f'`, `n = R n' + p × f`.
     #[inline(always)]
     pub fn force_to_parent(&self, x: Force<S>) -> Force<S> {
         let f = self.rot.mul_v(x.f);
         Force { n: self.rot.mul_v(x.n).add(self.pos.cross(f)), f }
-    }
-    /// The 6×6 matrix of [`motion_to_child`](Self::motion_to_child) (rows and columns ordered
-    /// `(ω, v)`): `[[Rᵀ, 0], [−Rᵀ [p]×, Rᵀ]]`.
-    #[inline(always)]
-    pub fn motion_to_child_matrix(&self) -> M6<S> {
-        let z = S::of(0.0);
-        let mut x = [[z; 6]; 6];
-        let rt = self.rot.transpose();
-        // −Rᵀ [p]×: row i of Rᵀ is column i of R; (−Rᵀ [p]× w)_i = −r_i · (p × w) = (p × r_i) · w.
-        for i in 0..3 {
-            let r = self.rot.col(i);
-            let pr = self.pos.cross(r);
-            for j in 0..3 {
-                x[i][j] = rt.0[i][j];
-                x[i + 3][j + 3] = rt.0[i][j];
-                x[i + 3][j] = pr.0[j];
-            }
-        }
-        M6(x)
     }
 }
 
@@ -373,33 +348,6 @@ impl<S: Num> M6<S> {
             out[i] = self.0[i][j];
         }
         Force::from_array(out)
-    }
-    /// `Xᵀ A X` (an articulated inertia in a child frame, expressed in the parent).
-    #[inline(always)]
-    pub fn congruence(&self, x: &M6<S>) -> M6<S> {
-        let z = S::of(0.0);
-        let mut ax = [[z; 6]; 6];
-        for i in 0..6 {
-            for j in 0..6 {
-                let mut s = z;
-                for k in 0..6 {
-                    s = s + self.0[i][k] * x.0[k][j];
-                }
-                ax[i][j] = s;
-            }
-        }
-        let mut out = [[z; 6]; 6];
-        for i in 0..6 {
-            for j in i..6 {
-                let mut s = z;
-                for k in 0..6 {
-                    s = s + x.0[k][i] * ax[k][j];
-                }
-                out[i][j] = s;
-                out[j][i] = s;
-            }
-        }
-        M6(out)
     }
 }
 
@@ -522,6 +470,35 @@ impl<S: Num> Inertia<S> {
 mod tests {
     use super::*;
 
+    /// The 6×6 matrix of [`Xform::motion_to_child`] (rows and columns ordered `(ω, v)`):
+    /// `[[Rᵀ, 0], [−Rᵀ [p]×, Rᵀ]]` — the textbook form the block formulas are checked against.
+    fn motion_to_child_matrix(x: &Xform<f64>) -> M6<f64> {
+        let mut m = [[0.0; 6]; 6];
+        let rt = x.rot.transpose();
+        // −Rᵀ [p]×: row i of Rᵀ is column i of R; (−Rᵀ [p]× w)_i = −r_i · (p × w) = (p × r_i) · w.
+        for i in 0..3 {
+            let pr = x.pos.cross(x.rot.col(i));
+            for j in 0..3 {
+                m[i][j] = rt.0[i][j];
+                m[i + 3][j + 3] = rt.0[i][j];
+                m[i + 3][j] = pr.0[j];
+            }
+        }
+        M6(m)
+    }
+
+    /// `Xᵀ A X` by two 6×6 products.
+    fn congruence(a: &M6<f64>, x: &M6<f64>) -> M6<f64> {
+        let mut out = [[0.0; 6]; 6];
+        for i in 0..6 {
+            for j in 0..6 {
+                out[i][j] =
+                    (0..6).map(|k| (0..6).map(|l| x.0[k][i] * a.0[k][l] * x.0[l][j]).sum::<f64>()).sum();
+            }
+        }
+        M6(out)
+    }
+
     /// The block formula of [`M6::to_parent`] is `Xᵀ I X` with the 6×6 motion transform, and
     /// [`Inertia::to_parent`] is the same congruence on a rigid body's inertia.
     #[test]
@@ -549,10 +526,10 @@ mod tests {
                 ia.0[r][c] -= u[r] * u[c];
             }
         }
-        let xm = x.motion_to_child_matrix();
+        let xm = motion_to_child_matrix(&x);
         for (fast, slow) in [
-            (ia.to_parent(&x), ia.congruence(&xm)),
-            (body.to_parent(&x).matrix(), body.matrix().congruence(&xm)),
+            (ia.to_parent(&x), congruence(&ia, &xm)),
+            (body.to_parent(&x).matrix(), congruence(&body.matrix(), &xm)),
         ] {
             for r in 0..6 {
                 for c in 0..6 {
